@@ -1,0 +1,363 @@
+"""BehaviorTree.CPP v4 XML: read any v4 file, check every rule BT.CPP and Groot2 apply, write canonical XML.
+
+Reading accepts the compact (``<MoveToTask/>``) and the explicit (``<Action ID="MoveToTask"/>``) syntax,
+several ``<BehaviorTree>``s, ``<include>`` (relative to the including file, confined below a root
+folder) and the file's own ``<TreeNodesModel>``, which declares nodes for that file as Groot2 files do.
+Every check BT.CPP makes at load, and those it only makes at the first tick, are made here with a
+``path:line:col`` position. Writing is canonical compact syntax, so ``to_xml(parse_tree(x))`` is a fixed
+point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from lxml import etree
+
+from . import atomic
+from .errors import AbteError, Position, did_you_mean
+from .nodes import BUILTINS, KINDS, V3_NAMES, NodeModel, Palette, check_name, model_element, models_from_element
+from .tree import Node
+from .xmlsafe import Source, parse_xml, read_xml
+
+ROOT_CHILDREN = ("BehaviorTree", "TreeNodesModel", "include")
+GROOT_METADATA = ("editable",)
+
+
+@dataclass(frozen=True)
+class Document:
+    """A BT.CPP file: its trees (``<BehaviorTree>`` nodes, each with one child), the main tree's ID, the
+    node models it declares, and the documents it includes."""
+
+    trees: tuple[Node, ...]
+    main: str
+    models: tuple[NodeModel, ...] = ()
+    includes: tuple[tuple[str, Document], ...] = ()
+    path: str = field(default="<string>", compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "models", tuple(sorted(self.models, key=lambda m: (KINDS.index(m.kind), m.id))))
+
+    def all_trees(self) -> dict[str, Node]:
+        """Every tree ID to its root node, included files' trees first (as BT.CPP registers them)."""
+        found: dict[str, Node] = {}
+        for _, doc in self.includes:
+            found.update(doc.all_trees())
+        found.update((t.get("ID"), t.children[0]) for t in self.trees)
+        return found
+
+    def tree(self, tree_id: str | None = None) -> Node:
+        return self.all_trees()[tree_id or self.main]
+
+    @property
+    def main_tree(self) -> Node:
+        return self.tree(self.main)
+
+    def palette(self, base: Palette = BUILTINS) -> Palette:
+        """``base`` plus every model this document and its includes declare."""
+        result = base
+        for _, doc in self.includes:
+            result = doc.palette(result)
+        return result | self.models
+
+    def with_tree(self, tree_id: str, root: Node) -> Document:
+        trees = tuple(t if t.get("ID") != tree_id else replace(t, children=(root,)) for t in self.trees)
+        if all(t.get("ID") != tree_id for t in self.trees):
+            trees += (Node("BehaviorTree", {"ID": tree_id}, (root,)),)
+        return replace(self, trees=trees)
+
+
+def document(root: Node, tree_id: str = "MainTree", models=()) -> Document:
+    """A one-tree document around ``root``."""
+    return Document((Node("BehaviorTree", {"ID": tree_id}, (root,)),), tree_id, tuple(models))
+
+
+# ---------------------------------------------------------------------------------------------- reading
+
+def read_tree(path: str | Path, palette: Palette = BUILTINS, root_dir: str | Path | None = None) -> Document:
+    """Read and check a BT.CPP v4 file; includes may not leave ``root_dir`` (default: the file's folder)."""
+    path = Path(path)
+    root_dir = Path(root_dir) if root_dir is not None else path.resolve().parent
+    return _Reader(palette, root_dir.resolve()).document(read_xml(path), path.resolve().parent, ())
+
+
+def parse_tree(text: str | bytes, path: str = "<string>", palette: Palette = BUILTINS,
+               base_dir: str | Path | None = None, root_dir: str | Path | None = None) -> Document:
+    """Parse and check XML text; ``base_dir`` resolves includes (default: the current folder)."""
+    base = Path(base_dir if base_dir is not None else ".").resolve()
+    root = Path(root_dir).resolve() if root_dir is not None else base
+    return _Reader(palette, root).document(parse_xml(text, path), base, ())
+
+
+def parse_fragment(text: str | bytes, palette: Palette = BUILTINS, path: str = "<fragment>") -> Node:
+    """One node element (with its children), e.g. an evolved execution subtree, checked like a file's nodes.
+
+    SubTree references are not resolved here: a fragment has no trees to refer to."""
+    source = parse_xml(text, path)
+    reader = _Reader(palette, Path(".").resolve())
+    node = reader.node(source.root, source, palette)
+    reader.check_node_tree(node, palette)
+    return node
+
+
+class _Reader:
+    def __init__(self, palette: Palette, root_dir: Path):
+        self.base_palette = palette
+        self.root_dir = root_dir
+
+    def document(self, source: Source, base: Path, chain: tuple[Path, ...]) -> Document:
+        root = source.root
+        if root.tag != "root":
+            raise AbteError(f"<{root.tag}> is not a BT.CPP document", source.pos(root),
+                            "the top element must be <root BTCPP_format=\"4\">")
+        self._check_format(root, source)
+        elems = [e for e in root if isinstance(e.tag, str)]
+        for e in elems:
+            if e.tag not in ROOT_CHILDREN:
+                raise AbteError(f"<{e.tag}> cannot stand directly under <root>", source.pos(e),
+                                did_you_mean(e.tag, ROOT_CHILDREN, lambda s: f"<{s}>")
+                                or "use <BehaviorTree>, <TreeNodesModel> or <include>")
+        includes = tuple(self._include(e, source, base, chain) for e in elems if e.tag == "include")
+        models = [m for e in elems if e.tag == "TreeNodesModel" for m in models_from_element(e, source)]
+        doc = Document((), "", tuple(models), includes, source.path)
+        palette = doc.palette(self.base_palette)
+        trees = tuple(self._behavior_tree(e, source, palette) for e in elems if e.tag == "BehaviorTree")
+        doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc))
+        self._check_document(doc, palette, source)
+        return doc
+
+    def _check_format(self, root, source: Source) -> None:
+        fmt = root.get("BTCPP_format")
+        if fmt is None:
+            raise AbteError("<root> has no BTCPP_format", source.pos(root),
+                            'add BTCPP_format="4"; files without it are BT.CPP v3')
+        if fmt != "4":
+            raise AbteError(f'BTCPP_format="{fmt}" is not supported', source.pos(root, "BTCPP_format"),
+                            'only BT.CPP v4 files (BTCPP_format="4") are read')
+        for key in root.keys():
+            if key not in ("BTCPP_format", "main_tree_to_execute") and not key.startswith("_"):
+                raise AbteError(f"unknown attribute '{key}' on <root>", source.pos(root, key),
+                                "<root> takes BTCPP_format and main_tree_to_execute")
+
+    def _include(self, elem, source: Source, base: Path, chain: tuple[Path, ...]) -> tuple[str, Document]:
+        pos = source.pos(elem)
+        if elem.get("ros_pkg") is not None:
+            raise AbteError("<include ros_pkg=...> needs ROS", pos, "use a path relative to this file")
+        rel = elem.get("path")
+        if not rel:
+            raise AbteError("<include> has no path", pos)
+        target = (base / rel).resolve()
+        if not target.is_relative_to(self.root_dir):
+            raise AbteError(f"include '{rel}' leaves the folder {self.root_dir}", source.pos(elem, "path"),
+                            "included files must lie below the project or scenario folder")
+        if target in chain:
+            raise AbteError(f"include '{rel}' includes itself", source.pos(elem, "path"))
+        if not target.is_file():
+            raise AbteError(f"included file '{rel}' does not exist", source.pos(elem, "path"))
+        included = self.document(read_xml(target), target.parent, chain + (target,))
+        return rel, included
+
+    def _behavior_tree(self, elem, source: Source, palette: Palette) -> Node:
+        pos = source.pos(elem)
+        tree_id = elem.get("ID")
+        if not tree_id:
+            raise AbteError("<BehaviorTree> has no ID", pos)
+        check_name(tree_id, "tree ID", source.pos(elem, "ID"))
+        if tree_id in palette and tree_id != "SubTree":
+            raise AbteError(f"tree ID '{tree_id}' is also a node ID", source.pos(elem, "ID"),
+                            "BT.CPP cannot tell them apart; rename the tree")
+        for key in elem.keys():
+            if key != "ID" and not key.startswith("_") and key not in GROOT_METADATA:
+                raise AbteError(f"unknown attribute '{key}' on <BehaviorTree>", source.pos(elem, key))
+        kids = [c for c in elem if isinstance(c.tag, str)]
+        if len(kids) != 1:
+            raise AbteError(f"<BehaviorTree ID=\"{tree_id}\"> has {len(kids)} children", pos,
+                            "a BehaviorTree has exactly one child; wrap several in a <Sequence>")
+        return Node("BehaviorTree", dict(elem.attrib), (self.node(kids[0], source, palette),), pos)
+
+    def node(self, elem, source: Source, palette: Palette) -> Node:
+        """Convert one element (explicit syntax becomes compact) and check it against the palette."""
+        if not isinstance(elem.tag, str):
+            raise AbteError("unexpected XML content", source.pos(elem))
+        pos = source.pos(elem)
+        attrs = dict(elem.attrib)
+        tag = elem.tag
+        if tag in KINDS and tag != "SubTree":
+            tag = attrs.pop("ID", None)
+            if not tag:
+                raise AbteError(f"<{elem.tag}> without ID", pos, f'write <{elem.tag} ID="NodeName"/> or <NodeName/>')
+            model = palette.require(tag, pos)
+            if model.kind != elem.tag:
+                raise AbteError(f"<{tag}> is a {model.kind}, not a {elem.tag}", pos)
+        model = palette.require(tag, pos)
+        if model.kind == "SubTree" and not attrs.get("ID"):
+            raise AbteError("<SubTree> has no ID", pos, "name the tree it runs: <SubTree ID=\"TreeID\"/>")
+        self._check_ports(model, attrs, elem, source)
+        children = tuple(self.node(c, source, palette) for c in elem if isinstance(c.tag, str))
+        return Node(tag, attrs, children, pos)
+
+    def _check_ports(self, model: NodeModel, attrs: dict, elem, source: Source) -> None:
+        if model.kind == "SubTree":
+            return  # every attribute of a SubTree is a port remapping
+        for key in attrs:
+            if key in ("name", "ID") or key.startswith("_"):
+                continue
+            if model.port(key) is None:
+                declared = ", ".join(p.name for p in model.ports)
+                hint = did_you_mean(key, [p.name for p in model.ports]) or (
+                    f"its ports are {declared}" if declared else f"<{model.id}> has no ports") 
+                hint += "; editor metadata goes in _-prefixed attributes"
+                raise AbteError(f"port '{key}' is not declared for <{model.id}>", source.pos(elem, key), hint)
+
+    def _main(self, root, source: Source, trees: tuple[Node, ...], doc: Document) -> str:
+        main = root.get("main_tree_to_execute")
+        known = doc.all_trees() | {t.get("ID"): t for t in trees}
+        if main is not None:
+            if main not in known:
+                raise AbteError(f"main_tree_to_execute names no tree '{main}'",
+                                source.pos(root, "main_tree_to_execute"),
+                                did_you_mean(main, known) or "trees here: " + ", ".join(known))
+            return main
+        if len(trees) > 1:
+            raise AbteError("several <BehaviorTree>s but no main_tree_to_execute", source.pos(root),
+                            f'add main_tree_to_execute="{trees[0].get("ID")}"')
+        return trees[0].get("ID") if trees else ""
+
+    def _check_document(self, doc: Document, palette: Palette, source: Source) -> None:
+        seen: dict[str, Node] = {}
+        for _, inc in doc.includes:
+            seen.update((t.get("ID"), t) for t in inc.trees)
+        for t in doc.trees:
+            if t.get("ID") in seen:
+                raise AbteError(f"tree ID '{t.get('ID')}' is defined twice", t.pos)
+            seen[t.get("ID")] = t
+        for t in doc.trees:
+            self.check_node_tree(t.children[0], palette)
+        check_subtrees(doc)
+
+    def check_node_tree(self, root: Node, palette: Palette) -> None:
+        for node in root.walk():
+            check_children(node, palette[node.tag])
+
+
+def check_children(node: Node, model: NodeModel) -> None:
+    """Child counts, including the ones BT.CPP only checks at the first tick."""
+    least, most = model.children_range
+    n = len(node.children)
+    if model.is_leaf and n:
+        raise AbteError(f"<{node.tag}> is a {model.kind.lower()} and cannot have children", node.pos)
+    if n < least or (most is not None and n > most):
+        want = f"exactly {least}" if least == most else (f"{least} to {most}" if most else f"at least {least}")
+        plural = "child" if (most == 1 and least == 1) else "children"
+        raise AbteError(f"<{node.tag}> has {n} children, needs {want} {plural}", node.pos,
+                        "a decorator wraps exactly one node" if model.kind == "Decorator" else None)
+    if node.tag == "Parallel":
+        _check_parallel(node)
+
+
+def _check_parallel(node: Node) -> None:
+    n = len(node.children)
+    for port, default in (("success_count", -1), ("failure_count", 1)):
+        raw = node.get(port, str(default))
+        try:
+            value = int(raw)
+        except ValueError:
+            continue  # a blackboard reference such as {count}: checked when ticked
+        threshold = value if value >= 0 else n + value + 1
+        if threshold > n or threshold < 0:
+            raise AbteError(f"<Parallel> {port}={raw} cannot be met with {n} children", node.pos,
+                            "negative counts are taken from the child total: -1 means all")
+
+
+def check_subtrees(doc: Document) -> None:
+    """Every ``<SubTree ID>`` names a tree, and no tree reaches itself through SubTrees."""
+    trees = doc.all_trees()
+    calls: dict[str, list[Node]] = {}
+    for tree_id, root in trees.items():
+        calls[tree_id] = root.find_all("SubTree")
+        for sub in calls[tree_id]:
+            if sub.get("ID") not in trees:
+                raise AbteError(f"<SubTree ID=\"{sub.get('ID')}\"> names no tree", sub.pos,
+                                did_you_mean(sub.get("ID"), trees) or "trees here: " + ", ".join(trees))
+    state: dict[str, int] = {}
+
+    def visit(tree_id: str, stack: list[str]) -> None:
+        state[tree_id] = 1
+        for sub in calls[tree_id]:
+            target = sub.get("ID")
+            if state.get(target) == 1:
+                cycle = " -> ".join(stack[stack.index(target):] + [target])
+                raise AbteError(f"recursive SubTree: {cycle}", sub.pos, "a tree may not contain itself")
+            if target not in state:
+                visit(target, stack + [target])
+        state[tree_id] = 2
+
+    for tree_id in trees:
+        if tree_id not in state:
+            visit(tree_id, [tree_id])
+
+
+# ---------------------------------------------------------------------------------------------- writing
+
+def to_xml(doc: Document, palette: Palette = BUILTINS) -> str:
+    """Canonical compact XML: 2-space indent, fixed attribute order, and one ``<TreeNodesModel>`` that
+    declares the document's own models and every other non-built-in node its trees use."""
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             f'<root BTCPP_format="4" main_tree_to_execute="{_escape(doc.main)}">' if doc.main
+             else '<root BTCPP_format="4">']
+    lines += [f'  <include path="{_escape(rel)}"/>' for rel, _ in doc.includes]
+    for tree in doc.trees:
+        _write_node(tree, 1, lines)
+    models = used_models(doc, doc.palette(palette))
+    if models:
+        lines.append("  <TreeNodesModel>")
+        for model in models:
+            text = etree.tostring(model_element(model), pretty_print=True, encoding="unicode")
+            lines += ["    " + line for line in text.rstrip("\n").split("\n")]
+        lines.append("  </TreeNodesModel>")
+    lines.append("</root>")
+    return "\n".join(lines) + "\n"
+
+
+def used_models(doc: Document, palette: Palette) -> list[NodeModel]:
+    """The document's own models plus the custom models of every node its trees use, in canonical order."""
+    chosen = {m.id: m for m in doc.models}
+    for tree in doc.trees:
+        for node in tree.children[0].walk():
+            model = palette.get(node.tag)
+            if model is not None and not model.builtin:
+                chosen.setdefault(model.id, model)
+    return sorted(chosen.values(), key=lambda m: (KINDS.index(m.kind), m.id))
+
+
+def _write_node(node: Node, level: int, lines: list[str]) -> None:
+    attrs = "".join(f' {k}="{_escape(v)}"' for k, v in node.attrs)
+    pad = "  " * level
+    if not node.children:
+        lines.append(f"{pad}<{node.tag}{attrs}/>")
+        return
+    lines.append(f"{pad}<{node.tag}{attrs}>")
+    for child in node.children:
+        _write_node(child, level + 1, lines)
+    lines.append(f"{pad}</{node.tag}>")
+
+
+def node_xml(node: Node, level: int = 0) -> str:
+    """One node and its children as compact XML (no document around it)."""
+    lines: list[str] = []
+    _write_node(node, level, lines)
+    return "\n".join(lines)
+
+
+_ESCAPES = str.maketrans({"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;",
+                          "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"})
+
+
+def _escape(value: str) -> str:
+    return value.translate(_ESCAPES)
+
+
+def write_tree(doc: Document, path: str | Path, palette: Palette = BUILTINS) -> None:
+    """Write canonical XML atomically (a temporary file renamed into place)."""
+    atomic.write_text(path, to_xml(doc, palette))

@@ -1,0 +1,46 @@
+"""One error type for every bad input, rendered gcc-style as ``path:line:col: message (hint)``.
+
+The CLI maps :class:`AbteError` to exit status 2 and prints only its text, so a user's mistake never
+shows a traceback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, order=True)
+class Position:
+    """Where something stands in a source file; ``line``/``col`` are 1-based, 0 when unknown."""
+
+    path: str = "<string>"
+    line: int = 0
+    col: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.col}"
+
+
+NOWHERE = Position()
+
+
+class AbteError(Exception):
+    """A problem with the user's input: where it is, what is wrong, and what is allowed."""
+
+    def __init__(self, message: str, pos: Position = NOWHERE, hint: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.pos = pos
+        self.hint = hint
+
+    def __str__(self) -> str:
+        hint = f" ({self.hint})" if self.hint else ""
+        return f"{self.pos}: {self.message}{hint}"
+
+
+def did_you_mean(word: str, choices, spell=str) -> str | None:
+    """A click-style suggestion for a misspelt ``word``, or ``None``."""
+    from difflib import get_close_matches
+
+    close = get_close_matches(word, sorted(choices), n=1, cutoff=0.6)
+    return f"did you mean {spell(close[0])}?" if close else None

@@ -1,0 +1,120 @@
+"""Hardened XML reading for every format we load (trees, palettes, scenarios).
+
+lxml is configured to expand no entities, read no DTD and touch no network; a document type
+declaration is refused outright, so entity bombs and external entities are errors, not expansions.
+Input size is capped, and libxml2's nesting limit turns a 100,000-deep document into a clear error.
+lxml knows lines but not columns, so :class:`Source` finds each start tag (and attribute) in the text
+to report ``path:line:col``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lxml import etree
+
+from .errors import AbteError, Position
+
+MAX_BYTES = 16 * 1024 * 1024
+MAX_DEPTH = 256  # libxml2's own limit without XML_PARSE_HUGE
+
+
+def _parser() -> etree.XMLParser:
+    return etree.XMLParser(
+        resolve_entities=False,
+        no_network=True,
+        load_dtd=False,
+        dtd_validation=False,
+        huge_tree=False,
+        remove_blank_text=False,
+    )
+
+
+@dataclass
+class Source:
+    """A parsed XML document that can say where any of its elements stands."""
+
+    root: etree._Element
+    path: str
+    lines: list[str]
+    _columns: dict = field(default_factory=dict, repr=False)
+
+    def pos(self, elem: etree._Element, attr: str | None = None) -> Position:
+        line, col = self._start(elem)
+        if attr is not None:
+            found = self._find_attr(line, col, attr)
+            if found:
+                line, col = found
+        return Position(self.path, line, col)
+
+    def _start(self, elem) -> tuple[int, int]:
+        if not self._columns:
+            self._index()
+        return self._columns.get(elem, (elem.sourceline or 0, 0))
+
+    def _index(self) -> None:
+        """Walk start tags in document order with one cursor through the text (tags may span lines)."""
+        line, offset = 0, 0
+        for elem in self.root.iter():
+            if not isinstance(elem.tag, str) or not elem.sourceline:
+                continue
+            tag = re.compile(r"<" + re.escape(elem.tag) + r"(?=[\s/>]|$)")
+            for i in range(line, min(elem.sourceline, len(self.lines))):
+                m = tag.search(self.lines[i], offset if i == line else 0)
+                if m:
+                    line, offset = i, m.end()
+                    self._columns[elem] = (i + 1, m.start() + 1)
+                    break
+
+    def _find_attr(self, line: int, col: int, attr: str) -> tuple[int, int] | None:
+        pattern = re.compile(r"(?<![\w:.-])" + re.escape(attr) + r"\s*=")
+        start = max(col - 1, 0)
+        for i in range(line - 1, min(line + 50, len(self.lines))):
+            m = pattern.search(self.lines[i], start if i == line - 1 else 0)
+            if m:
+                return i + 1, m.start() + 1
+        return None
+
+
+def parse_xml(text: str | bytes, path: str = "<string>") -> Source:
+    """Parse ``text`` safely; raise :class:`AbteError` with a position on anything malformed or hostile."""
+    data = text.encode("utf-8") if isinstance(text, str) else text
+    if len(data) > MAX_BYTES:
+        raise AbteError(f"file is {len(data)} bytes, over the {MAX_BYTES}-byte limit", Position(path, 1, 1))
+    doctype = re.search(rb"<!DOCTYPE", data)
+    if doctype:
+        line = data.count(b"\n", 0, doctype.start()) + 1
+        col = doctype.start() - (data.rfind(b"\n", 0, doctype.start()) + 1) + 1
+        raise AbteError(
+            "document type declarations are not allowed",
+            Position(path, line, col),
+            "DTDs and entities are disabled so that entity bombs and external entities cannot load",
+        )
+    try:
+        root = etree.fromstring(data, _parser())
+    except etree.XMLSyntaxError as err:
+        raise _syntax_error(err, path) from None
+    return Source(root, path, data.decode("utf-8", errors="replace").splitlines())
+
+
+def read_xml(path: str | Path) -> Source:
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise AbteError(f"file is {size} bytes, over the {MAX_BYTES}-byte limit", Position(str(path), 1, 1))
+        data = path.read_bytes()
+    except OSError as err:
+        raise AbteError(f"cannot read file: {err.strerror}", Position(str(path), 0, 0)) from None
+    return parse_xml(data, str(path))
+
+
+def _syntax_error(err: etree.XMLSyntaxError, path: str) -> AbteError:
+    line, col = err.position if err.position else (0, 0)
+    message = (err.msg or str(err)).split(", line ")[0].strip()
+    if "Excessive depth" in message or "depth" in message.lower() and "huge" in message.lower():
+        return AbteError(f"elements nested deeper than {MAX_DEPTH} levels", Position(path, line, col),
+                         "behavior trees this deep cannot be loaded safely")
+    return AbteError(f"malformed XML: {message}", Position(path, line, col))
