@@ -40,6 +40,7 @@ class Source:
     path: str
     lines: list[str]
     _columns: dict = field(default_factory=dict, repr=False)
+    _code: list[str] = field(default_factory=list, repr=False)  # the lines with comments blanked
 
     def pos(self, elem: etree._Element, attr: str | None = None) -> Position:
         line, col = self._start(elem)
@@ -56,13 +57,14 @@ class Source:
 
     def _index(self) -> None:
         """Walk start tags in document order with one cursor through the text (tags may span lines)."""
+        lines = self._code = _masked(self.lines)
         line, offset = 0, 0
         for elem in self.root.iter():
             if not isinstance(elem.tag, str) or not elem.sourceline:
                 continue
             tag = re.compile(r"<" + re.escape(elem.tag) + r"(?=[\s/>]|$)")
-            for i in range(line, min(elem.sourceline, len(self.lines))):
-                m = tag.search(self.lines[i], offset if i == line else 0)
+            for i in range(line, min(elem.sourceline, len(lines))):
+                m = tag.search(lines[i], offset if i == line else 0)
                 if m:
                     line, offset = i, m.end()
                     self._columns[elem] = (i + 1, m.start() + 1)
@@ -71,11 +73,20 @@ class Source:
     def _find_attr(self, line: int, col: int, attr: str) -> tuple[int, int] | None:
         pattern = re.compile(r"(?<![\w:.-])" + re.escape(attr) + r"\s*=")
         start = max(col - 1, 0)
-        for i in range(line - 1, min(line + 50, len(self.lines))):
-            m = pattern.search(self.lines[i], start if i == line - 1 else 0)
+        for i in range(line - 1, min(line + 50, len(self._code))):
+            m = pattern.search(self._code[i], start if i == line - 1 else 0)
             if m:
                 return i + 1, m.start() + 1
         return None
+
+
+_HIDDEN = re.compile(r"<!--.*?-->|<!\[CDATA\[.*?\]\]>|<\?.*?\?>", re.S)
+
+
+def _masked(lines: list[str]) -> list[str]:
+    """The text with comments, CDATA and processing instructions blanked out (newlines kept)."""
+    text = _HIDDEN.sub(lambda m: re.sub(r"[^\n]", " ", m.group()), "\n".join(lines))
+    return text.split("\n")
 
 
 def parse_xml(text: str | bytes, path: str = "<string>") -> Source:

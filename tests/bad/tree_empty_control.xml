@@ -1,0 +1,8 @@
+<!-- expect: 5:7: <Fallback> has 0 children, needs at least 1 children -->
+<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Sequence>
+      <Fallback/>
+    </Sequence>
+  </BehaviorTree>
+</root>

@@ -1,0 +1,6 @@
+<!-- expect: 4:5: <IsBlocked> is a Condition, not a Action -->
+<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Action ID="IsBlocked"/>
+  </BehaviorTree>
+</root>

@@ -1,0 +1,8 @@
+<!-- expect: 4:5: <IfThenElse> has 1 children, needs 2 to 3 children -->
+<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <IfThenElse>
+      <IsBlocked/>
+    </IfThenElse>
+  </BehaviorTree>
+</root>

@@ -1,0 +1,9 @@
+<!-- expect: 4:5: <Parallel> success_count=3 cannot be met with 2 children -->
+<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Parallel success_count="3" failure_count="1">
+      <GetTasks/>
+      <MoveToTask/>
+    </Parallel>
+  </BehaviorTree>
+</root>

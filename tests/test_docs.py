@@ -1,0 +1,21 @@
+"""Examples in docs/ are real: each snippet matches a file the project ships, and that file loads."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from abte_dsl import btxml
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def snippets(doc: str, lang: str) -> list[str]:
+    return re.findall(rf"```{lang}\n(.*?)```", (ROOT / "docs" / doc).read_text(), re.S)
+
+
+def test_formats_tree_example_is_the_shipped_file(palette):
+    (snippet,) = snippets("formats.md", "xml")
+    shown = btxml.parse_tree(snippet, palette=palette)
+    shipped = btxml.read_tree(ROOT / "trees" / "examples" / "fixed_execution.xml", palette)
+    assert shown.trees == shipped.trees and shown.main == shipped.main
