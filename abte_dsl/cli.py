@@ -103,3 +103,18 @@ def fmt(tree: str, output: str | None, palettes: tuple[str, ...]) -> None:
         btxml.write_tree(doc, output, palette)
     else:
         click.echo(btxml.to_xml(doc, palette), nl=False)
+
+
+@main.command()
+@click.argument("tree", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="OUT.svg, OUT.png or OUT.dot (the suffix picks the format).")
+@click.option("--evolved", default="ExecutionBehaviors", show_default=True,
+              help="The SubTree drawn as the evolved (dashed) part.")
+@palette_option
+def render(tree: str, output: str, evolved: str, palettes: tuple[str, ...]) -> None:
+    """Draw TREE with graphviz in the paper's convention."""
+    from . import render as drawing
+
+    palette = load_palette(palettes, tree)
+    drawing.render(btxml.read_tree(tree, palette), output, palette, evolved)
