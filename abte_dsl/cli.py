@@ -118,3 +118,21 @@ def render(tree: str, output: str, evolved: str, palettes: tuple[str, ...]) -> N
 
     palette = load_palette(palettes, tree)
     drawing.render(btxml.read_tree(tree, palette), output, palette, evolved)
+
+
+@main.command("splice")
+@click.argument("command", type=click.Path(dir_okay=False))
+@click.argument("subtree", type=click.Path(dir_okay=False))
+@click.option("--slot", default="ExecutionBehaviors", show_default=True, help="The SubTree slot to fill.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write here instead of stdout.")
+@palette_option
+def splice_command(command: str, subtree: str, slot: str, output: str | None, palettes: tuple[str, ...]) -> None:
+    """Splice SUBTREE (a node element or a BT.CPP file) into COMMAND's execution slot."""
+    from .splice import read_subtree, splice
+
+    palette = load_palette(palettes, command)
+    final = splice(btxml.read_tree(command, palette), read_subtree(subtree, palette), palette, slot)
+    if output:
+        btxml.write_tree(final, output, palette)
+    else:
+        click.echo(btxml.to_xml(final, palette), nl=False)
