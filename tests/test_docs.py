@@ -19,3 +19,9 @@ def test_formats_tree_example_is_the_shipped_file(palette):
     shown = btxml.parse_tree(snippet, palette=palette)
     shipped = btxml.read_tree(ROOT / "trees" / "examples" / "fixed_execution.xml", palette)
     assert shown.trees == shipped.trees and shown.main == shipped.main
+
+
+def test_interop_python_example_runs(monkeypatch):
+    (example,) = snippets("interop.md", "python")
+    monkeypatch.chdir(ROOT)
+    exec(compile(example, "docs/interop.md", "exec"), {})
