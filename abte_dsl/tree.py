@@ -39,7 +39,7 @@ class Node:
     pos: Position = field(default=NOWHERE, compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.attrs:
+        if self.attrs or not isinstance(self.attrs, tuple):  # an empty dict must equal ()
             object.__setattr__(self, "attrs", canonical_attrs(self.attrs))
         if not isinstance(self.children, tuple):
             object.__setattr__(self, "children", tuple(self.children))

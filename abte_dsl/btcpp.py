@@ -1,0 +1,137 @@
+"""Run a tree in the real BehaviorTree.CPP through its Python bindings (``behaviortreepy``).
+
+This is the oracle the Python runtime is tested against, and the ``--runtime btcpp`` choice for trees
+that need what only BT.CPP runs (scripts, clocks, queues). The same ``leaves`` mapping binds both, and the
+tree goes in as our canonical XML (:func:`~abte_dsl.btxml.to_xml`), so both runtimes see one file.
+
+Binding follows the palette: a Condition becomes ``register_simple_condition``, a plain callable Action
+``register_simple_action``, a :class:`~abte_dsl.runtime.StatefulLeaf` ``register_simple_stateful_action``.
+BT.CPP forbids a synchronous action to return RUNNING (``SyncActionNode`` throws); a leaf that needs
+RUNNING must be a StatefulLeaf. The factory is kept alive with the tree: BT.CPP crashes when a tree
+outlives its factory. An exception raised by a leaf is carried out of BT.CPP and raised again from
+``tick_once`` (the bindings alone would print it and report FAILURE).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+from .btxml import Document, document, to_xml
+from .errors import AbteError
+from .nodes import BUILTINS, Palette
+from .runtime import Leaf, StatefulLeaf, Status, TickError, check_leaves
+from .tree import Node
+
+
+def _bindings():
+    try:
+        import behaviortreepy
+    except ImportError:
+        raise AbteError("BehaviorTree.CPP's Python bindings are not installed",
+                        hint="pip install behaviortreepy (or pip install 'abte_dsl[test]')") from None
+    return behaviortreepy
+
+
+@dataclass
+class _Raised:
+    """The first exception a leaf raised during the current tick."""
+
+    error: BaseException | None = None
+
+
+@dataclass(frozen=True)
+class BtcppTree:
+    """A tree created by BT.CPP, with the factory it came from (which must outlive it)."""
+
+    factory: object
+    tree: object
+    raised: _Raised = field(repr=False)
+
+    def tick_once(self) -> Status:
+        return self._call(self.tree.tick_once)
+
+    def tick_while_running(self) -> Status:
+        return self._call(self.tree.tick_while_running)
+
+    def halt(self) -> None:
+        self._call(self.tree.halt_tree)
+
+    def _call(self, tick):
+        self.raised.error = None
+        try:
+            result = tick()
+        except RuntimeError as exc:
+            if self.raised.error is not None:
+                raise self.raised.error from None
+            raise TickError(f"BehaviorTree.CPP: {exc}") from None
+        if self.raised.error is not None:
+            raise self.raised.error
+        return None if result is None else Status(int(result))
+
+
+def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS,
+         tree_id: str | None = None) -> BtcppTree:
+    """Create ``tree`` in BT.CPP with ``leaves`` registered; ``tree_id`` picks a tree of a document."""
+    bt = _bindings()
+    check_leaves(leaves)
+    doc = tree if isinstance(tree, Document) else document(tree)
+    if tree_id is not None:
+        doc = replace(doc, main=tree_id)
+    palette = doc.palette(palette)
+    used = {n.tag for root in doc.all_trees().values() for n in root.walk()}
+    factory, raised = bt.BehaviorTreeFactory(), _Raised()
+    for name in sorted(used & set(leaves)):
+        _register(bt, factory, name, leaves[name], palette, raised)
+    try:
+        created = factory.create_tree_from_text(to_xml(doc, palette))
+    except RuntimeError as exc:
+        raise AbteError(f"BehaviorTree.CPP cannot load the tree: {exc}", hint=None) from None
+    return BtcppTree(factory, created, raised)
+
+
+def _register(bt, factory, name: str, leaf: Leaf, palette: Palette, raised: _Raised) -> None:
+    if isinstance(leaf, StatefulLeaf):
+        halted = leaf.on_halted
+        factory.register_simple_stateful_action(
+            name, _adapt(bt, leaf.on_start, raised), _adapt(bt, leaf.on_running, raised),
+            None if halted is None else _adapt_halt(halted, raised))
+    elif palette.get(name) is not None and palette[name].kind == "Condition":
+        factory.register_simple_condition(name, _adapt(bt, leaf, raised))
+    else:
+        factory.register_simple_action(name, _adapt(bt, leaf, raised))
+
+
+def _adapt(bt, fn, raised: _Raised):
+    """A BT.CPP callback (it receives the TreeNode) around our zero-argument leaf. On an exception it
+    returns IDLE, which makes BT.CPP throw and so ends the tick; ``_call`` then raises the original."""
+    statuses = {s: bt.NodeStatus(int(s)) for s in Status}
+
+    def callback(_node):
+        try:
+            result = fn()
+        except BaseException as exc:  # noqa: BLE001 - carried across C++ and raised again
+            return _abort(bt, raised, exc)
+        status = statuses.get(result)
+        if status is None:
+            return _abort(bt, raised, TickError(f"leaf returned {result!r}", hint="a leaf returns a Status"))
+        return status
+
+    return callback
+
+
+def _abort(bt, raised: _Raised, error: BaseException):
+    if raised.error is None:
+        raised.error = error
+    return bt.NodeStatus.IDLE
+
+
+def _adapt_halt(fn, raised: _Raised):
+    def callback(_node):
+        try:
+            fn()
+        except BaseException as exc:  # noqa: BLE001
+            if raised.error is None:
+                raised.error = exc
+
+    return callback
