@@ -1,0 +1,287 @@
+"""The sequential single-item (SSI) auction of Algorithm 1, over the states the bidders reported.
+
+Each robot bids from its *virtual* state: where it would stand and how much energy it would have left after
+the tasks it has already won, so a robot that wins a far or costly task bids less on the next one. The bid
+and the 5 % reserve rule are :mod:`abte_dsl.cost`'s (Eq. 1-4). The highest bid wins; a tie goes to the robot
+first in the team, so ``states`` must come in team order (explicit robots in file order, generated teams
+group by group). Three orders decide which task is sold next:
+
+- ``priority`` (default): priority descending, then as listed;
+- ``listed``: as listed, which is what the authors' code did;
+- ``global``: classic SSI -- each round sells the best (robot, task) pair over all unassigned tasks
+  (ties: robot first in the team, then task first as listed).
+
+A task nobody can afford stays unallocated and is reported. Each robot executes its tasks in the order it
+won them. The :class:`Allocation` keeps every round's bids so a table can show who won what and by how much.
+
+Cost: ``priority``/``listed`` make one bid per robot per task, O(tasks x robots). ``global`` keeps, per robot,
+a heap of its bids on the unassigned tasks; only the winner's bids change in a round (the others' states did
+not move), so a round costs one heap rebuild for the winner plus a look at every robot's best offer:
+O(tasks x (tasks + robots) log tasks) in all, instead of the naive O(tasks^2 x robots).
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from . import cost
+from .errors import AbteError
+from .protocol import RobotState, TaskSpec
+
+ORDERS = ("priority", "listed", "global")
+
+
+class Bid(NamedTuple):
+    """One robot's offer for one task (a tuple, not a dataclass: a large auction records ~10^5 of them)."""
+
+    robot: str
+    task: str
+    value: float
+
+
+@dataclass(frozen=True)
+class Round:
+    """One sale: the task sold (or offered and unsold), its winner, and the bids made.
+
+    For ``priority``/``listed`` the bids are every robot's affordable bid on ``task``; for ``global`` they are
+    each robot's best offer of the round, on whichever task that was.
+    """
+
+    task: TaskSpec
+    winner: str | None
+    bids: tuple[Bid, ...]
+
+    @property
+    def price(self) -> float | None:
+        """The winning bid."""
+        return next((b.value for b in self.bids if b.robot == self.winner and b.task == self.task.id), None)
+
+    @property
+    def margin(self) -> float | None:
+        """How much the winner outbid the next best robot (None when nobody else bid)."""
+        others = [b.value for b in self.bids if b.robot != self.winner]
+        return None if self.price is None or not others else self.price - max(others)
+
+
+@dataclass(frozen=True)
+class Assignment:
+    robot: str
+    type: str
+    tasks: tuple[TaskSpec, ...]
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """The result: per robot (team order) its tasks in execution order, the unaffordable tasks, the rounds."""
+
+    order: str
+    assignments: tuple[Assignment, ...]
+    unallocated: tuple[TaskSpec, ...] = ()
+    rounds: tuple[Round, ...] = ()
+
+    def tasks_of(self, robot: str) -> tuple[TaskSpec, ...]:
+        return next((a.tasks for a in self.assignments if a.robot == robot), ())
+
+    def winner_of(self, task: str) -> str | None:
+        return next((a.robot for a in self.assignments if any(t.id == task for t in a.tasks)), None)
+
+    def plan(self) -> dict[str, tuple[str, ...]]:
+        """Task ids per robot, the form the appointment carries."""
+        return {a.robot: tuple(t.id for t in a.tasks) for a in self.assignments}
+
+    def extended(self, more: Allocation) -> Allocation:
+        """This allocation with ``more``'s tasks appended (a re-auction's result), dropping what it reallocated."""
+        moved = {t.id for a in more.assignments for t in a.tasks} | {t.id for t in more.unallocated}
+        extra = {a.robot: a.tasks for a in more.assignments}
+        keep = tuple(Assignment(a.robot, a.type,
+                                tuple(t for t in a.tasks if t.id not in moved) + extra.get(a.robot, ()))
+                     for a in self.assignments)
+        unallocated = tuple(t for t in self.unallocated if t.id not in moved) + more.unallocated
+        return Allocation(self.order, keep, unallocated, self.rounds + more.rounds)
+
+    def to_json(self, bids: bool = True) -> dict:
+        """SPEC's ``abte auction --json`` form, plus the unallocated tasks and (optionally) every round."""
+        out = {"order": self.order,
+               "allocation": [{"robot": {"id": a.robot, "type": a.type}, "tasks": [_task_json(t) for t in a.tasks]}
+                              for a in self.assignments],
+               "unallocated": [_task_json(t) for t in self.unallocated]}
+        if bids:
+            out["rounds"] = [_round_json(r) for r in self.rounds]
+        return out
+
+
+def _number_json(v: float) -> float | int:
+    return int(v) if float(v).is_integer() else v
+
+
+def _task_json(t: TaskSpec) -> dict:
+    return {"id": t.id, "type": t.type, "x": _number_json(t.x), "y": _number_json(t.y)}
+
+
+def _round_json(r: Round) -> dict:
+    return {"task": r.task.id, "winner": r.winner, "price": r.price, "margin": r.margin,
+            "bids": [{"robot": b.robot, "task": b.task, "value": b.value} for b in r.bids]}
+
+
+# ------------------------------------------------------------------------------------------- bidding
+
+class _Virtual:
+    """A robot's virtual state during one auction: mutable, private to the loop that owns it."""
+
+    __slots__ = ("state", "caps", "x", "y", "energy", "won")
+
+    def __init__(self, state: RobotState):
+        self.state = state
+        self.caps = dict(state.capabilities)
+        self.x, self.y, self.energy = state.x, state.y, state.energy
+        self.won: list[TaskSpec] = []
+
+    def offer(self, task: TaskSpec) -> tuple[float, float] | None:
+        """(bid, energy cost) for ``task`` from here, or None if it cannot do it within the reserve."""
+        capability = self.caps.get(task.type, 0.0)
+        if capability <= 0:
+            return None
+        s = self.state
+        distance = cost.path_cost(self.x, self.y, task.x, task.y)
+        energy = cost.task_energy(distance, s.energy_factor, task.energy_rate, task.workload, capability)
+        if not cost.affordable(self.energy, energy, s.initial_energy):
+            return None
+        time = cost.task_time(distance, s.speed, task.workload, capability)
+        return cost.bid(self.energy, energy, s.initial_energy, time), energy
+
+    def win(self, task: TaskSpec, energy: float) -> None:
+        """Advance to the state after ``task``: at its location, ``energy`` poorer."""
+        self.x, self.y, self.energy = task.x, task.y, self.energy - energy
+        self.won.append(task)
+
+
+def offer(state: RobotState, task: TaskSpec) -> float | None:
+    """The bid of a robot in ``state`` for ``task`` (None: cannot do it, or it would break the reserve)."""
+    made = _Virtual(state).offer(task)
+    return None if made is None else made[0]
+
+
+def advance(state: RobotState, tasks: Iterable[TaskSpec]) -> RobotState:
+    """The state after executing ``tasks`` in order: what a busy robot reports when bidding in a re-auction."""
+    virtual = _Virtual(state)
+    for task in tasks:
+        capability = virtual.caps.get(task.type, 0.0)
+        if capability <= 0:
+            raise AbteError(f"robot {state.id} cannot execute {task.type} task {task.id}")
+        distance = cost.path_cost(virtual.x, virtual.y, task.x, task.y)
+        virtual.win(task, cost.task_energy(distance, state.energy_factor, task.energy_rate, task.workload,
+                                           capability))
+    return RobotState(state.id, state.type, state.speed, state.capabilities, virtual.x, virtual.y,
+                      max(0.0, virtual.energy), state.initial_energy, state.energy_factor)
+
+
+# ------------------------------------------------------------------------------------------- auction
+
+def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = "priority") -> Allocation:
+    """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order."""
+    if order not in ORDERS:
+        raise AbteError(f"unknown auction order {order!r}", hint=f"one of {', '.join(ORDERS)}")
+    _check_unique("robot", (s.id for s in states))
+    _check_unique("task", (t.id for t in tasks))
+    team = [_Virtual(s) for s in states]
+    if order == "global":
+        rounds = _sell_globally(team, list(tasks))
+    else:
+        rounds = _sell_in_sequence(team, auction_sequence(tasks, order))
+    sold = {t.id for v in team for t in v.won}
+    return Allocation(order, tuple(Assignment(v.state.id, v.state.type, tuple(v.won)) for v in team),
+                      tuple(t for t in tasks if t.id not in sold), tuple(rounds))
+
+
+def auction_sequence(tasks: Sequence[TaskSpec], order: str) -> list[TaskSpec]:
+    """The order in which ``priority``/``listed`` offer tasks (``sorted`` is stable: ties stay as listed)."""
+    return sorted(tasks, key=lambda t: -t.priority) if order == "priority" else list(tasks)
+
+
+def reauction(tasks: Sequence[TaskSpec], states: Sequence[RobotState],
+              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = "priority") -> Allocation:
+    """Re-auction a dead robot's unfinished ``tasks`` among the live robots in ``states``.
+
+    A live robot bids from where it will be once its own ``pending`` tasks are done, so the new tasks go
+    after them; ``Allocation.extended`` appends the result to the first allocation.
+    """
+    pending = pending or {}
+    return auction([advance(s, pending.get(s.id, ())) for s in states], tasks, order)
+
+
+def _check_unique(what: str, ids: Iterable[str]) -> None:
+    seen: set[str] = set()
+    for one in ids:
+        if one in seen:
+            raise AbteError(f"{what} {one} appears twice in the auction")
+        seen.add(one)
+
+
+def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec]) -> list[Round]:
+    """Algorithm 1's loop, one task at a time.
+
+    for Tk_j in sequence:
+        for R_i in team (in team order):  B_ij = CalculateBid(virtual R_i, Tk_j), if affordable
+        winner = first R_i with the highest B_ij   (none: Tk_j stays unallocated)
+        Tk_{winner} += Tk_j;  virtual winner moves to Tk_j, pays its energy
+    """
+    rounds = []
+    for task in sequence:
+        bids, best, best_energy, best_value = [], None, 0.0, 0.0
+        for virtual in team:
+            made = virtual.offer(task)
+            if made is None:
+                continue
+            bids.append(Bid(virtual.state.id, task.id, made[0]))
+            if best is None or made[0] > best_value:
+                best, best_value, best_energy = virtual, made[0], made[1]
+        if best is not None:
+            best.win(task, best_energy)
+        rounds.append(Round(task, None if best is None else best.state.id, tuple(bids)))
+    return rounds
+
+
+def _heap_of(virtual: _Virtual, tasks: list[TaskSpec], open_: list[bool]) -> list[tuple[float, int, float]]:
+    """The robot's offers on every open task as a heap keyed (-bid, listed index): best first, ties as listed."""
+    heap = []
+    for index, task in enumerate(tasks):
+        if open_[index] and (made := virtual.offer(task)) is not None:
+            heap.append((-made[0], index, made[1]))
+    heapq.heapify(heap)
+    return heap
+
+
+def _top(heap: list, open_: list[bool]) -> tuple[float, int, float] | None:
+    """The heap's best offer on a still open task, discarding offers on tasks sold meanwhile."""
+    while heap and not open_[heap[0][1]]:
+        heapq.heappop(heap)
+    return heap[0] if heap else None
+
+
+def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec]) -> list[Round]:
+    """Classic SSI: each round sells the single best (robot, task) pair.
+
+    heaps[i] = R_i's offers on the open tasks
+    while some robot can afford an open task:
+        offers = each R_i's best open offer (top of heaps[i])
+        (R_w, Tk_j) = the highest offer; ties: R_w first in team, then Tk_j first as listed
+        Tk_{R_w} += Tk_j;  close Tk_j;  virtual R_w advances;  heaps[w] = rebuilt from R_w's new state
+        (the other robots did not move, so their offers still stand)
+    """
+    open_ = [True] * len(tasks)
+    heaps = [_heap_of(v, tasks, open_) for v in team]
+    rounds = []
+    while True:
+        tops = [_top(h, open_) for h in heaps]
+        bids = tuple(Bid(v.state.id, tasks[t[1]].id, -t[0]) for v, t in zip(team, tops) if t is not None)
+        best = max((i for i, t in enumerate(tops) if t is not None), key=lambda i: -tops[i][0], default=None)
+        if best is None:
+            return rounds
+        _, index, energy = tops[best]
+        open_[index] = False
+        team[best].win(tasks[index], energy)
+        heaps[best] = _heap_of(team[best], tasks, open_)
+        rounds.append(Round(tasks[index], team[best].state.id, bids))

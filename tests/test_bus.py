@@ -1,0 +1,249 @@
+"""Both buses, their faults, and the handshake over them: rejected packets counted, allocation checked."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from abte_dsl.auction import advance, auction, reauction
+from abte_dsl.bus import Faults, Rule, SimulatedBus, ThreadedBus
+from abte_dsl.handshake import Auctioneer, Bidder, HandshakeConfig, Participant, Status, run_handshake
+from abte_dsl.protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, encode
+from test_auction import paper_tasks, states_st, tasks_st, team
+
+# Bus seconds: real on the threaded bus. A run where every robot answers ends as soon as they have, so its
+# deadlines are generous (never reached); a run that must wait out a deadline keeps it short.
+PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0)
+MISSING = HandshakeConfig(reply_timeout=0.1, appoint_timeout=0.2)
+SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
+TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind
+BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
+
+
+def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, **options):
+    make = BUSES[kind]
+    states = team(2) if states is None else states
+    tasks = paper_tasks(24) if tasks is None else tasks
+    return run_handshake(make(faults), states, tasks, config=config, timeout=5.0, **options), states, tasks
+
+
+def without(states, *robots):
+    return [s for s in states if s.id not in robots]
+
+
+# ------------------------------------------------------------------------------------------ the buses
+
+def test_simulated_bus_delivers_in_time_order_only_when_advanced():
+    bus = SimulatedBus(latency=0.5)
+    a, b = bus.join("A"), bus.join("B")
+    b.expect(TI)
+    a.send("B", TaskInstruction("A1", "A", (), 1.0, 2.0))
+    assert b.take(TI) is None and bus.next_arrival() == 0.5
+    bus.advance(0.4)
+    assert b.take(TI) is None
+    bus.advance(0.6)
+    assert b.take(TI).auction == "A1" and bus.now() == 0.6
+    with pytest.raises(ValueError, match="cannot go back"):
+        bus.advance(0.1)
+
+
+def test_simulated_mailbox_never_blocks():
+    box = SimulatedBus().join("A")
+    with pytest.raises(RuntimeError, match="never blocks"):
+        box.wait(0, 1.0)
+
+
+def test_threaded_wait_wakes_on_arrival_and_on_deadline():
+    bus = ThreadedBus(Faults(rules=(Rule("delay", kind=TI, delay=0.03),)))
+    a, b = bus.join("A"), bus.join("B")
+    b.expect(TI)
+    start = time.monotonic()
+    b.wait(b.arrivals, bus.now() + 0.02)  # nothing comes: returns at the deadline
+    assert 0.015 <= time.monotonic() - start < 0.5
+    since = b.arrivals
+    a.send("B", TaskInstruction("A1", "A", (), 1.0, 2.0))
+    b.wait(since, bus.now() + 2.0)  # the delayed packet wakes it long before the deadline
+    assert time.monotonic() - start < 1.0 and b.take(TI) is not None
+    bus.flush()
+
+
+@pytest.mark.parametrize("rule, copies", [
+    (Rule("drop", to="B"), 0), (Rule("drop", to="A"), 1), (Rule("duplicate", kind=TI), 2),
+    (Rule("drop", kind=CI), 1), (Rule("duplicate", sender="A", times=0), 1),
+])
+def test_rules_match_on_every_given_field(rule, copies):
+    bus = SimulatedBus(Faults(rules=(rule,)), latency=0)
+    a, b = bus.join("A"), bus.join("B")
+    b.expect(TI)
+    a.send("B", TaskInstruction("A1", "A", (), 1.0, 2.0))
+    stats = bus.stats()
+    assert (stats.delivered, stats.rejected.get("duplicate", 0)) == (min(copies, 1), max(0, copies - 1))
+
+
+def test_random_faults_are_reproducible_by_seed():
+    def run(seed):
+        result, _, _ = handshake("simulated", Faults(drop=0.2, duplicate=0.2, seed=seed), team(3), paper_tasks(40))
+        return result.stats, result.allocation
+    assert run(3) == run(3)
+    assert run(3) != run(4)
+
+
+def test_a_robot_off_the_bus_gets_nothing():
+    bus = SimulatedBus(latency=0)
+    a = bus.join("A")
+    bus.join("B")
+    bus.leave("B")
+    a.broadcast(TaskInstruction("A1", "A", (), 1.0, 2.0))
+    assert bus.members == ("A",) and bus.stats().delivered == 0
+
+
+# ---------------------------------------------------------------------------------- the handshake
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_fault_free_handshake_equals_the_direct_auction(kind):
+    result, states, tasks = handshake(kind)
+    assert result.allocation == auction(states, tasks)
+    assert result.stats.rejected == {} and result.unfinished == ()
+    assert (result.stats.sent, result.stats.delivered) == (24, 24)  # 8 robots x 3 handshakes
+    assert all(result.received[s.id] == result.allocation.tasks_of(s.id) for s in states)
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_a_bidder_that_never_replies_is_left_out_at_the_deadline(kind):
+    start = time.monotonic()
+    result, states, tasks = handshake(kind, Faults(muted=frozenset({"R3-1"})), config=MISSING)
+    assert result.allocation == auction(without(states, "R3-1"), tasks)
+    assert result.stats.rejected == {} and result.stats.dropped == 1
+    assert result.received["R3-1"] == ()  # it still hears the appointment: nothing for it
+    if kind == "threaded":
+        assert time.monotonic() - start >= MISSING.reply_timeout
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_lost_instruction_the_robot_neither_bids_nor_accepts_the_appointment(kind):
+    result, states, tasks = handshake(kind, Faults(rules=(Rule("drop", to="R2-2", kind=TI),)), config=MISSING)
+    assert result.allocation == auction(without(states, "R2-2"), tasks)
+    assert result.received["R2-2"] is None  # listening timed out
+    assert result.stats.rejected == {"foreign": 1}  # the appointment of an auction it never joined
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_lost_appointment_the_robot_gives_up_at_its_deadline(kind):
+    result, states, tasks = handshake(kind, Faults(rules=(Rule("drop", to="R4-1", kind=TA),)), config=MISSING)
+    assert result.allocation == auction(states, tasks)
+    assert result.received["R4-1"] is None and result.received["R1-1"] == result.allocation.tasks_of("R1-1")
+    assert result.stats.rejected == {} and result.stats.dropped == 1
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_every_packet_duplicated_every_copy_rejected(kind):
+    result, states, tasks = handshake(kind, Faults(duplicate=1.0))
+    assert result.allocation == auction(states, tasks)
+    assert result.stats.rejected == {"duplicate": 24} and result.stats.duplicated == 24
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_a_late_reply_is_counted_and_left_out(kind):
+    late = Faults(rules=(Rule("delay", sender="R2-1", kind=CI, delay=3 * MISSING.reply_timeout),))
+    result, states, tasks = handshake(kind, late, config=MISSING)
+    assert result.allocation == auction(without(states, "R2-1"), tasks)
+    assert result.stats.rejected == {"late": 1}
+    assert result.received["R2-1"] == ()
+
+
+def test_forged_packets_during_the_auction_are_each_rejected_once():
+    bus = SimulatedBus(latency=0.01)
+    states, tasks = team(2), paper_tasks(24)
+    for s in states:
+        bus.join(s.id)
+    second = states[1]
+    forged = {
+        "malformed": b"\x00garbage",
+        "version": json.dumps({"v": 2, "kind": CI}).encode(),
+        "foreign": encode(CapabilityInstruction("B7", second.id, second)),
+        "unexpected": encode(CapabilityInstruction("A1", "X9", RobotState("X9", "R2", 100, {}, 0, 0, 1, 1))),
+        "duplicate": encode(CapabilityInstruction("A1", second.id, second)),  # first copy wins, the real one is refused
+    }
+    for data in forged.values():
+        bus.inject(states[0].id, data, delay=0.005)
+    result = run_handshake(bus, states, tasks, config=SIM)
+    assert result.allocation == auction(states, tasks)
+    assert result.stats.rejected == {reason: 1 for reason in forged}
+    assert bus.mailbox(states[0].id).rejected == {reason: 1 for reason in forged}
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_reauction_over_the_bus_among_the_live_robots(kind):
+    bus, config = BUSES[kind](), PRESENT
+    states, tasks = team(2), paper_tasks(32)
+    first = run_handshake(bus, states, tasks, config=config, timeout=5.0).allocation
+    dead = "R1-1"
+    bus.leave(dead)
+    live = without(states, dead)
+    pending = {s.id: first.tasks_of(s.id) for s in live}
+    projected = [advance(s, pending[s.id]) for s in live]
+    again = run_handshake(bus, projected, first.tasks_of(dead), auctioneer="R2-2", config=config,
+                          auction_id="A2", timeout=5.0)
+    assert again.allocation == reauction(first.tasks_of(dead), live, pending)
+    assert again.stats.rejected == {}
+    assert sorted(t.id for s in live for t in again.received[s.id]) == sorted(t.id for t in first.tasks_of(dead))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(states_st, tasks_st, st.sampled_from(("priority", "listed", "global")))
+def test_threaded_and_simulated_buses_give_the_same_allocation(states, tasks, order):
+    outcomes = []
+    for make in (SimulatedBus, ThreadedBus):
+        config = HandshakeConfig(order=order, reply_timeout=2.0, appoint_timeout=2.0)
+        result = run_handshake(make(), states, tasks, auctioneer=states[-1].id, config=config, timeout=5.0)
+        assert result.unfinished == ()
+        outcomes.append((result.allocation, result.received))
+    assert outcomes[0] == outcomes[1]
+    assert outcomes[0][0] == auction(states, tasks, order)
+
+
+# ------------------------------------------------------------------------------- the steps themselves
+
+def test_steps_return_running_until_their_packet_arrives():
+    """What a command-tree leaf sees: RUNNING, RUNNING, ..., then SUCCESS, with wake_at as the deadline."""
+    bus = SimulatedBus(latency=0.1)
+    states, tasks = team(1), paper_tasks(8)
+    boxes = {s.id: bus.join(s.id) for s in states}
+    chief = Auctioneer(boxes["R1-1"], "A1", [s.id for s in states], tasks, SIM)
+    bidder = Bidder(boxes["R2-1"], states[1], listen_until=5.0)
+    assert bidder.receive_notification() is Status.RUNNING and bidder.wake_at() == 5.0
+    assert chief.notify() is Status.SUCCESS
+    assert chief.receive_information() is Status.RUNNING and chief.wake_at() == pytest.approx(1.0)
+    bus.advance(0.1)
+    assert bidder.receive_notification() is Status.SUCCESS and bidder.send_information() is Status.SUCCESS
+    assert bidder.wait_allocation() is Status.RUNNING and bidder.wake_at() == pytest.approx(2.0)
+    bus.advance(0.2)
+    assert chief.receive_information() is Status.RUNNING  # three robots have not replied
+    bus.advance(1.0)
+    assert chief.receive_information() is Status.SUCCESS and list(chief.states) == ["R2-1"]
+    assert chief.calculate_bid() is Status.SUCCESS and chief.allocate_tasks() is Status.SUCCESS
+    bus.advance(1.1)
+    assert bidder.wait_allocation() is Status.SUCCESS
+    assert bidder.tasks == auction([states[1]], tasks).tasks_of("R2-1")
+
+
+def test_a_participant_that_hears_nothing_fails_at_its_listening_deadline():
+    bus = SimulatedBus()
+    box = bus.join("R1")
+    robot = Participant(box, Bidder(box, RobotState("R1", "R1", 1, {}, 0, 0, 1, 1), listen_until=3.0))
+    assert bus.run([robot]) == () and robot.status is Status.FAILURE and bus.now() == 3.0
+    assert math.isinf(SimulatedBus().next_arrival())
+
+
+def test_the_documented_example_runs(capsys):
+    doc = Path(__file__).resolve().parents[1] / "docs" / "command_layer.md"
+    (example,) = re.findall(r"```python\n(.*?)```", doc.read_text(), re.S)
+    exec(compile(example, str(doc), "exec"), {})
+    assert capsys.readouterr().out == "T3 R1-1 8.93 4.6\n"
