@@ -8,11 +8,11 @@ Bidder (every robot, the auctioneer included)::
 
     ReceiveNotification -> SendInformation -> WaitAllocation
 
-Every step returns a :class:`Status` named as in BT.CPP. A blocking step (ReceiveNotification,
+Every step returns a runtime :class:`~abte_dsl.runtime.Status`. A blocking step (ReceiveNotification,
 ReceiveInformation, WaitAllocation) never blocks: it returns RUNNING until its packet is in the mailbox or
 its deadline passes, and ``wake_at()`` tells the tick loop when waiting stops being useful, so the loop
-sleeps on the mailbox (threaded bus) or jumps the clock (simulated bus) instead of spinning. A behavior-tree
-leaf is therefore a one-line wrapper: ``tick = lambda: STATUS[role.receive_information()]``.
+sleeps on the mailbox (threaded bus) or jumps the clock (simulated bus) instead of spinning. The command
+tree's leaves are these methods themselves (see :mod:`abte_dsl.command`).
 
 The auctioneer sorts the replies into team order before the auction, so the arrival order -- which threads
 make random -- never changes the allocation: both buses give the same result.
@@ -24,21 +24,15 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from enum import Enum
 
 from .auction import Allocation, auction
-from .bus import Bus, BusStats, Mailbox
+from .bus import Mailbox
 from .protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, TaskSpec
+from .runtime import Status
 
 log = logging.getLogger(__name__)
 
 TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind
-
-
-class Status(str, Enum):
-    SUCCESS = "SUCCESS"
-    FAILURE = "FAILURE"
-    RUNNING = "RUNNING"
 
 
 @dataclass(frozen=True)
@@ -175,72 +169,3 @@ class Bidder:
         if self.instruction is None:
             return self.listen_until
         return self.instruction.appoint_by if self.appointment is None else math.inf
-
-
-class Steps:
-    """A BT.CPP ``Sequence`` over steps: resumes the RUNNING one, stops at the first FAILURE."""
-
-    def __init__(self, steps: Sequence[Callable[[], Status]]):
-        self._steps = tuple(steps)
-        self._at = 0
-        self.status = Status.RUNNING
-
-    def tick(self) -> Status:
-        while self.status is Status.RUNNING and self._at < len(self._steps):
-            result = self._steps[self._at]()
-            if result is Status.RUNNING:
-                return result
-            if result is Status.FAILURE:
-                self.status = Status.FAILURE
-            self._at += 1
-        if self.status is Status.RUNNING:
-            self.status = Status.SUCCESS
-        return self.status
-
-
-class Participant:
-    """One robot on the bus: its bidder and, on the auctioneer, the auction -- ticked side by side."""
-
-    def __init__(self, mailbox: Mailbox, bidder: Bidder, auctioneer: Auctioneer | None = None):
-        self.mailbox, self.bidder, self.auctioneer = mailbox, bidder, auctioneer
-        roles = [r for r in (auctioneer, bidder) if r is not None]
-        self._roles = [(role, Steps(role.steps())) for role in roles]
-
-    def tick(self) -> bool:
-        results = [seq.tick() for _, seq in self._roles]  # every role, like a Parallel: no short circuit
-        return Status.RUNNING not in results
-
-    def wake_at(self) -> float:
-        return min(role.wake_at() for role, seq in self._roles if seq.status is Status.RUNNING)
-
-    @property
-    def status(self) -> Status:
-        return self._roles[-1][1].status
-
-
-@dataclass(frozen=True)
-class HandshakeResult:
-    """What one auction over a bus produced: the auctioneer's allocation, what each robot was told, counters."""
-
-    allocation: Allocation | None
-    received: dict[str, tuple[TaskSpec, ...] | None]
-    unfinished: tuple[str, ...]
-    stats: BusStats
-
-
-def run_handshake(bus: Bus, states: Sequence[RobotState], tasks: Sequence[TaskSpec], auctioneer: str | None = None,
-                  config: HandshakeConfig = HandshakeConfig(), auction_id: str = "A1",
-                  timeout: float = 10.0) -> HandshakeResult:
-    """Every robot in ``states`` (team order) ticks its roles over ``bus`` until the auction is done.
-
-    ``auctioneer`` (default: the first robot) is the one that received the tasks. Robots already on the bus
-    keep their mailbox, so a re-auction reuses the bus of the first auction.
-    """
-    chief = auctioneer or states[0].id
-    boxes = {s.id: bus.mailbox(s.id) if s.id in bus.members else bus.join(s.id) for s in states}
-    listen = bus.now() + config.reply_timeout
-    bidders = {s.id: Bidder(boxes[s.id], s, listen) for s in states}
-    boss = Auctioneer(boxes[chief], auction_id, [s.id for s in states], tasks, config)
-    robots = [Participant(boxes[s.id], bidders[s.id], boss if s.id == chief else None) for s in states]
-    unfinished = bus.run(robots, timeout)
-    return HandshakeResult(boss.allocation, {r: b.tasks for r, b in bidders.items()}, unfinished, bus.stats())

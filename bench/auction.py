@@ -20,7 +20,12 @@ import time
 from abte_dsl import cost
 from abte_dsl.auction import auction
 from abte_dsl.bus import SimulatedBus
-from abte_dsl.handshake import HandshakeConfig, run_handshake
+from pathlib import Path
+
+from abte_dsl import btxml
+from abte_dsl.command import run_handshake
+from abte_dsl.handshake import HandshakeConfig
+from abte_dsl.nodes import read_palette
 from abte_dsl.protocol import RobotState, TaskSpec
 
 TYPES = ("Excavation", "Communication", "Transportation", "Search")
@@ -137,7 +142,11 @@ def main() -> None:
           f"({'within' if target < 2 else 'OVER'} 2 s)")
     if args.handshake:
         config = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
-        whole = timed(lambda: run_handshake(SimulatedBus(), states, specs, config=config), 1)
+        trees = Path(__file__).resolve().parents[1] / "trees"
+        palette = read_palette(trees / "nodes.xml")
+        command = btxml.read_tree(trees / "command.xml", palette)
+        whole = timed(lambda: run_handshake(SimulatedBus(), states, specs, config=config, command=command,
+                                            palette=palette), 1)
         print(f"whole handshake on the simulated bus, 60 x 1000: {whole:.3f} s (JSON included)")
 
 

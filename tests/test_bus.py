@@ -14,7 +14,11 @@ from hypothesis import strategies as st
 
 from abte_dsl.auction import advance, auction, reauction
 from abte_dsl.bus import Faults, Rule, SimulatedBus, ThreadedBus
-from abte_dsl.handshake import Auctioneer, Bidder, HandshakeConfig, Participant, Status, run_handshake
+from abte_dsl import btxml
+from abte_dsl.command import CommandRobot, run_handshake as run_command_tree
+from abte_dsl.handshake import Auctioneer, Bidder, HandshakeConfig
+from abte_dsl.nodes import read_palette
+from abte_dsl.runtime import Status
 from abte_dsl.protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, encode
 from test_auction import paper_tasks, states_st, tasks_st, team
 
@@ -25,6 +29,14 @@ MISSING = HandshakeConfig(reply_timeout=0.1, appoint_timeout=0.2)
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
 TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind
 BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
+ROOT = Path(__file__).resolve().parents[1]
+PALETTE = read_palette(ROOT / "trees" / "nodes.xml")
+COMMAND = btxml.read_tree(ROOT / "trees" / "command.xml", PALETTE)
+
+
+def run_handshake(*args, **options):
+    """The handshake as every robot runs it: by ticking the shipped command tree."""
+    return run_command_tree(*args, command=COMMAND, palette=PALETTE, **options)
 
 
 def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, **options):
@@ -234,10 +246,10 @@ def test_steps_return_running_until_their_packet_arrives():
     assert bidder.tasks == auction([states[1]], tasks).tasks_of("R2-1")
 
 
-def test_a_participant_that_hears_nothing_fails_at_its_listening_deadline():
+def test_a_robot_that_hears_nothing_fails_at_its_listening_deadline():
     bus = SimulatedBus()
     box = bus.join("R1")
-    robot = Participant(box, Bidder(box, RobotState("R1", "R1", 1, {}, 0, 0, 1, 1), listen_until=3.0))
+    robot = CommandRobot(COMMAND, PALETTE, box, Bidder(box, RobotState("R1", "R1", 1, {}, 0, 0, 1, 1), listen_until=3.0))
     assert bus.run([robot]) == () and robot.status is Status.FAILURE and bus.now() == 3.0
     assert math.isinf(SimulatedBus().next_arrival())
 
@@ -245,5 +257,11 @@ def test_a_participant_that_hears_nothing_fails_at_its_listening_deadline():
 def test_the_documented_example_runs(capsys):
     doc = Path(__file__).resolve().parents[1] / "docs" / "command_layer.md"
     (example,) = re.findall(r"```python\n(.*?)```", doc.read_text(), re.S)
-    exec(compile(example, str(doc), "exec"), {})
+    import os
+    cwd = os.getcwd()
+    os.chdir(ROOT)
+    try:
+        exec(compile(example, str(doc), "exec"), {})
+    finally:
+        os.chdir(cwd)
     assert capsys.readouterr().out == "T3 R1-1 8.93 4.6\n"

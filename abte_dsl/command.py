@@ -1,0 +1,114 @@
+"""The command layer: every robot ticks the same command tree, whose leaves are the handshake steps.
+
+``trees/command.xml`` holds the auctioneer part (CallService -> Notify -> ReceiveInformation ->
+CalculateBid -> AllocateTasks) and the bidder part (ReceiveNotification -> SendInformation ->
+WaitAllocation -> EvolveBehaviors -> the ExecutionBehaviors slot) under one Parallel. Binding those leaves
+to a robot's :class:`~abte_dsl.handshake.Auctioneer` and :class:`~abte_dsl.handshake.Bidder` and ticking the
+tree with our runtime is the whole auction: nothing computes the allocation around the trees.
+
+EvolveBehaviors hands the robot's tasks to an ``evolver`` (``evolver(robot_id, tasks) -> Future``) and
+returns RUNNING; when ticked again it waits for that future. Every robot receives its appointment in the
+same bus instant, so all evolutions are submitted before the first one is awaited and run in parallel.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass
+
+from . import runtime
+from .btxml import Document
+from .bus import Bus, BusStats, Mailbox
+from .handshake import Auctioneer, Bidder, HandshakeConfig
+from .auction import Allocation
+from .nodes import BUILTINS, Palette
+from .protocol import RobotState, TaskSpec
+from .runtime import StatefulLeaf, Status
+
+Evolver = Callable[[str, tuple[TaskSpec, ...]], Future]
+
+
+class CommandRobot:
+    """One robot's command tree on a bus (a bus ``Ticker``): its bidder and, if it received the tasks,
+    the auctioneer."""
+
+    def __init__(self, command: Document, palette: Palette, mailbox: Mailbox, bidder: Bidder,
+                 auctioneer: Auctioneer | None = None, evolver: Evolver | None = None):
+        self.mailbox, self.bidder, self.auctioneer, self.evolver = mailbox, bidder, auctioneer, evolver
+        self.evolved = None
+        self._job: Future | None = None
+        self.tree = runtime.load(command, self.leaves(), palette)
+        self.status = Status.IDLE
+
+    def leaves(self) -> dict[str, runtime.Leaf]:
+        chief, bidder = self.auctioneer, self.bidder
+        absent = lambda: Status.FAILURE  # auctioneer steps on a robot that is not the auctioneer
+        return {
+            "CallService": lambda: Status.SUCCESS if chief else Status.FAILURE,
+            "Notify": chief.notify if chief else absent,
+            "ReceiveInformation": chief.receive_information if chief else absent,
+            "CalculateBid": chief.calculate_bid if chief else absent,
+            "AllocateTasks": chief.allocate_tasks if chief else absent,
+            "ReceiveNotification": bidder.receive_notification,
+            "SendInformation": bidder.send_information,
+            "WaitAllocation": bidder.wait_allocation,
+            "EvolveBehaviors": StatefulLeaf(self._start_evolving, self._finish_evolving),
+        }
+
+    def _start_evolving(self) -> Status:
+        if self.evolver is None or not self.bidder.tasks:
+            return Status.SUCCESS
+        self._job = self.evolver(self.mailbox.robot, self.bidder.tasks)
+        return Status.RUNNING
+
+    def _finish_evolving(self) -> Status:
+        self.evolved = self._job.result()
+        return Status.SUCCESS
+
+    def tick(self) -> bool:
+        """One tick of the command tree; True once it has completed."""
+        self.status = self.tree.tick_once()
+        return self.status is not Status.RUNNING
+
+    def wake_at(self) -> float:
+        roles = [r for r in (self.auctioneer, self.bidder) if r is not None]
+        return min((r.wake_at() for r in roles), default=math.inf)
+
+    @property
+    def tasks(self) -> tuple[TaskSpec, ...] | None:
+        return self.bidder.tasks
+
+
+@dataclass(frozen=True)
+class HandshakeResult:
+    """What one auction over a bus produced: the auctioneer's allocation, what each robot was told, counters."""
+
+    allocation: Allocation | None
+    received: dict[str, tuple[TaskSpec, ...] | None]
+    unfinished: tuple[str, ...]
+    stats: BusStats
+    robots: tuple[CommandRobot, ...] = ()
+
+    @property
+    def evolved(self) -> dict:
+        return {r.mailbox.robot: r.evolved for r in self.robots if r.evolved is not None}
+
+
+def run_handshake(bus: Bus, states: Sequence[RobotState], tasks: Sequence[TaskSpec], auctioneer: str | None = None,
+                  config: HandshakeConfig = HandshakeConfig(), auction_id: str = "A1", timeout: float = 10.0, *,
+                  command: Document, palette: Palette = BUILTINS, evolver: Evolver | None = None) -> HandshakeResult:
+    """Every robot in ``states`` (team order) ticks ``command`` over ``bus`` until the auction is done.
+
+    ``auctioneer`` (default: the first robot) is the one that received the tasks. Robots already on the bus
+    keep their mailbox, so a re-auction reuses the bus of the first auction.
+    """
+    chief = auctioneer or states[0].id
+    boxes = {s.id: bus.mailbox(s.id) if s.id in bus.members else bus.join(s.id) for s in states}
+    listen = bus.now() + config.reply_timeout
+    boss = Auctioneer(boxes[chief], auction_id, [s.id for s in states], tasks, config)
+    robots = tuple(CommandRobot(command, palette, boxes[s.id], Bidder(boxes[s.id], s, listen),
+                                boss if s.id == chief else None, evolver) for s in states)
+    unfinished = bus.run(robots, timeout)
+    return HandshakeResult(boss.allocation, {r.mailbox.robot: r.tasks for r in robots}, unfinished, bus.stats(), robots)
