@@ -136,3 +136,120 @@ def splice_command(command: str, subtree: str, slot: str, output: str | None, pa
         btxml.write_tree(final, output, palette)
     else:
         click.echo(btxml.to_xml(final, palette), nl=False)
+
+
+# ---------------------------------------------------------------------------------------------- grammars
+
+@main.group("grammar")
+def grammar_group() -> None:
+    """Check execution-layer grammars and sample their phenotypes."""
+
+
+def _limit_options(command):
+    command = click.option("--max-tree-depth", type=click.IntRange(1), default=7, show_default=True,
+                           help="Deepest behavior tree a phenotype may be.")(command)
+    return click.option("--max-derivation-depth", type=click.IntRange(1), default=17, show_default=True,
+                        help="Deepest derivation tree.")(command)
+
+
+@grammar_group.command("check")
+@click.argument("path", type=click.Path(dir_okay=False))
+@click.option("--samples", type=click.IntRange(0), default=100, show_default=True,
+              help="Phenotypes to sample and check after the static checks.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@_limit_options
+@palette_option
+def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_derivation_depth: int,
+                  palettes: tuple[str, ...]) -> None:
+    """Static checks of a grammar, then property checks on sampled phenotypes: each parses back under the
+    grammar, is well-formed BT.CPP XML of palette nodes, and keeps the depth bounds."""
+    import random
+
+    from . import grammar, mapping, recogniser
+
+    palette = load_palette(palettes, path)
+    limits = mapping.Limits(max_derivation_depth, max_tree_depth)
+    g = grammar.read_grammar(path)
+    for warning in grammar.check_grammar(g, palette, max_derivation_depth, max_tree_depth):
+        click.echo(warning, err=True)
+    recog = recogniser.recogniser(g)
+    size = mapping.MAX_GROWN if recog.fast else recogniser.AMBIGUOUS_SAMPLE_NODES
+    genomes = mapping.sample_genomes(g, samples, random.Random(seed), limits, size)
+    recogniser.check_samples(recog, genomes, palette, limits)
+    bounds = f"derivation depth {max_derivation_depth}" + (f", tree depth {max_tree_depth}" if g.is_tree else "")
+    xml = "are BT.CPP XML of palette nodes and " if g.is_tree else ""
+    tree = f", minimum tree depth {g.min_tree_depth[g.start]}" if g.is_tree else ""
+    click.echo(f"{path}: ok ({len(g.rules)} rule{'s' * (len(g.rules) != 1)}, start <{g.start}>, minimum "
+               f"derivation depth {g.min_depth[g.start]}{tree}; {len(genomes)} samples parse back, "
+               f"{xml}keep {bounds})")
+
+
+@grammar_group.command("sample")
+@click.argument("path", type=click.Path(dir_okay=False))
+@click.option("-n", "count", type=click.IntRange(0), default=10, show_default=True, help="How many phenotypes.")
+@click.option("--seed", type=int, default=0, show_default=True)
+@_limit_options
+def grammar_sample(path: str, count: int, seed: int, max_tree_depth: int, max_derivation_depth: int) -> None:
+    """Print random phenotypes of a grammar, one per line."""
+    import random
+
+    from . import grammar, mapping
+
+    limits = mapping.Limits(max_derivation_depth, max_tree_depth)
+    g = grammar.read_grammar(path)
+    grammar.check_grammar(g, None, max_derivation_depth, max_tree_depth)
+    for phenotype in mapping.sample(g, count, random.Random(seed), limits):
+        click.echo(phenotype)
+
+
+def scenario_options(command):
+    """``--tasks/--groups/--energy``: override the scenario (applied by ``read_scenario``)."""
+    command = click.option("--energy", type=float, help="Every robot's initial energy E0.")(command)
+    command = click.option("--groups", type=int, help="Replace the team by G generated groups.")(command)
+    return click.option("--tasks", type=int, help="The first N listed tasks, or N generated ones.")(command)
+
+
+@main.command("simulate")
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@click.option("--trees", "trees_dir", required=True, type=click.Path(file_okay=False),
+              help="Folder of per-robot trees, <robot id>.xml; a robot without one idles.")
+@click.option("--tree-id", help="Run this tree of each file instead of its main tree.")
+@click.option("--allocation", type=click.Path(dir_okay=False),
+              help="The allocation (abte auction --json); without it robots claim the nearest idle task.")
+@click.option("--trace", "trace_csv", type=click.Path(dir_okay=False), help="Write the trace as CSV here.")
+@click.option("--json", "as_json", is_flag=True, help="Metrics and robots as JSON on stdout.")
+@scenario_options
+@palette_option
+def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, allocation: str | None,
+                     trace_csv: str | None, as_json: bool, tasks: int | None, groups: int | None,
+                     energy: float | None, palettes: tuple[str, ...]) -> None:
+    """Run the given per-robot trees in the scenario's world and print the metrics."""
+    import csv
+    import dataclasses
+    import io
+    import json
+
+    from . import atomic
+    from .scenario import read_scenario
+    from .simulate import read_allocation, read_trees, simulate
+
+    scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
+    palette = load_palette(palettes, scenario_path)
+    trees = read_trees(trees_dir, scenario, palette, tree_id)
+    plan = read_allocation(allocation, scenario) if allocation else None
+    if plan is None:
+        click.echo("no --allocation: each robot claims the nearest idle task", err=True)
+    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_csv is not None)
+    if trace_csv:
+        out = io.StringIO()
+        writer = csv.writer(out, lineterminator="\n")
+        writer.writerow(["time", "robot", "node", "status", "event"])
+        writer.writerows(dataclasses.astuple(r) for r in result.trace)
+        atomic.write_text(trace_csv, out.getvalue())
+    if as_json:
+        click.echo(json.dumps({"metrics": result.metrics.as_dict(),
+                               "robots": [dataclasses.asdict(r) for r in result.robots],
+                               "tasks": dict(result.tasks)}, indent=2))
+        return
+    for key, value in result.metrics.as_dict().items():
+        click.echo(f"{key:18} {value:.2f}" if isinstance(value, float) else f"{key:18} {value}")

@@ -1,0 +1,350 @@
+"""Grammatical evolution of execution subtrees (paper §3.2, Table 1): the engine, its configuration and its records.
+
+The engine is a textbook GE loop (initialise, then select, cross, mutate, map, evaluate, replace) whose
+cost is dominated by the fitness: in ABTE each evaluation simulates a robot. So the engine evaluates each
+phenotype at most once per run (a phenotype-keyed cache), evaluates only a generation's *unique new*
+phenotypes, can hand them to a ``concurrent.futures`` executor, and never passes an invalid individual to
+the fitness. Fitness is any picklable callable ``phenotype -> float``, minimised.
+
+One ``random.Random`` drives every choice, and evaluation order never feeds back into it, so one seed
+reproduces a run exactly, serial or on an executor.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import random
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from .errors import AbteError
+from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar
+from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow
+
+Fitness = Callable[[str], float]
+WORST = math.inf
+
+INITIALISERS = ("sensible", "pi_grow", "random")
+CROSSOVERS = ("variable_onepoint", "fixed_onepoint")
+MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
+REPLACEMENTS = ("generational", "steady_state")
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    """GE settings; the defaults are the paper's Table 1 where it gives one, PonyGE2's otherwise.
+
+    ``max_tree_depth`` bounds the behavior tree (``Node.depth()`` of the phenotype), as the paper means
+    it; the derivation tree has its own bound. Sensible initialisation ramps the derivation depth from the
+    start rule's minimum up to ``max_init_depth``, half grow and half full at each depth."""
+
+    population: int = 100
+    generations: int = 100
+    max_tree_depth: int = MAX_TREE_DEPTH
+    max_derivation_depth: int = MAX_DERIVATION_DEPTH
+    max_wraps: int = 0
+    init: str = "sensible"
+    max_init_depth: int = 10
+    genome_length: int = 100
+    codon_size: int = CODON_SIZE
+    tail: float = 0.5
+    crossover: str = "variable_onepoint"
+    crossover_probability: float = 0.75
+    within_used: bool = True
+    mutation: str = "int_flip_per_codon"
+    mutation_probability: float = 0.01
+    mutation_events: int = 1
+    tournament_size: int = 2
+    elite: int = 1
+    replacement: str = "generational"
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("init", INITIALISERS), ("crossover", CROSSOVERS),
+                              ("mutation", MUTATIONS), ("replacement", REPLACEMENTS)):
+            if getattr(self, name) not in allowed:
+                raise AbteError(f"unknown {name} '{getattr(self, name)}'", hint="use one of " + ", ".join(allowed))
+        if self.population < 2 or self.generations < 0 or not 0 <= self.elite < self.population:
+            raise AbteError("population must be at least 2, generations at least 0, elite below the population")
+        if self.tournament_size < 1 or self.codon_size < 2:
+            raise AbteError("tournament_size must be at least 1 and codon_size at least 2")
+
+    @property
+    def limits(self) -> Limits:
+        return Limits(self.max_derivation_depth, self.max_tree_depth, self.max_wraps)
+
+
+@dataclass(frozen=True, slots=True)
+class Individual:
+    """A genome with what it maps to; ``phenotype`` is ``None`` for an invalid individual (fitness inf)."""
+
+    genome: tuple[int, ...]
+    phenotype: str | None
+    used: int
+    fitness: float = WORST
+
+    @property
+    def invalid(self) -> bool:
+        return self.phenotype is None
+
+
+@dataclass(frozen=True)
+class GenerationStats:
+    """One generation's record. ``mean`` is over valid individuals; ``size`` is the mean number of tree
+    nodes (characters for a grammar that is not a tree grammar); ``evaluations`` are fitness calls."""
+
+    generation: int
+    best: float
+    mean: float
+    invalids: int
+    evaluations: int
+    cache_hits: int
+    genome_length: float
+    used_codons: float
+    size: float
+    seconds: float
+    best_phenotype: str
+
+
+@dataclass(frozen=True)
+class Run:
+    best: Individual
+    population: tuple[Individual, ...]
+    history: tuple[GenerationStats, ...]
+
+    @property
+    def evaluations(self) -> int:
+        return sum(s.evaluations for s in self.history)
+
+    @property
+    def cache_hits(self) -> int:
+        return sum(s.cache_hits for s in self.history)
+
+
+def evolve(grammar: Grammar, fitness: Fitness, config: EvolutionConfig = EvolutionConfig(), *,
+           rng: random.Random | None = None, executor: Executor | None = None,
+           progress: Callable[[GenerationStats], None] | None = None, seeds: Sequence[Genome] = ()) -> Run:
+    """Evolve phenotypes of ``grammar`` that minimise ``fitness``.
+
+    ``rng`` defaults to ``random.Random(config.seed)``; ``executor`` (e.g. a ProcessPoolExecutor) evaluates
+    each generation's unique phenotypes in parallel; ``progress`` receives every generation's record;
+    ``seeds`` are genomes placed in the initial population (e.g. a hand-written tree's)."""
+    engine = _Engine(grammar, fitness, config, rng or random.Random(config.seed), executor)
+    return engine.run(progress, seeds)
+
+
+class _Engine:
+    def __init__(self, grammar: Grammar, fitness: Fitness, config: EvolutionConfig, rng: random.Random,
+                 executor: Executor | None):
+        self.mapper = Mapper(grammar, config.limits)
+        self.tree = grammar.is_tree
+        self.fitness, self.config, self.rng, self.executor = fitness, config, rng, executor
+        self.cache: dict[str, float] = {}
+        self.evaluations = self.hits = 0
+
+    def run(self, progress, seeds: Sequence[Genome]) -> Run:
+        """population ← initialise; for each generation: population ← replace(population, breed(population))"""
+        clock = time.perf_counter()
+        population = self.evaluate(self.initial(seeds))
+        history = [self.record(0, population, clock)]
+        if progress:
+            progress(history[-1])
+        step = self.generational if self.config.replacement == "generational" else self.steady_state
+        for generation in range(1, self.config.generations + 1):
+            clock = time.perf_counter()
+            population = step(population)
+            history.append(self.record(generation, population, clock))
+            if progress:
+                progress(history[-1])
+        return Run(min(population, key=_key), tuple(population), tuple(history))
+
+    # ------------------------------------------------------------------ initialisation
+
+    def initial(self, seeds: Sequence[Genome]) -> list[tuple[tuple[int, ...], tuple]]:
+        cfg = self.config
+        genomes = [tuple(g) for g in seeds][:cfg.population]
+        if cfg.init == "random":
+            rand = self.rng.randrange
+            genomes += [tuple(rand(cfg.codon_size) for _ in range(cfg.genome_length))
+                        for _ in range(cfg.population - len(genomes))]
+            return [(g, self.mapper.map(g)) for g in genomes]
+        return self.ramped(genomes)
+
+    def ramped(self, genomes: list[tuple[int, ...]]) -> list[tuple[tuple[int, ...], tuple]]:
+        """Ramped half-and-half (or PI grow): each depth of the ramp in turn, retrying for unique phenotypes."""
+        cfg, tables = self.config, self.mapper.tables
+        low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
+        depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth)) + 1))
+        out = [(g, self.mapper.map(g)) for g in genomes]
+        seen = {m[0] for _, m in out}
+        for i in range(cfg.population - len(out)):
+            method = "pi_grow" if cfg.init == "pi_grow" else ("grow", "full")[i % 2]
+            target = depths[(i // 2) % len(depths)]
+            for attempt in range(50):
+                choices = grow(tables, self.rng, target, cfg.limits, method)
+                if choices is None:
+                    continue
+                genome = tuple(encode(choices, self.rng, cfg.codon_size, cfg.tail))
+                mapped = self.mapper.map(genome)
+                if mapped[0] is not None and (mapped[0] not in seen or attempt == 49):
+                    break
+            else:
+                raise AbteError(f"no derivation fits depth {target} within the limits", hint="raise max_init_depth")
+            seen.add(mapped[0])
+            out.append((genome, mapped))
+        return out
+
+    # ------------------------------------------------------------------ variation
+
+    def select(self, population: list[Individual]) -> Individual:
+        return min(self.rng.choices(population, k=self.config.tournament_size), key=_key)
+
+    def breed(self, population: list[Individual], count: int) -> list[tuple[tuple[int, ...], tuple | None]]:
+        """``count`` children, each ``(genome, mapping)``; the mapping is the parent's when nothing changed."""
+        children: list = []
+        while len(children) < count:
+            a, b = self.select(population), self.select(population)
+            for genome, bound, parent in self.cross(a, b):
+                mutated = self.mutate(genome, bound)
+                if mutated is None and parent is not None:
+                    children.append((parent.genome, (parent.phenotype, parent.used, 0)))
+                else:
+                    children.append((mutated or genome, None))
+        return children[:count]
+
+    def cross(self, a: Individual, b: Individual):
+        """Two children as ``(genome, mutation bound, parent if the genome is the parent's)``."""
+        cfg, rng = self.config, self.rng
+        if rng.random() >= cfg.crossover_probability:
+            return [(a.genome, self._bound(a), a), (b.genome, self._bound(b), b)]
+        ba, bb = self._bound(a), self._bound(b)
+        if cfg.crossover == "fixed_onepoint":
+            ca = cb = rng.randint(1, max(1, min(ba, bb)))
+        else:
+            ca, cb = rng.randint(1, max(1, ba)), rng.randint(1, max(1, bb))
+        return [(a.genome[:ca] + b.genome[cb:], ca + max(0, bb - cb), None),
+                (b.genome[:cb] + a.genome[ca:], cb + max(0, ba - ca), None)]
+
+    def _bound(self, ind: Individual) -> int:
+        return min(ind.used, len(ind.genome)) if self.config.within_used else len(ind.genome)
+
+    def mutate(self, genome: tuple[int, ...], bound: int) -> tuple[int, ...] | None:
+        """Int-flip; ``None`` when no codon changed. Per codon, the gaps between flipped codons are drawn
+        from the geometric distribution, so a generation costs one draw per flip, not one per codon."""
+        cfg, rng = self.config, self.rng
+        bound = min(bound, len(genome))
+        if bound <= 0:
+            return None
+        if cfg.mutation == "int_flip_per_ind":
+            sites = [rng.randrange(bound) for _ in range(cfg.mutation_events)]
+        else:
+            sites = _geometric_sites(rng, cfg.mutation_probability, bound)
+        if not sites:
+            return None
+        out = list(genome)
+        for i in sites:
+            out[i] = rng.randrange(cfg.codon_size)
+        return tuple(out)
+
+    # ------------------------------------------------------------------ evaluation and replacement
+
+    def evaluate(self, children) -> list[Individual]:
+        """Map what changed, score each unique new valid phenotype once, and build the individuals."""
+        mapped = [(g, m if m is not None else self.mapper.map(g)) for g, m in children]
+        phenos = [m[0] for _, m in mapped if m[0] is not None]
+        new = [p for p in dict.fromkeys(phenos) if p not in self.cache]
+        self.cache.update(zip(new, self.score(new)))
+        self.evaluations += len(new)
+        self.hits += len(phenos) - len(new)
+        cache = self.cache
+        return [Individual(g, p, used, cache[p] if p is not None else WORST) for g, (p, used, _) in mapped]
+
+    def score(self, phenotypes: list[str]) -> list[float]:
+        if self.executor is None or len(phenotypes) < 2:
+            values = map(self.fitness, phenotypes)
+        else:
+            values = self.executor.map(self.fitness, phenotypes, chunksize=max(1, len(phenotypes) // 16))
+        return [_finite_or_worst(v) for v in values]
+
+    def generational(self, population: list[Individual]) -> list[Individual]:
+        """elites ∪ (pop − elite children from tournament selection, crossover and mutation)"""
+        elite = sorted(population, key=_key)[:self.config.elite]
+        return elite + self.evaluate(self.breed(population, len(population) - len(elite)))
+
+    def steady_state(self, population: list[Individual]) -> list[Individual]:
+        """pop/2 times: breed two children, which replace the two worst individuals if they are better"""
+        population = list(population)
+        for _ in range(max(1, len(population) // 2)):
+            population = sorted(population + self.evaluate(self.breed(population, 2)), key=_key)[:len(population)]
+        return population
+
+    def record(self, generation: int, population: list[Individual], clock: float) -> GenerationStats:
+        evals, hits = self.evaluations, self.hits
+        self.evaluations = self.hits = 0
+        valid = [i for i in population if i.phenotype is not None]
+        scores = [i.fitness for i in valid if i.fitness < WORST]
+        best = min(population, key=_key)
+        size = self._size
+        return GenerationStats(
+            generation, best.fitness, sum(scores) / len(scores) if scores else WORST,
+            len(population) - len(valid), evals, hits,
+            _mean(len(i.genome) for i in population), _mean(i.used for i in population),
+            _mean(size(i.phenotype) for i in valid), time.perf_counter() - clock, best.phenotype or "")
+
+    def _size(self, phenotype: str) -> int:
+        return phenotype.count("<") - phenotype.count("</") if self.tree else len(phenotype)
+
+
+def _key(ind: Individual) -> float:
+    return ind.fitness
+
+
+def _mean(values) -> float:
+    values = list(values)
+    return sum(values) / len(values) if values else 0.0
+
+
+def _finite_or_worst(value) -> float:
+    value = float(value)
+    return WORST if math.isnan(value) else value
+
+
+def _geometric_sites(rng: random.Random, p: float, bound: int) -> list[int]:
+    if p <= 0:
+        return []
+    if p >= 1:
+        return list(range(bound))
+    scale, sites, i = 1 / math.log1p(-p), [], -1
+    while True:
+        i += 1 + int(math.log(1.0 - rng.random()) * scale)
+        if i >= bound:
+            return sites
+        sites.append(i)
+
+
+# ----------------------------------------------------------------------------------------------- records
+
+def stats_csv(history: Sequence[GenerationStats]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([f.name for f in fields(GenerationStats)])
+    writer.writerows([list(asdict(s).values()) for s in history])
+    return out.getvalue()
+
+
+def stats_json(history: Sequence[GenerationStats]) -> str:
+    return json.dumps([{k: (None if v == WORST else v) for k, v in asdict(s).items()} for s in history], indent=2)
+
+
+def write_stats(history: Sequence[GenerationStats], path: str | Path) -> None:
+    """Per-generation records as CSV (``.csv``) or JSON (anything else), written atomically."""
+    from .atomic import write_text
+
+    path = Path(path)
+    write_text(path, stats_csv(history) if path.suffix.lower() == ".csv" else stats_json(history) + "\n")

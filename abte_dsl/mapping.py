@@ -1,0 +1,350 @@
+"""Genome → derivation → phenotype: the GE mapping, and the growing of derivation trees that initialisation
+and property tests start from.
+
+The mapping is the evolver's inner loop (population × generations calls), so :class:`Mapper` compiles a
+grammar once into flat tables of ints and strings and maps with one explicit stack, no recursion and no
+object per codon. :func:`derive` is the same mapping written plainly, building the derivation tree; tests
+hold the two to each other. The phenotype of a tree grammar is BT.CPP XML, so the mapper also follows the
+XML nesting and rejects a phenotype deeper than the behavior tree's bound as it goes.
+
+Conventions (PonyGE2's): depth-first leftmost expansion; a rule with one alternative takes no codon;
+``codon % alternatives`` picks the alternative; when the genome runs out it wraps to its start at most
+``max_wraps`` times, after which the individual is *invalid* (``None``). The derivation depth counts rule
+expansions on the longest root-to-leaf path (a rule of terminals alone has depth 1).
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar, Symbol, alternative_levels, terminal_levels
+
+MARK = -1  # on the stack: an expansion ends here
+Genome = Sequence[int]
+CODON_SIZE = 100_000
+MAX_GROWN = 5_000  # rule expansions in one grown derivation
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds every phenotype keeps. ``max_tree_depth`` is the behavior tree's (``Node.depth()``: a leaf is 1)."""
+
+    max_derivation_depth: int = MAX_DERIVATION_DEPTH
+    max_tree_depth: int = MAX_TREE_DEPTH
+    max_wraps: int = 0
+
+
+def merged(alt: tuple[Symbol, ...]) -> list[str | Symbol]:
+    """An alternative with runs of terminals joined into one string; rule symbols stay."""
+    out: list[str | Symbol] = []
+    for s in alt:
+        if s.rule:
+            out.append(s)
+        elif out and isinstance(out[-1], str):
+            out[-1] += s.text
+        elif s.text:
+            out.append(s.text)
+    return out
+
+
+class Tables:
+    """A grammar compiled to lists indexed by rule number and symbol code.
+
+    Symbol codes: rules ``0..R-1``, terminals ``R..``; ``choices[r][k]`` is alternative ``k`` of rule ``r``
+    as the stack entries it pushes (``MARK``, then its symbols reversed), or, when every alternative of
+    ``r`` is a single terminal (``leafy[r]``), as that terminal's code. ``texts``, ``nets`` and ``peaks``
+    are indexed by terminal code; ``alt_depth``/``alt_peak``/``offsets`` serve the tree growers."""
+
+    def __init__(self, grammar: Grammar):
+        self.names = [r.name for r in grammar.rules]
+        index = {n: i for i, n in enumerate(self.names)}
+        self.rules = len(self.names)
+        self.texts: list[str] = [""] * self.rules
+        self.nets: list[int] = [0] * self.rules
+        self.peaks: list[int] = [0] * self.rules
+        terminal_code: dict[str, int] = {}
+        self.choices: list[list[tuple[int, ...]]] = []
+        self.alt_depth, self.alt_peak, self.offsets = [], [], []
+        self.alt_symbols: list[list[list[int]]] = []
+        self.leafy: list[bool] = []
+        for rule in grammar.rules:
+            alts = [merged(a) for a in rule.alternatives]
+            codes = [[index[s.text] if isinstance(s, Symbol) else self._terminal(s, terminal_code) for s in a]
+                     for a in alts]
+            self.alt_symbols.append(codes)
+            self.choices.append([(MARK, *reversed(c)) for c in codes])
+            self.leafy.append(all(len(c) == 1 and c[0] >= self.rules for c in codes))
+            if self.leafy[-1]:
+                self.choices[-1] = [c[0] for c in codes]
+            self.alt_depth.append([grammar.alternative_depth(a) for a in rule.alternatives])
+            self.alt_peak.append([alternative_levels(a, grammar.min_tree_depth)[1] for a in rule.alternatives])
+            self.offsets.append([self._offsets(c) for c in codes])
+        self.counts = [len(c) for c in self.choices]
+        self.start = index[grammar.start]
+        self.recursive = self._recursive()
+
+    def _terminal(self, text: str, known: dict[str, int]) -> int:
+        if text not in known:
+            known[text] = len(self.texts)
+            net, peak, _ = terminal_levels(text)
+            self.texts.append(text)
+            self.nets.append(net)
+            self.peaks.append(peak)
+        return known[text]
+
+    def _offsets(self, codes: list[int]) -> list[int]:
+        """The XML nesting level, relative to the alternative, at each of its symbols."""
+        level, out = 0, []
+        for c in codes:
+            out.append(level)
+            level += self.nets[c] if c >= self.rules else 0
+        return out
+
+    def _recursive(self) -> list[list[bool]]:
+        """``recursive[r][k]``: alternative k of rule r uses a rule that can derive itself again."""
+        succ = [{c for alt in alts for c in alt if c < self.rules} for alts in self.alt_symbols]
+        cyclic = [r in self._closure(succ, succ[r]) for r in range(self.rules)]
+        return [[any(c < self.rules and cyclic[c] for c in alt) for alt in alts] for alts in self.alt_symbols]
+
+    @staticmethod
+    def _closure(succ: list[set[int]], start: set[int]) -> set[int]:
+        seen, todo = set(start), list(start)
+        while todo:
+            for nxt in succ[todo.pop()] - seen:
+                seen.add(nxt)
+                todo.append(nxt)
+        return seen
+
+
+class Mapper:
+    """Maps genomes of one grammar under fixed limits; build it once per run."""
+
+    def __init__(self, grammar: Grammar, limits: Limits = Limits()):
+        self.grammar = grammar
+        self.limits = limits
+        self.tables = Tables(grammar)
+
+    def phenotype(self, genome: Genome) -> str | None:
+        return self.map(genome)[0]
+
+    def map(self, genome: Genome) -> tuple[str | None, int, int]:
+        """``(phenotype or None if invalid, codons used, behavior-tree depth)``.
+
+        stack ← [start]; depth ← 0; i ← 0
+        while stack is not empty:
+            s ← pop(stack)
+            if s is MARK:          depth ← depth − 1                  (an expansion is complete)
+            elif s is a terminal:  emit text(s); level, peak follow its XML tags; peak > max tree depth ⇒ invalid
+            else (a rule):         depth = max derivation depth ⇒ invalid
+                                   one alternative: take it, no codon
+                                   else: i = |genome| ⇒ wrap (i ← 0) or, out of wraps, invalid
+                                         alternative ← genome[i] mod choices; i ← i + 1
+                                   a single terminal: emit it as above
+                                   else: depth ← depth + 1; push MARK, then the symbols right to left
+        """
+        t = self.tables
+        choices, counts, leafy, texts, nets, peaks, rules = (t.choices, t.counts, t.leafy, t.texts, t.nets,
+                                                              t.peaks, t.rules)
+        max_depth, max_tree, wraps_left = (self.limits.max_derivation_depth, self.limits.max_tree_depth,
+                                           self.limits.max_wraps)
+        stack = [t.start]
+        pop, push = stack.pop, stack.extend
+        out: list[str] = []
+        emit = out.append
+        depth = level = top = i = wraps = 0
+        n = len(genome)
+        while stack:
+            s = pop()
+            if s >= rules:
+                emit(texts[s])
+                if level + peaks[s] > top:
+                    top = level + peaks[s]
+                    if top > max_tree:
+                        return None, i + wraps * n, top
+                level += nets[s]
+                continue
+            if s < 0:
+                depth -= 1
+                continue
+            if depth >= max_depth:
+                return None, i + wraps * n, top
+            k = counts[s]
+            if k == 1:
+                alt = choices[s][0]
+            else:
+                if i == n:
+                    if wraps == wraps_left or not n:
+                        return None, i + wraps * n, top
+                    wraps, i = wraps + 1, 0
+                alt = choices[s][genome[i] % k]
+                i += 1
+            if leafy[s]:  # the alternative is one terminal: emit it here rather than push and pop it
+                emit(texts[alt])
+                if level + peaks[alt] > top:
+                    top = level + peaks[alt]
+                    if top > max_tree:
+                        return None, i + wraps * n, top
+                level += nets[alt]
+            else:
+                depth += 1
+                push(alt)
+        return "".join(out), i + wraps * n, top
+
+
+def map_genome(grammar: Grammar, genome: Genome, limits: Limits = Limits()) -> str | None:
+    """The phenotype of ``genome``, or ``None`` if it is invalid (for one-off use; a run keeps a Mapper)."""
+    return Mapper(grammar, limits).phenotype(genome)
+
+
+# ------------------------------------------------------------------------------------ derivation trees
+
+@dataclass(frozen=True)
+class Derivation:
+    """One rule expansion: which alternative was chosen (``None``: the rule has one, no codon taken) and
+    what it expanded into."""
+
+    rule: str
+    choice: int | None
+    children: tuple[Derivation | str, ...]
+
+    def phenotype(self) -> str:
+        return "".join(c if isinstance(c, str) else c.phenotype() for c in self.children)
+
+    def depth(self) -> int:
+        return 1 + max((c.depth() for c in self.children if isinstance(c, Derivation)), default=0)
+
+    def codons(self) -> int:
+        """Codons the mapping read for this subtree."""
+        return (self.choice is not None) + sum(c.codons() for c in self.children if isinstance(c, Derivation))
+
+
+def derive(grammar: Grammar, genome: Genome, limits: Limits = Limits()) -> Derivation | None:
+    """The derivation tree of ``genome``, or ``None`` if it is invalid: the mapping written plainly."""
+    state = {"i": 0, "wraps": 0}
+
+    def codon() -> int:
+        if state["i"] == len(genome):
+            if state["wraps"] == limits.max_wraps or not genome:
+                raise _Invalid
+            state["i"], state["wraps"] = 0, state["wraps"] + 1
+        state["i"] += 1
+        return genome[state["i"] - 1]
+
+    def expand(name: str, depth: int) -> Derivation:
+        if depth > limits.max_derivation_depth:
+            raise _Invalid
+        alts = grammar.rule(name).alternatives
+        k = None if len(alts) == 1 else codon() % len(alts)
+        kids = tuple(expand(s.text, depth + 1) if s.rule else s.text for s in alts[k or 0])
+        return Derivation(name, k, kids)
+
+    try:
+        tree = expand(grammar.start, 1)
+    except _Invalid:
+        return None
+    return tree if terminal_levels(tree.phenotype())[1] <= limits.max_tree_depth else None
+
+
+class _Invalid(Exception):
+    """The genome ran out (or a bound was crossed) before the derivation was complete."""
+
+
+# --------------------------------------------------------------------------------------- growing trees
+
+@dataclass
+class _Grown:
+    rule: int
+    depth: int
+    level: int
+    choice: int = -1
+    children: list[_Grown] | None = None
+
+
+def grow(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
+         pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> list[tuple[int, int]] | None:
+    """A random derivation no deeper than ``target`` (and within ``limits``), as its ``(choice, count)`` for
+    every codon-taking expansion in mapping order; ``None`` if no derivation fits, or if it passes
+    ``max_nodes`` expansions (a full binary grammar at depth 17 would have 65,536 leaves).
+
+    ``grow`` picks any alternative that still fits; ``full`` prefers recursive alternatives so that every
+    branch reaches ``target``; ``pi_grow`` expands the frontier in random order (position independent) and
+    keeps one branch recursive until ``target`` is reached. ``pick`` chooses among the fitting
+    alternatives instead of ``rng`` (property tests draw them, so that failures shrink)."""
+    root = _Grown(tables.start, 1, 0)
+    frontier, deepest, expanded = [root], 0, 0
+    while frontier:
+        expanded += 1
+        if expanded > max_nodes:
+            return None
+        node = frontier.pop(rng.randrange(len(frontier)) if method == "pi_grow" else -1)
+        deepest = max(deepest, node.depth)
+        fits = _fitting(tables, node, min(target, limits.max_derivation_depth), limits.max_tree_depth)
+        if not fits:
+            return None
+        want_deep = method == "full" or (method == "pi_grow" and deepest < target and
+                                         node.depth >= max((f.depth for f in frontier), default=0))
+        deep = [k for k in fits if tables.recursive[node.rule][k]] if want_deep else []
+        node.choice = (pick or rng.choice)(deep or fits)
+        kids = [_Grown(c, node.depth + 1, node.level + off)
+                for c, off in zip(tables.alt_symbols[node.rule][node.choice], tables.offsets[node.rule][node.choice])
+                if c < tables.rules]
+        node.children = kids
+        frontier.extend(reversed(kids))
+    return _choices(tables, root)
+
+
+def _fitting(tables: Tables, node: _Grown, max_depth: int, max_tree: int) -> list[int]:
+    """The alternatives that can still complete within the bounds, shallowest first (so that a drawn
+    choice of 0 is the smallest tree, which is what Hypothesis shrinks towards)."""
+    r = node.rule
+    fits = [k for k in range(len(tables.choices[r]))
+            if node.depth - 1 + tables.alt_depth[r][k] <= max_depth and node.level + tables.alt_peak[r][k] <= max_tree]
+    return sorted(fits, key=lambda k: (tables.alt_depth[r][k], tables.alt_peak[r][k]))
+
+
+def _choices(tables: Tables, root: _Grown) -> list[tuple[int, int]]:
+    out, stack = [], [root]
+    while stack:
+        node = stack.pop()
+        count = len(tables.choices[node.rule])
+        if count > 1:
+            out.append((node.choice, count))
+        stack.extend(reversed(node.children or []))
+    return out
+
+
+def encode(choices: list[tuple[int, int]], rng: random.Random, codon_size: int = CODON_SIZE,
+           tail: float = 0.5) -> list[int]:
+    """A genome that maps to the given choices: each codon is ``choice + count·m`` for a random m, so codons
+    are spread over ``[0, codon_size)`` as random ones are, then a random tail of ``tail`` × used codons."""
+    genome = [c + n * rng.randrange(max(1, codon_size // n)) for c, n in choices]
+    genome += [rng.randrange(codon_size) for _ in range(int(len(genome) * tail))]
+    return genome
+
+
+def sample(grammar: Grammar, count: int, rng: random.Random, limits: Limits = Limits()) -> list[str]:
+    """``count`` random phenotypes (see :func:`sample_genomes`)."""
+    mapper = Mapper(grammar, limits)
+    return [mapper.phenotype(g) for g in sample_genomes(grammar, count, rng, limits)]
+
+
+def sample_genomes(grammar: Grammar, count: int, rng: random.Random, limits: Limits = Limits(),
+                   max_nodes: int = MAX_GROWN) -> list[list[int]]:
+    """``count`` genomes of valid individuals: grow, full and PI grow in turn over a ramp of derivation depths
+    from the start rule's minimum to the limit, so that shallow and deep corners of the grammar both show
+    (a method that finds nothing within its attempts gives way to grow); at most ``max_nodes`` expansions.""" 
+    tables = Mapper(grammar, limits).tables
+    low = int(grammar.min_depth[grammar.start])
+    ramp = list(range(low, max(low, limits.max_derivation_depth) + 1))
+    out = []
+    for i in range(count):
+        target = ramp[(i // 3) % len(ramp)]
+        for attempt in range(20):
+            method = ("grow", "full", "pi_grow")[i % 3] if attempt < 10 else "grow"
+            choices = grow(tables, rng, target, limits, method, max_nodes=max_nodes)
+            if choices is not None:
+                out.append([alt for alt, _ in choices])
+                break
+    return out

@@ -1,0 +1,174 @@
+"""The GE engine on toy problems: it improves, it is reproducible, and it spends fitness calls carefully."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import random
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from abte_dsl.errors import AbteError
+from abte_dsl.evolution import EvolutionConfig, Individual, evolve, stats_csv, stats_json, write_stats
+from abte_dsl.grammar import read_grammar
+from abte_dsl.mapping import Mapper
+from abte_dsl.recogniser import recogniser
+
+ROOT = Path(__file__).resolve().parent.parent
+NUMBER = read_grammar(ROOT / "tests" / "grammars" / "number.bnf")
+STRING = read_grammar(ROOT / "tests" / "grammars" / "string_match.bnf")
+PAPER = read_grammar(ROOT / "grammars" / "disaster_rescue.bnf")
+SMALL = EvolutionConfig(population=30, generations=15, seed=3)
+
+
+def distance_to_4242(phenotype: str) -> float:
+    return abs(int(phenotype) - 4242)
+
+
+def distance_to_hello(phenotype: str) -> float:
+    target = "hello"
+    return sum(a != b for a, b in zip(phenotype, target)) + abs(len(phenotype) - len(target))
+
+
+def tree_shape(phenotype: str) -> float:
+    """Eq. 14's size term with a penalty for trees that never execute a search."""
+    nodes = phenotype.count("<") - phenotype.count("</")
+    return nodes + (0 if "<ExecuteSearch/>" in phenotype else 20)
+
+
+def comparable(run):
+    return [replace(s, seconds=0.0) for s in run.history], run.population
+
+
+@pytest.mark.parametrize("grammar, fitness, target", [
+    (NUMBER, distance_to_4242, 4242),
+    (STRING, distance_to_hello, "hello"),
+])
+def test_evolution_improves_on_toy_problems(grammar, fitness, target):
+    run = evolve(grammar, fitness, EvolutionConfig(population=60, generations=40, seed=1))
+    first, last = run.history[0], run.history[-1]
+    assert last.best < first.best
+    assert last.best <= first.best / 2
+    assert [s.best for s in run.history] == sorted((s.best for s in run.history), reverse=True)  # elitism
+
+
+def test_evolution_finds_a_small_tree_with_the_required_action():
+    run = evolve(PAPER, tree_shape, EvolutionConfig(population=50, generations=25, seed=2))
+    assert run.best.fitness == 2 and run.best.phenotype == "<Sequence><ExecuteSearch/></Sequence>"
+
+
+@settings(max_examples=8)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_same_seed_same_run(seed):
+    config = replace(SMALL, seed=seed, generations=5)
+    assert comparable(evolve(PAPER, tree_shape, config)) == comparable(evolve(PAPER, tree_shape, config))
+
+
+def test_an_explicit_rng_is_the_seed():
+    assert comparable(evolve(NUMBER, distance_to_4242, SMALL, rng=random.Random(SMALL.seed))) == \
+        comparable(evolve(NUMBER, distance_to_4242, SMALL))
+    assert comparable(evolve(NUMBER, distance_to_4242, replace(SMALL, seed=4))) != \
+        comparable(evolve(NUMBER, distance_to_4242, SMALL))
+
+
+def test_serial_and_process_executor_give_the_same_run():
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        parallel = evolve(PAPER, tree_shape, SMALL, executor=pool)
+    assert comparable(parallel) == comparable(evolve(PAPER, tree_shape, SMALL))
+
+
+class Recorder:
+    def __init__(self, fitness):
+        self.fitness, self.calls = fitness, []
+
+    def __call__(self, phenotype):
+        assert phenotype is not None
+        self.calls.append(phenotype)
+        return self.fitness(phenotype)
+
+
+@pytest.mark.parametrize("init", ["sensible", "pi_grow", "random"])
+def test_each_phenotype_is_evaluated_once_and_invalids_never(init):
+    record = Recorder(tree_shape)
+    run = evolve(PAPER, record, replace(SMALL, init=init))
+    assert len(record.calls) == len(set(record.calls)) == run.evaluations
+    valid = sum(SMALL.population - s.invalids for s in run.history)
+    assert run.evaluations + run.cache_hits == valid - SMALL.elite * SMALL.generations  # elites carry their score
+    assert all(ind.fitness == math.inf for ind in run.population if ind.invalid)
+
+
+def test_random_initialisation_has_invalids_and_sensible_has_none():
+    random_run = evolve(PAPER, tree_shape, replace(SMALL, init="random", generations=0, genome_length=8))
+    sensible = evolve(PAPER, tree_shape, replace(SMALL, generations=0))
+    assert random_run.history[0].invalids > 0 and sensible.history[0].invalids == 0
+    assert len({i.phenotype for i in sensible.population}) == SMALL.population  # unique phenotypes
+
+
+@pytest.mark.parametrize("options", [
+    {"crossover": "fixed_onepoint"},
+    {"mutation": "int_flip_per_ind", "mutation_events": 2},
+    {"replacement": "steady_state"},
+    {"within_used": False, "max_wraps": 2},
+    {"init": "pi_grow", "elite": 0, "tournament_size": 4},
+])
+def test_every_operator_choice_runs_and_keeps_the_bounds(options, palette):
+    from abte_dsl import btxml
+
+    config = replace(SMALL, **options)
+    run = evolve(PAPER, tree_shape, config)
+    recog = recogniser(PAPER)
+    for ind in run.population:
+        if not ind.invalid:
+            assert recog.accepts(ind.phenotype)
+            assert btxml.parse_fragment(ind.phenotype, palette).depth() <= config.max_tree_depth
+            assert Mapper(PAPER, config.limits).phenotype(ind.genome) == ind.phenotype
+    assert run.history[-1].best <= run.history[0].best
+
+
+def test_seeds_enter_the_initial_population():
+    reference = recogniser(PAPER).genome("<Sequence><ExecuteSearch/></Sequence>")
+    run = evolve(PAPER, tree_shape, replace(SMALL, generations=0), seeds=[reference])
+    assert run.best.phenotype == "<Sequence><ExecuteSearch/></Sequence>" and run.best.fitness == 2
+
+
+def test_progress_and_records(tmp_path: Path):
+    seen = []
+    run = evolve(NUMBER, distance_to_4242, SMALL, progress=seen.append)
+    assert [s.generation for s in seen] == list(range(SMALL.generations + 1)) and tuple(seen) == run.history
+    write_stats(run.history, tmp_path / "stats.csv")
+    write_stats(run.history, tmp_path / "stats.json")
+    rows = list(csv.DictReader((tmp_path / "stats.csv").open()))
+    assert len(rows) == SMALL.generations + 1 and float(rows[-1]["best"]) == run.history[-1].best
+    assert json.loads((tmp_path / "stats.json").read_text())[-1]["best_phenotype"] == run.best.phenotype
+    assert stats_csv(run.history).splitlines()[0].startswith("generation,best,mean,invalids,evaluations,cache_hits")
+    assert json.loads(stats_json(run.history))[0]["generation"] == 0
+
+
+def test_nan_fitness_is_the_worst():
+    run = evolve(NUMBER, lambda p: math.nan if p.startswith("9") else float(len(p)), replace(SMALL, generations=3))
+    assert all(i.fitness == math.inf for i in run.population if i.phenotype and i.phenotype.startswith("9"))
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"init": "ramped"}, "unknown init 'ramped'"),
+    ({"crossover": "two_point"}, "unknown crossover"),
+    ({"population": 1}, "population must be at least 2"),
+    ({"elite": 100}, "elite below the population"),
+])
+def test_bad_configuration_is_an_abte_error(options, message):
+    with pytest.raises(AbteError, match=message):
+        EvolutionConfig(**options)
+
+
+def test_table_1_defaults():
+    c = EvolutionConfig()
+    assert (c.population, c.generations, c.max_tree_depth, c.crossover, c.crossover_probability,
+            c.mutation, c.mutation_probability, c.max_derivation_depth, c.init) == \
+        (100, 100, 7, "variable_onepoint", 0.75, "int_flip_per_codon", 0.01, 17, "sensible")
+    assert Individual((1,), None, 1).invalid
