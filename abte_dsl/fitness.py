@@ -1,0 +1,221 @@
+"""The GE's fitness: one robot alone in the world with its allocated tasks, running an evolved tree.
+
+Eq. 14 of the paper, minimised::
+
+    fitness = alpha * D**2 + beta * T + gamma * (w**2 + d**2) + penalty * unfinished
+
+D is the distance the robot travelled, T its clock at the end (travel plus execution), w and d the
+evolved tree's width (most nodes on one level) and depth, and ``unfinished`` the allocated tasks the
+robot never executed (a timed task executed late is finished, and already paid for in D and T). The
+penalty (``unfinished_penalty``, 10000 by default) dwarfs every other term, so a tree that finishes
+more tasks always wins; among trees that finish the same tasks, D, T and size decide.
+
+``formula="reference"`` is the authors' code's formula instead: ``D/50 + T/50 + sqrt(d**2 + n**2)``
+(n the number of nodes) for a tree that finished every task, and 10000 plus the same terms otherwise.
+
+This is the GE's inner loop. :class:`Fitness` builds its one-robot world once and resets it in place for
+each phenotype; the phenotype is parsed and compiled once, then ticked with the stopping rules of
+:mod:`abte_dsl.simulate` inlined (one robot needs no event queue). It pickles without its world, which
+a worker process rebuilds on first use.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from . import runtime
+from .btxml import parse_fragment
+from .nodes import BUILTINS, NodeModel, Palette
+from .runtime import Status
+from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
+from .tree import Node
+from .world import TaskState, World, leaves
+
+CONDITIONS = ("IsBlocked", "ReachLocation")
+FORMULAS = ("eq14", "reference")
+COMPILED_CACHE = 512  # compiled trees kept per Fitness, for phenotypes seen again (elites, duplicates)
+
+
+@dataclass(frozen=True)
+class FitnessResult:
+    fitness: float
+    distance: float
+    time: float
+    width: int
+    depth: int
+    size: int
+    finished: int  # allocated tasks executed (within their limit or not)
+    accomplished: int  # executed within their limit
+    unfinished: int
+    ticks: int
+
+
+def eq14(config: FitnessConfig, distance: float, time: float, width: int, depth: int, unfinished: int) -> float:
+    return (config.alpha * distance ** 2 + config.beta * time + config.gamma * (width ** 2 + depth ** 2)
+            + config.unfinished_penalty * unfinished)
+
+
+def reference(distance: float, time: float, depth: int, size: int, unfinished: int) -> float:
+    """The authors' code's formula (not the paper's Eq. 14)."""
+    score = distance / 50 + time / 50 + math.sqrt(depth ** 2 + size ** 2)
+    return score if unfinished == 0 else 10000 + score
+
+
+def shape(node: Node) -> tuple[int, int, int]:
+    """Width, depth and size (as :class:`~abte_dsl.tree.Node` defines them) in one pass over the levels."""
+    level, width, depth, size = [node], 0, 0, 0
+    while level:
+        width, depth, size = max(width, len(level)), depth + 1, size + len(level)
+        level = [c for n in level for c in n.children]
+    return width, depth, size
+
+
+def palette_for(world: World) -> Palette:
+    """The built-ins plus the world's leaves, for phenotypes checked without a palette file."""
+    names = leaves(world, world.agents[0].robot.id)
+    return BUILTINS | [NodeModel(n, "Condition" if n in CONDITIONS or n.startswith("Is") else "Action")
+                       for n in names]
+
+
+class Fitness:
+    """``Fitness(scenario, robot_id, tasks)(phenotype) -> float``: the fitness of an execution subtree
+    (one XML element string) for this robot on these tasks (ids or records, in execution order)."""
+
+    def __init__(self, scenario: Scenario, robot_id: str, tasks: Sequence[str | Task], *,
+                 config: FitnessConfig | None = None, simulation: SimulationConfig | None = None,
+                 palette: Palette | None = None):
+        self.scenario = scenario
+        self.robot = scenario.robot(robot_id)
+        self.tasks = tuple(t if isinstance(t, Task) else scenario.task(t) for t in tasks)
+        self.config = config or scenario.fitness
+        self.simulation = simulation or scenario.simulation
+        if self.config.formula not in FORMULAS:
+            raise ValueError(f"unknown fitness formula {self.config.formula!r}; use one of {FORMULAS}")
+        self._palette = palette
+        self._world: World | None = None
+        self._compiled: dict[str, tuple[runtime.Tree, tuple[int, int, int]]] = {}
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_world"] = None  # leaves are closures; a worker rebuilds the world on first use
+        state["_compiled"] = {}
+        state.pop("_leaves", None)
+        state.pop("_rules", None)
+        return state
+
+    def _build(self) -> None:
+        self._world = World(self.scenario.world, (self.robot,), self.tasks, {self.robot.id: [t.id for t in self.tasks]},
+                            type_names=[t.name for t in self.scenario.task_types])
+        self._leaves = leaves(self._world, self.robot.id)
+        if self._palette is None:
+            self._palette = palette_for(self._world)
+        self._rules = phenotype_rules(self._palette)
+
+    @property
+    def palette(self) -> Palette:
+        if self._world is None:
+            self._build()
+        return self._palette
+
+    def __call__(self, phenotype: str) -> float:
+        """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
+        of the palette (the grammar should never produce one)."""
+        return self.evaluate_phenotype(phenotype).fitness
+
+    def evaluate_phenotype(self, phenotype: str) -> FitnessResult:
+        """Parse and compile ``phenotype`` once (kept for when it comes again), reset, run, score."""
+        entry = self._compiled.get(phenotype)
+        if entry is None:
+            node = parse_phenotype(phenotype, self.palette, self._rules)
+            entry = runtime.load(node, self._leaves, self._palette), shape(node)
+            if len(self._compiled) >= COMPILED_CACHE:
+                del self._compiled[next(iter(self._compiled))]
+            self._compiled[phenotype] = entry
+        else:
+            entry[0].reset()
+        return self._score(entry[1], self._run(entry[0]))
+
+    def evaluate(self, node: Node) -> FitnessResult:
+        """Score a parsed tree, compiled afresh (nothing is kept)."""
+        if self._world is None:
+            self._build()
+        tree = runtime.load(node, self._leaves, self._palette)
+        return self._score(shape(node), self._run(tree))
+
+    def _run(self, tree: runtime.Tree) -> int:
+        """The stopping rules of :func:`abte_dsl.simulate.stop_reason`, inlined for one robot."""
+        world = self._world
+        world.reset()
+        agent = world.agents[0]
+        sim = self.simulation
+        stop_level = sim.stop_energy * agent.e0
+        failures, max_failures = 0, sim.max_root_failures
+        tick_once, work_done, failure = tree.tick_once, agent.work_done, Status.FAILURE
+        for tick in range(sim.max_ticks):
+            if work_done() or agent.energy <= stop_level:
+                return tick
+            if tick_once() is failure:
+                failures += 1
+                if failures >= max_failures:
+                    return tick + 1
+        return sim.max_ticks
+
+    def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
+        world = self._world
+        agent = world.agents[0]
+        states = world.state
+        accomplished = states.count(TaskState.ACCOMPLISHED)
+        finished = accomplished + states.count(TaskState.TIMED_OUT)
+        unfinished = len(states) - finished
+        width, depth, size = dims
+        if self.config.formula == "eq14":
+            value = eq14(self.config, agent.distance, agent.clock, width, depth, unfinished)
+        else:
+            value = reference(agent.distance, agent.clock, depth, size, unfinished)
+        return FitnessResult(value, agent.distance, agent.clock, width, depth, size, finished, accomplished,
+                             unfinished, ticks)
+
+
+_TAG = re.compile(r"<(/?)([A-Za-z_][\w-]*)\s*(/?)>")
+_TAGS_ONLY = re.compile(r"(?:\s*<(?:/?)[A-Za-z_][\w-]*\s*/?>)*\s*")
+
+
+def parse_phenotype(text: str, palette: Palette, rules: dict[str, tuple[int, float]] | None = None) -> Node:
+    """A phenotype as the grammar writes it (compact tags, no attributes) without lxml; anything else,
+    and anything wrong, goes through :func:`~abte_dsl.btxml.parse_fragment` for its checks and messages."""
+    if not _TAGS_ONLY.fullmatch(text):
+        return parse_fragment(text, palette)
+    rules = phenotype_rules(palette) if rules is None else rules
+    stack: list[tuple[str, list[Node]]] = [("", [])]
+    for closing, tag, empty in _TAG.findall(text):
+        rule = rules.get(tag)
+        if rule is None or (closing and (empty or stack[-1][0] != tag)):
+            return parse_fragment(text, palette)
+        if closing:
+            tag, kids = stack.pop()
+            if not rule[0] <= len(kids) <= rule[1]:
+                return parse_fragment(text, palette)
+            stack[-1][1].append(Node(tag, (), tuple(kids)))
+        elif empty:
+            if rule[0] > 0:
+                return parse_fragment(text, palette)
+            stack[-1][1].append(Node(tag))
+        else:
+            stack.append((tag, []))
+    if len(stack) != 1 or len(stack[0][1]) != 1:
+        return parse_fragment(text, palette)
+    return stack[0][1][0]
+
+
+def phenotype_rules(palette: Palette) -> dict[str, tuple[int, float]]:
+    """Tag to its allowed child counts, for the nodes the fast path may build (no ports, no special
+    child rules); other tags are absent, so they take the full parser."""
+    rules = {}
+    for tag, model in palette.items():
+        least, most = model.children_range
+        if not model.ports and model.min_children is None and model.max_children is None:
+            rules[tag] = (least, float("inf") if most is None else most)
+    return rules

@@ -1,0 +1,513 @@
+"""Scenarios: the world, the robot and task types, the team, the tasks and the GE/fitness parameters.
+
+A scenario file is XML checked in two passes. The shipped XSD (``scenario.xsd``, beside this module)
+fixes structure and value types, so editors can autocomplete a scenario and a typo is caught before
+anything is interpreted; XSD rather than RELAX NG because libxml2's XSD messages name the element and
+attribute at fault. The semantic pass then checks what a schema cannot (positive speeds, tasks off
+obstacles, known names, unique ids, an existing grammar file), each error at ``path:line:col``.
+
+:func:`read_scenario` returns frozen records with the command line's ``--tasks/--groups/--energy``
+overrides already applied, so every later stage sees one consistent scenario.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+from dataclasses import dataclass, replace
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+from lxml import etree
+
+from .errors import AbteError, Position, did_you_mean
+from .xmlsafe import Source, read_xml
+
+
+# ---------------------------------------------------------------------------------------------- records
+
+@dataclass(frozen=True)
+class TaskType:
+    name: str
+    priority: int
+    time_limit: float | None  # absolute, on the executing robot's clock; None: no limit
+    energy_rate: float  # mu
+    workload: float  # sigma
+
+
+@dataclass(frozen=True)
+class RobotType:
+    name: str
+    speed: float
+    energy: float  # E0
+    capabilities: tuple[tuple[str, float], ...]  # (task type, C); a type not listed is 0
+
+    def capability(self, task_type: str) -> float:
+        return dict(self.capabilities).get(task_type, 0.0)
+
+
+@dataclass(frozen=True)
+class Robot:
+    id: str
+    type: RobotType
+    x: int
+    y: int
+
+
+@dataclass(frozen=True)
+class Task:
+    id: str
+    type: TaskType
+    x: int
+    y: int
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An inclusive rectangle of blocked grid points."""
+
+    x_min: int
+    x_max: int
+    y_min: int
+    y_max: int
+
+    def contains(self, x: int, y: int) -> bool:
+        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
+
+    def __str__(self) -> str:
+        return f"x {self.x_min}..{self.x_max}, y {self.y_min}..{self.y_max}"
+
+
+@dataclass(frozen=True)
+class WorldMap:
+    """Integer points ``0..width`` by ``0..height``; obstacles block the points they cover."""
+
+    width: int
+    height: int
+    energy_factor: float
+    start: tuple[int, int]
+    obstacles: tuple[Obstacle, ...] = ()
+
+    def inside(self, x: int, y: int) -> bool:
+        return 0 <= x <= self.width and 0 <= y <= self.height
+
+    def obstacle_at(self, x: int, y: int) -> Obstacle | None:
+        return next((o for o in self.obstacles if o.contains(x, y)), None)
+
+    def free(self, x: int, y: int) -> bool:
+        return self.inside(x, y) and self.obstacle_at(x, y) is None
+
+    def free_cells(self) -> list[tuple[int, int]]:
+        return [(x, y) for y in range(self.height + 1) for x in range(self.width + 1) if self.free(x, y)]
+
+
+@dataclass(frozen=True)
+class AuctionConfig:
+    order: str = "priority"  # priority | listed | global
+    reply_timeout: float = 1.0
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    """Table 1 of the paper; ``max_depth`` bounds the behavior tree, ``max_derivation_depth`` the derivation."""
+
+    grammar: Path
+    population: int = 100
+    generations: int = 100
+    max_depth: int = 7
+    max_derivation_depth: int = 17
+    initialisation: str = "sensible"
+    crossover: str = "variable_onepoint"
+    crossover_probability: float = 0.75
+    mutation_probability: float = 0.01
+    tournament_size: int = 2
+    elite: int = 1
+    codon_size: int = 255
+    genome_length: int = 100
+    wraps: int = 0
+    seed: int = 1
+
+
+@dataclass(frozen=True)
+class FitnessConfig:
+    """Eq. 14 weights; ``formula="reference"`` selects the authors' code's formula instead."""
+
+    alpha: float = 0.02
+    beta: float = 0.05
+    gamma: float = 1.0
+    unfinished_penalty: float = 10000.0
+    formula: str = "eq14"
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """When a robot stops: all its work done, energy at or below ``stop_energy`` of E0, after
+    ``max_root_failures`` root failures or ``max_ticks`` root ticks (the authors' code's 50 and 200)."""
+
+    max_ticks: int = 200
+    max_root_failures: int = 50
+    stop_energy: float = 0.10
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    path: str
+    world: WorldMap
+    task_types: tuple[TaskType, ...]
+    robot_types: tuple[RobotType, ...]
+    robots: tuple[Robot, ...]
+    tasks: tuple[Task, ...]
+    auction: AuctionConfig
+    evolution: EvolutionConfig
+    fitness: FitnessConfig = FitnessConfig()
+    simulation: SimulationConfig = SimulationConfig()
+    groups: int | None = None  # the number of generated groups; None for an explicit team
+    task_seed: int | None = None  # the generator's seed; None for an explicit task list
+
+    def robot(self, robot_id: str) -> Robot:
+        return _lookup(self.robots, robot_id, "robot", self.path)
+
+    def task(self, task_id: str) -> Task:
+        return _lookup(self.tasks, task_id, "task", self.path)
+
+
+def _lookup(items, key: str, what: str, path: str):
+    for item in items:
+        if item.id == key:
+            return item
+    raise AbteError(f"no {what} '{key}' in the scenario", Position(path),
+                    did_you_mean(key, [i.id for i in items], lambda s: f"'{s}'"))
+
+
+# ---------------------------------------------------------------------------------------------- reading
+
+def read_scenario(path: str | Path, *, tasks: int | None = None, groups: int | None = None,
+                  energy: float | None = None) -> Scenario:
+    """Read and check a scenario; ``tasks`` keeps the first N of an explicit list (or generates N),
+    ``groups`` replaces the team by that many generated groups, ``energy`` sets every robot's E0."""
+    return _Reader(read_xml(path)).scenario(tasks, groups, energy)[0]
+
+
+def check_file(path: str | Path, palette=None) -> list[str]:
+    """``abte check`` for a scenario: its warnings; raises :class:`AbteError` at the first error.
+    With a palette, a task type whose ``Is<Type>``/``Execute<Type>`` leaves it lacks is a warning:
+    trees checked against that palette could never execute such tasks."""
+    scenario, warnings = _Reader(read_xml(path)).scenario(None, None, None)
+    if palette is not None:
+        for t in scenario.task_types:
+            missing = [n for n in (f"Is{t.name}", f"Execute{t.name}") if n not in palette]
+            if missing:
+                warnings.append(f"{path}: warning: task type '{t.name}' has no "
+                                + " or ".join(f"<{n}>" for n in missing) + " in the node palette")
+    return warnings
+
+
+@cache
+def schema() -> etree.XMLSchema:
+    text = resources.files(__package__).joinpath("scenario.xsd").read_bytes()
+    return etree.XMLSchema(etree.fromstring(text))
+
+
+@cache
+def _schema_attributes() -> dict[str, tuple[str, ...]]:
+    """Element name to its attribute names, read from the schema, for "did you mean" hints."""
+    xs = "{http://www.w3.org/2001/XMLSchema}"
+    root = etree.fromstring(resources.files(__package__).joinpath("scenario.xsd").read_bytes())
+    return {e.get("name"): tuple(a.get("name") for a in e.iter(f"{xs}attribute"))
+            for e in root.iter(f"{xs}element") if e.get("name")}
+
+
+_SCHEMA_MESSAGE = re.compile(r"Element '([^']+)'(?:, attribute '([^']+)')?: (.*?)\.?$")
+
+
+def schema_error(source: Source, entry) -> AbteError:
+    """The first schema violation as ``path:line:col``, in our words where libxml2's are clumsy."""
+    found = source.root.getroottree().xpath(entry.path) if entry.path else []
+    elem = found[0] if found else source.root
+    m = _SCHEMA_MESSAGE.match(entry.message)
+    if not m:
+        return AbteError(entry.message, source.pos(elem))
+    tag, attr, text = m.groups()
+    if attr and "is not allowed" in text:
+        allowed = _schema_attributes().get(tag, ())
+        return AbteError(f"<{tag}> has no attribute '{attr}'", source.pos(elem, attr),
+                         did_you_mean(attr, allowed, lambda s: f"'{s}'")
+                         or ("its attributes are " + ", ".join(allowed) if allowed else None))
+    for pattern, replacement in _REWORDINGS:
+        text = pattern.sub(replacement, text)
+    return AbteError(f"<{tag}>{f' {attr}' if attr else ''}: {text}", source.pos(elem, attr))
+
+
+def _expected(m: re.Match) -> str:
+    what = "missing child element" if m.group(1) else "unexpected element"
+    names = [f"<{n.strip()}>" for n in m.group(2).split(",")]
+    return f"{what}; expected {'one of ' if len(names) > 1 else ''}{', '.join(names)}"
+
+
+_REWORDINGS = (
+    (re.compile(r"(?:This element is not expected|(Missing child element)\(s\))\. "
+                r"Expected is (?:one of )?\( (.*?) \)"), _expected),
+    (re.compile(r"\[facet '\w+'\] "), ""),
+    (re.compile(r"is not a valid value of the atomic type 'xs:decimal'"), "is not a number"),
+    (re.compile(r"is not a valid value of the atomic type 'xs:integer'"), "is not an integer"),
+    (re.compile(r"The value '(.*?)' does not match the fixed value constraint '(.*?)'"), r"must be '\2', got '\1'"),
+    (re.compile(r"The value '(.*?)' is not an element of the set \{(.*?)\}"), r"'\1' is not one of \2"),
+)
+
+
+class _Reader:
+    """One scenario file: the schema pass, then each semantic check where the value was written."""
+
+    def __init__(self, source: Source):
+        self.src = source
+        self.folder = Path(source.path).resolve().parent
+        self.warnings: list[str] = []
+
+    def scenario(self, n_tasks, n_groups, energy) -> tuple[Scenario, list[str]]:
+        root = self.src.root
+        if root.tag != "scenario":
+            raise AbteError(f"<{root.tag}> is not a scenario", self.src.pos(root), "the top element is <scenario>")
+        if not schema().validate(root.getroottree()):
+            raise schema_error(self.src, schema().error_log[0])
+        world = self.world(root.find("world"))
+        task_types = self.task_types(root.findall("task_type"))
+        robot_types = self.robot_types(root.findall("robot_type"), task_types, energy)
+        robots, groups = self.team(root, robot_types, world, n_groups)
+        tasks, seed = self.tasks(root, task_types, world, n_tasks)
+        scenario = Scenario(
+            name=root.get("name"), path=self.src.path, world=world, task_types=tuple(task_types.values()),
+            robot_types=tuple(robot_types.values()), robots=robots, tasks=tasks,
+            auction=self.auction(root.find("auction")), evolution=self.evolution(root.find("evolution")),
+            fitness=self.fitness(root.find("fitness")), simulation=self.simulation(root.find("simulation")),
+            groups=groups, task_seed=seed)
+        self.warn_unserved(scenario)
+        return scenario, self.warnings
+
+    # -- numbers -------------------------------------------------------------------------------
+
+    def number(self, elem, attr: str, default=None, kind=float, rule: str | None = None, what: str = ""):
+        """``elem``'s ``attr`` as ``kind``; ``rule`` is ``positive``, ``nonneg`` or ``fraction``."""
+        raw = elem.get(attr) if elem is not None else None
+        if raw is None:
+            return default
+        value = kind(raw) if kind is int else float(raw)
+        ok = {"positive": value > 0, "nonneg": value >= 0, "fraction": 0 <= value <= 1, None: True}[rule]
+        if not ok:
+            need = {"positive": "positive", "nonneg": ">= 0", "fraction": "between 0 and 1"}[rule]
+            raise AbteError(f"{what}{attr} must be {need}, got {raw}", self.src.pos(elem, attr))
+        return value
+
+    def point(self, elem, world: WorldMap, what: str) -> tuple[int, int]:
+        x, y = int(elem.get("x")), int(elem.get("y"))
+        if not world.inside(x, y):
+            raise AbteError(f"{what} at ({x}, {y}) lies outside the {world.width} x {world.height} map",
+                            self.src.pos(elem), f"coordinates run 0..{world.width} and 0..{world.height}")
+        blocker = world.obstacle_at(x, y)
+        if blocker is not None:
+            raise AbteError(f"{what} at ({x}, {y}) lies inside the obstacle {blocker}", self.src.pos(elem))
+        return x, y
+
+    def unique(self, elems, attr: str, what: str) -> None:
+        seen: dict[str, int] = {}
+        for elem in elems:
+            key = elem.get(attr)
+            if key in seen:
+                raise AbteError(f"{what} '{key}' is defined twice", self.src.pos(elem, attr),
+                                f"first defined on line {seen[key]}")
+            seen[key] = self.src.pos(elem).line
+
+    # -- sections ------------------------------------------------------------------------------
+
+    def world(self, elem) -> WorldMap:
+        width = self.number(elem, "width", kind=int, rule="positive", what="world ")
+        height = self.number(elem, "height", kind=int, rule="positive", what="world ")
+        factor = self.number(elem, "energy_factor", rule="nonneg", what="world ")
+        obstacles = tuple(self.obstacle(o) for o in elem.findall("obstacle"))
+        world = WorldMap(width, height, factor, (width // 2, height // 2), obstacles)
+        start = elem.find("start")
+        if start is not None:
+            world = replace(world, start=self.point(start, world, "the start"))
+        elif world.obstacle_at(*world.start):
+            raise AbteError(f"the default start {world.start} lies inside an obstacle", self.src.pos(elem),
+                            "add <start x=… y=…/> on a free point")
+        return world
+
+    def obstacle(self, elem) -> Obstacle:
+        o = Obstacle(*(int(elem.get(k)) for k in ("x_min", "x_max", "y_min", "y_max")))
+        for low, high in (("x_min", "x_max"), ("y_min", "y_max")):
+            if getattr(o, low) > getattr(o, high):
+                raise AbteError(f"obstacle {low} {getattr(o, low)} exceeds {high} {getattr(o, high)}",
+                                self.src.pos(elem, low))
+        return o
+
+    def task_types(self, elems) -> dict[str, TaskType]:
+        self.unique(elems, "name", "task type")
+        types = {}
+        for e in elems:
+            what = f"task type '{e.get('name')}': "
+            types[e.get("name")] = TaskType(
+                e.get("name"), int(e.get("priority")),
+                self.number(e, "time_limit", rule="positive", what=what),
+                self.number(e, "energy_rate", rule="nonneg", what=what),
+                self.number(e, "workload", rule="positive", what=what))
+        return types
+
+    def robot_types(self, elems, task_types: dict[str, TaskType], energy: float | None) -> dict[str, RobotType]:
+        self.unique(elems, "name", "robot type")
+        if energy is not None and energy <= 0:
+            raise AbteError(f"--energy must be positive, got {energy:g}", self.src.pos(elems[0], "energy"))
+        types = {}
+        for e in elems:
+            what = f"robot type '{e.get('name')}': "
+            caps = self.capabilities(e, task_types, what)
+            if not any(value > 0 for _, value in caps):
+                raise AbteError(f"robot type '{e.get('name')}' can do no task", self.src.pos(e),
+                                "give it a positive <capability> for at least one task type")
+            e0 = self.number(e, "energy", rule="positive", what=what)
+            types[e.get("name")] = RobotType(e.get("name"), self.number(e, "speed", rule="positive", what=what),
+                                             e0 if energy is None else float(energy), caps)
+        return types
+
+    def capabilities(self, elem, task_types, what: str) -> tuple[tuple[str, float], ...]:
+        caps = elem.findall("capability")
+        self.unique(caps, "task", f"{what}capability for")
+        for c in caps:
+            self.known(c, "task", task_types, "task type")
+        values = []
+        for c in caps:
+            value = float(c.get("value"))
+            if value < 0:
+                raise AbteError(f"{what}capability for {c.get('task')} must be >= 0, got {c.get('value')}",
+                                self.src.pos(c, "value"), "0 means the robot cannot do that task type")
+            values.append((c.get("task"), value))
+        return tuple(values)
+
+    def known(self, elem, attr: str, names, what: str) -> None:
+        name = elem.get(attr)
+        if name not in names:
+            raise AbteError(f"unknown {what} '{name}'", self.src.pos(elem, attr),
+                            did_you_mean(name, names, lambda s: f"'{s}'") or f"{what}s here: " + ", ".join(names))
+
+    def team(self, root, robot_types: dict[str, RobotType], world: WorldMap,
+             n_groups: int | None) -> tuple[tuple[Robot, ...], int | None]:
+        team = root.find("team")
+        elems = root.findall("robot") if team is None else team.findall("robot")
+        groups = self.number(team, "groups", kind=int, rule="positive", what="team ")
+        if groups is not None and elems:
+            raise AbteError("<team groups=…> cannot also list robots", self.src.pos(elems[0]),
+                            "either generate groups or list <robot> elements")
+        if n_groups is not None:
+            if n_groups < 1:
+                raise AbteError(f"--groups must be at least 1, got {n_groups}",
+                                self.src.pos(team if team is not None else root))
+            groups = n_groups
+        if groups is not None:
+            return generate_team(robot_types.values(), groups, world.start), groups
+        if not elems:
+            raise AbteError("the team has no robots", self.src.pos(team), 'add groups="3" or <robot> elements')
+        self.unique(elems, "id", "robot id")
+        robots = []
+        for e in elems:
+            self.known(e, "type", robot_types, "robot type")
+            where = self.point(e, world, f"robot '{e.get('id')}'") if e.get("x") is not None else world.start
+            robots.append(Robot(e.get("id"), robot_types[e.get("type")], *where))
+        return tuple(robots), None
+
+    def tasks(self, root, task_types: dict[str, TaskType], world: WorldMap,
+              n_tasks: int | None) -> tuple[tuple[Task, ...], int | None]:
+        holder = root.find("tasks")
+        elems = root.findall("task") if holder is None else holder.findall("task")
+        count = self.number(holder, "generate", kind=int, rule="nonneg", what="tasks ")
+        if count is not None and elems:
+            raise AbteError("<tasks generate=…> cannot also list tasks", self.src.pos(elems[0]),
+                            "either generate tasks or list <task> elements")
+        if n_tasks is not None and n_tasks < 0:
+            raise AbteError(f"--tasks must be >= 0, got {n_tasks}",
+                            self.src.pos(holder if holder is not None else root))
+        if count is not None:
+            seed = self.number(holder, "seed", 0, kind=int)
+            count = count if n_tasks is None else n_tasks
+            free = world.free_cells()
+            if count > len(free):
+                raise AbteError(f"cannot place {count} tasks on the {len(free)} free points of the map",
+                                self.src.pos(holder, "generate"), "ask for fewer tasks or a larger map")
+            return generate_tasks(task_types.values(), count, free, random.Random(seed)), seed
+        if not elems:
+            raise AbteError("the scenario has no tasks", self.src.pos(holder), 'add generate="…" or <task> elements')
+        if n_tasks is not None and n_tasks > len(elems):
+            raise AbteError(f"--tasks {n_tasks} asks for more than the {len(elems)} tasks listed",
+                            self.src.pos(holder if holder is not None else elems[0]))
+        self.unique(elems, "id", "task id")
+        chosen = elems if n_tasks is None else elems[:n_tasks]
+        tasks = []
+        for e in chosen:
+            self.known(e, "type", task_types, "task type")
+            tasks.append(Task(e.get("id"), task_types[e.get("type")], *self.point(e, world, f"task '{e.get('id')}'")))
+        return tuple(tasks), None
+
+    def auction(self, elem) -> AuctionConfig:
+        d = AuctionConfig()
+        return AuctionConfig(elem.get("order", d.order) if elem is not None else d.order,
+                             self.number(elem, "reply_timeout", d.reply_timeout, rule="positive", what="auction "))
+
+    def evolution(self, elem) -> EvolutionConfig:
+        grammar = (self.folder / elem.get("grammar")).resolve()
+        d = EvolutionConfig(grammar)
+        ints = {"population": "positive", "generations": "nonneg", "max_depth": "positive",
+                "max_derivation_depth": "positive", "tournament_size": "positive", "elite": "nonneg",
+                "codon_size": "positive", "genome_length": "positive", "wraps": "nonneg", "seed": None}
+        values = {k: self.number(elem, k, getattr(d, k), kind=int, rule=r, what="evolution ") for k, r in ints.items()}
+        for k in ("crossover_probability", "mutation_probability"):
+            values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
+        values["initialisation"] = elem.get("initialisation", d.initialisation)
+        values["crossover"] = elem.get("crossover", d.crossover)
+        if not grammar.is_file():
+            raise AbteError(f"grammar file '{elem.get('grammar')}' does not exist", self.src.pos(elem, "grammar"),
+                            "a relative path is resolved against the scenario file's folder")
+        return EvolutionConfig(grammar, **values)
+
+    def fitness(self, elem) -> FitnessConfig:
+        d = FitnessConfig()
+        if elem is None:
+            return d
+        weights = {k: self.number(elem, k, getattr(d, k), rule="nonneg", what="fitness ")
+                   for k in ("alpha", "beta", "gamma", "unfinished_penalty")}
+        return FitnessConfig(**weights, formula=elem.get("formula", d.formula))
+
+    def simulation(self, elem) -> SimulationConfig:
+        d = SimulationConfig()
+        if elem is None:
+            return d
+        return SimulationConfig(
+            self.number(elem, "max_ticks", d.max_ticks, kind=int, rule="positive", what="simulation "),
+            self.number(elem, "max_root_failures", d.max_root_failures, kind=int, rule="positive", what="simulation "),
+            self.number(elem, "stop_energy", d.stop_energy, rule="fraction", what="simulation "))
+
+    def warn_unserved(self, scenario: Scenario) -> None:
+        """A task type no robot type can do is legal (its tasks stay undone) but almost always a slip."""
+        for t in scenario.task_types:
+            if all(rt.capability(t.name) <= 0 for rt in scenario.robot_types):
+                self.warnings.append(f"{self.src.path}: warning: no robot type can do task type '{t.name}'")
+
+
+# ---------------------------------------------------------------------------------------------- generating
+
+def generate_team(robot_types, groups: int, start: tuple[int, int]) -> tuple[Robot, ...]:
+    """``groups`` groups of one robot per type, ids ``<type>-<group>``, ordered group by group."""
+    return tuple(Robot(f"{rt.name}-{g}", rt, *start) for g in range(1, groups + 1) for rt in robot_types)
+
+
+def generate_tasks(task_types, count: int, free: list[tuple[int, int]], rng: random.Random) -> tuple[Task, ...]:
+    """``count`` tasks ``T1..Tn`` on distinct free points; every block of k tasks (k task types) holds
+    one task of each type in a shuffled order, so every prefix of a multiple of k has equal shares,
+    as in the authors' task list."""
+    types = list(task_types)
+    points = rng.sample(free, count)
+    kinds: list[TaskType] = []
+    while len(kinds) < count:
+        block = types[:]
+        rng.shuffle(block)
+        kinds += block
+    return tuple(Task(f"T{i + 1}", kinds[i], x, y) for i, (x, y) in enumerate(points))

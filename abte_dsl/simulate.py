@@ -1,0 +1,212 @@
+"""Run every robot's tree in one world, discrete-event, and measure the team (SPEC "Metrics").
+
+Each robot has its own clock, advanced by the actions it takes. The robot with the smallest clock is
+ticked next (ties: team order), one root tick at a time, so robots interleave in simulated time and the
+run is deterministic: same scenario, trees and allocation, same trace. A robot stops when its work is
+done, its energy is at or below ``stop_energy`` of E0, after ``max_root_failures`` root failures or
+``max_ticks`` root ticks (the authors' code's rules); a robot without a tree idles.
+
+Event loop::
+
+    queue <- (0, i) for every robot i with a tree
+    while queue:
+        pop the smallest (clock, i)
+        if robot i meets a stopping rule: record why, drop it
+        else: tick its tree once, push (its new clock, i)
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+import statistics
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from . import runtime
+from .btxml import Document
+from .errors import AbteError, Position, did_you_mean
+from .nodes import BUILTINS, Palette
+from .runtime import Status
+from .scenario import Scenario, SimulationConfig
+from .tree import Node
+from .world import Agent, TaskState, World, leaves
+
+
+@dataclass(frozen=True)
+class TraceRecord:
+    time: float  # the robot's clock after the tick
+    robot: str
+    node: str  # the node's tag; "" for the robot's own events (stopping)
+    status: str
+    event: str  # what the tick did to the world, if anything
+
+
+@dataclass(frozen=True)
+class Metrics:
+    energy_mean_pct: float
+    energy_std_pct: float
+    dissipation_pct: float
+    coverage_pct: float
+    tasks_accomplished: int
+    tasks_timed_out: int
+    tasks_total: int
+    distance: float
+    makespan: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class RobotOutcome:
+    id: str
+    x: int
+    y: int
+    energy: float
+    clock: float
+    distance: float
+    ticks: int
+    root_failures: int
+    stop: str  # done | energy | failures | ticks | idle
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    metrics: Metrics
+    robots: tuple[RobotOutcome, ...]
+    tasks: tuple[tuple[str, str], ...]  # (task id, final state)
+    trace: tuple[TraceRecord, ...]
+
+
+def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfig) -> str | None:
+    """Which stopping rule, if any, holds for a robot before its next tick."""
+    if agent.work_done():
+        return "done"
+    if agent.energy <= config.stop_energy * agent.e0:
+        return "energy"
+    if failures >= config.max_root_failures:
+        return "failures"
+    if ticks >= config.max_ticks:
+        return "ticks"
+    return None
+
+
+def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
+             allocation: Mapping[str, Sequence[str]] | None = None, *, claiming: bool = False,
+             palette: Palette = BUILTINS, config: SimulationConfig | None = None,
+             trace: bool = True) -> SimulationResult:
+    """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
+    execution order), or with nearest-task claiming; ``trace=False`` records no per-node trace."""
+    config = config or scenario.simulation
+    world = World(scenario.world, scenario.robots, scenario.tasks, allocation, claiming=claiming,
+                  type_names=[t.name for t in scenario.task_types])
+    records: list[TraceRecord] = []
+    compiled = {rid: _load(world, rid, tree, palette, records if trace else None) for rid, tree in trees.items()}
+    counts = {rid: [0, 0] for rid in compiled}  # ticks, root failures
+    stops = {a.robot.id: "idle" for a in world.agents if a.robot.id not in compiled}
+    queue = [(0.0, a.index) for a in world.agents if a.robot.id in compiled]
+    heapq.heapify(queue)
+    while queue:
+        _, i = heapq.heappop(queue)
+        agent = world.agents[i]
+        rid = agent.robot.id
+        ticks, failures = counts[rid]
+        reason = stop_reason(agent, ticks, failures, config)
+        if reason is not None:
+            stops[rid] = reason
+            if trace:
+                records.append(TraceRecord(agent.clock, rid, "", "", f"stops: {reason}"))
+            continue
+        status = compiled[rid].tick_once()
+        counts[rid] = [ticks + 1, failures + (status is Status.FAILURE)]
+        heapq.heappush(queue, (agent.clock, i))
+    outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *counts.get(a.robot.id, (0, 0)),
+                                  stops[a.robot.id]) for a in world.agents)
+    return SimulationResult(metrics(world), outcomes,
+                            tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)), tuple(records))
+
+
+def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
+          records: list[TraceRecord] | None) -> runtime.Tree:
+    agent = world.agent(robot_id)
+    if records is None:
+        return runtime.load(tree, leaves(world, robot_id), palette)
+    agent.notes = []
+
+    def on_tick(path, node: Node, status: Status) -> None:
+        event = "; ".join(e for _, e in agent.notes)
+        agent.notes.clear()
+        records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, event))
+
+    return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick)
+
+
+def metrics(world: World) -> Metrics:
+    """SPEC "Metrics": energy consumed (mean and sample std of each robot's share of its E0), energy
+    per task as a share of E0 (ideal 5 %), and high-priority coverage (timed tasks done within their limit)."""
+    agents = world.agents
+    used = [(a.e0 - a.energy) / a.e0 for a in agents]
+    total_e0 = sum(a.e0 for a in agents)
+    consumed = sum(a.e0 - a.energy for a in agents)
+    timed = [i for i, t in enumerate(world.tasks) if t.type.time_limit is not None]
+    covered = sum(1 for i in timed if world.state[i] == TaskState.ACCOMPLISHED)
+    n_tasks = len(world.tasks)
+    return Metrics(
+        energy_mean_pct=100.0 * consumed / total_e0 if total_e0 else 0.0,
+        energy_std_pct=100.0 * statistics.stdev(used) if len(used) > 1 else 0.0,
+        dissipation_pct=100.0 * consumed / n_tasks / (total_e0 / len(agents)) if n_tasks and agents else 0.0,
+        coverage_pct=100.0 * covered / len(timed) if timed else 100.0,
+        tasks_accomplished=world.count(TaskState.ACCOMPLISHED),
+        tasks_timed_out=world.count(TaskState.TIMED_OUT),
+        tasks_total=n_tasks,
+        distance=sum(a.distance for a in agents),
+        makespan=max((a.clock for a in agents), default=0.0))
+
+
+# ---------------------------------------------------------------------------------------------- files
+
+def read_trees(folder: str | Path, scenario: Scenario, palette: Palette = BUILTINS,
+               tree_id: str | None = None) -> dict[str, Node]:
+    """``folder/<robot id>.xml`` for each robot that has one: its main tree (or ``tree_id``)."""
+    from .btxml import read_tree
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise AbteError(f"no folder '{folder}'", Position(str(folder)), "--trees names a folder of <robot id>.xml")
+    found = {}
+    for robot in scenario.robots:
+        path = folder / f"{robot.id}.xml"
+        if path.is_file():
+            doc = read_tree(path, palette)
+            if tree_id is not None and tree_id not in doc.all_trees():
+                raise AbteError(f"no tree '{tree_id}' in {path}", Position(str(path), 1, 1),
+                                did_you_mean(tree_id, doc.all_trees()) or "trees here: " + ", ".join(doc.all_trees()))
+            found[robot.id] = doc.tree(tree_id)
+    return found
+
+
+def read_allocation(path: str | Path, scenario: Scenario) -> dict[str, list[str]]:
+    """The allocation of ``abte auction --json``: ``{"allocation": [{"robot": {"id"}, "tasks": [{"id"}…]}…]}``."""
+    where = Position(str(path), 1, 1)
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        plan = {entry["robot"]["id"]: [t["id"] for t in entry["tasks"]] for entry in data["allocation"]}
+    except OSError as err:
+        raise AbteError(f"cannot read file: {err.strerror}", where) from None
+    except json.JSONDecodeError as err:
+        raise AbteError(f"malformed JSON: {err.msg}", Position(str(path), err.lineno, err.colno)) from None
+    except (KeyError, TypeError):
+        raise AbteError("not an allocation", where,
+                        'expected {"allocation": [{"robot": {"id": …}, "tasks": [{"id": …}, …]}, …]}') from None
+    robots, tasks = {r.id for r in scenario.robots}, {t.id for t in scenario.tasks}
+    for robot, ids in plan.items():
+        if robot not in robots:
+            raise AbteError(f"allocation names robot '{robot}', not in the scenario", where,
+                            did_you_mean(robot, robots, lambda s: f"'{s}'"))
+        for task in ids:
+            if task not in tasks:
+                raise AbteError(f"allocation names task '{task}', not in the scenario", where,
+                                did_you_mean(task, tasks, lambda s: f"'{s}'"))
+    return plan

@@ -1,0 +1,347 @@
+"""The Disaster Rescue world: robots' bodies, tasks' states, obstacles, and the leaves that act on them.
+
+Each robot has its own clock; an action takes simulated time by advancing that clock, and completes in
+the tick that starts it (leaves return SUCCESS or FAILURE, never RUNNING). The discrete-event loop of
+:mod:`abte_dsl.simulate` always ticks the robot whose clock is smallest, so robots still interleave in
+time order. Costs are those of :mod:`abte_dsl.cost` (paper Eq. 1-4).
+
+Movement. ``MoveToTask`` walks the Manhattan route, x first then y, and stops on the last free point
+before an obstacle (then ``IsBlocked`` holds). ``AvoidObstacle`` takes the shortest obstacle-free
+4-connected path to the task. That length comes from a breadth-first search of the integer grid from
+the task, done once per task and cached: it is exact for any obstacles (overlapping, touching the
+border, enclosing a task, which makes the task unreachable), where a closed-form rectangle detour is
+exact only for one free-standing rectangle, and after the first query a detour costs one list lookup.
+
+The world is built once and :meth:`World.reset` puts it back in place, so the GE's inner loop neither
+copies nor allocates a world per evaluation.
+"""
+
+from __future__ import annotations
+
+from array import array
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from enum import IntEnum
+
+from . import cost
+from .runtime import Status
+from .scenario import Robot, Task, WorldMap
+
+SUCCESS, FAILURE = Status.SUCCESS, Status.FAILURE
+
+
+class TaskState(IntEnum):
+    IDLE = 0
+    CLAIMED = 1
+    ACCOMPLISHED = 2  # executed within its time limit
+    TIMED_OUT = 3  # executed, but after its time limit
+
+
+# Plain ints for the hot paths (an enum member's attribute lookup costs more than the comparison).
+_IDLE, _EXECUTED = int(TaskState.IDLE), int(TaskState.ACCOMPLISHED)  # executed: ACCOMPLISHED or TIMED_OUT
+
+
+class Terrain:
+    """The map's free points and obstacle legs, plus cached shortest-path fields, one per target."""
+
+    def __init__(self, world: WorldMap):
+        self.map = world
+        self.columns = world.width + 1
+        self.free = bytearray(world.free(x, y) for y in range(world.height + 1) for x in range(self.columns))
+        self.rects = tuple((o.x_min, o.x_max, o.y_min, o.y_max) for o in world.obstacles)
+        self._fields: dict[tuple[int, int], array] = {}
+
+    def stop_x(self, x0: int, x1: int, y: int) -> int:
+        """Where a walk along row ``y`` from ``x0`` towards ``x1`` ends: ``x1``, or before an obstacle."""
+        stop = x1
+        for x_min, x_max, y_min, y_max in self.rects:
+            if y_min <= y <= y_max:
+                if x0 < x_min <= stop:
+                    stop = x_min - 1
+                elif stop <= x_max < x0:
+                    stop = x_max + 1
+        return stop
+
+    def stop_y(self, y0: int, y1: int, x: int) -> int:
+        stop = y1
+        for x_min, x_max, y_min, y_max in self.rects:
+            if x_min <= x <= x_max:
+                if y0 < y_min <= stop:
+                    stop = y_min - 1
+                elif stop <= y_max < y0:
+                    stop = y_max + 1
+        return stop
+
+    def path_length(self, x: int, y: int, tx: int, ty: int) -> int:
+        """Shortest obstacle-free path length from (x, y) to (tx, ty); -1 when none exists."""
+        field = self._fields.get((tx, ty))
+        if field is None:
+            field = self._fields[(tx, ty)] = self._bfs(tx, ty)
+        return field[y * self.columns + x]
+
+    def _bfs(self, tx: int, ty: int) -> array:
+        cols, free = self.columns, self.free
+        dist = array("i", [-1]) * len(free)
+        start = ty * cols + tx
+        dist[start] = 0
+        queue = deque([start])
+        while queue:
+            i = queue.popleft()
+            d = dist[i] + 1
+            x = i % cols
+            for j in (i - cols, i + cols, i - 1 if x > 0 else -1, i + 1 if x < cols - 1 else -1):
+                if 0 <= j < len(free) and free[j] and dist[j] < 0:
+                    dist[j] = d
+                    queue.append(j)
+        return dist
+
+
+class World:
+    """Robots and tasks in one map. ``allocation`` gives each robot its ordered task list; with
+    ``claiming=True`` robots instead claim the nearest idle task (the greedy baseline)."""
+
+    def __init__(self, world: WorldMap, robots: Sequence[Robot], tasks: Sequence[Task],
+                 allocation: Mapping[str, Sequence[str]] | None = None, *, claiming: bool = False,
+                 type_names: Sequence[str] = (), terrain: Terrain | None = None):
+        self.map = world
+        self.terrain = terrain or Terrain(world)
+        self.tasks = tuple(tasks)
+        self.task_index = {t.id: i for i, t in enumerate(self.tasks)}
+        self.task_x = [t.x for t in self.tasks]
+        self.task_y = [t.y for t in self.tasks]
+        self.task_type = [t.type.name for t in self.tasks]
+        self.type_names = tuple(dict.fromkeys([*type_names, *self.task_type]))
+        self.task_limit = [t.type.time_limit if t.type.time_limit is not None else float("inf") for t in self.tasks]
+        self.state = [TaskState.IDLE] * len(self.tasks)
+        self.owner = [-1] * len(self.tasks)
+        self.claiming = claiming
+        allocation = allocation or {}
+        self.agents = tuple(Agent(self, i, r, [self.task_index[t] for t in allocation.get(r.id, ())])
+                            for i, r in enumerate(robots))
+        self.agent_index = {a.robot.id: a for a in self.agents}
+
+    def reset(self) -> None:
+        """Back to the initial state, in place."""
+        for i in range(len(self.tasks)):
+            self.state[i] = TaskState.IDLE
+            self.owner[i] = -1
+        for agent in self.agents:
+            agent.reset()
+
+    def agent(self, robot_id: str) -> Agent:
+        return self.agent_index[robot_id]
+
+    def count(self, state: TaskState) -> int:
+        return sum(1 for s in self.state if s == state)
+
+
+class Agent:
+    """One robot's body in the world and the leaves that act on it (bound by palette name in :func:`leaves`)."""
+
+    __slots__ = ("world", "index", "robot", "queue", "e0", "speed", "factor", "check_level", "exec_energy",
+                 "exec_time", "dropped", "notes", "x", "y", "energy", "clock", "distance", "current",
+                 "current_type", "head", "blocked")
+
+    def __init__(self, world: World, index: int, robot: Robot, queue: list[int]):
+        self.world, self.index, self.robot, self.queue = world, index, robot, queue
+        rt = robot.type
+        self.e0, self.speed, self.factor = rt.energy, rt.speed, world.map.energy_factor
+        self.check_level = cost.CHECK_THRESHOLD * rt.energy
+        caps = [rt.capability(t.type.name) for t in world.tasks]
+        self.exec_energy = [cost.execution_energy(t.type.energy_rate, t.type.workload, c) if c > 0 else -1.0
+                            for t, c in zip(world.tasks, caps)]
+        self.exec_time = [cost.execution_time(t.type.workload, c) if c > 0 else -1.0
+                          for t, c in zip(world.tasks, caps)]
+        self.dropped = bytearray(len(world.tasks))
+        self.notes: list | None = None  # (clock, event) pairs when tracing
+        self.reset()
+
+    def reset(self) -> None:
+        self.x, self.y = self.robot.x, self.robot.y
+        self.energy = self.e0
+        self.clock = 0.0
+        self.distance = 0.0
+        self.current = -1
+        self.current_type = ""
+        self.head = 0
+        self.blocked = False
+        for i in range(len(self.dropped)):
+            self.dropped[i] = 0
+        if self.notes is not None:
+            self.notes.clear()
+
+    # -- state ---------------------------------------------------------------------------------
+
+    def pending(self, t: int) -> bool:
+        """Still to do for this robot: not executed by anyone, not given up by this robot."""
+        owner = self.world.owner[t]
+        return self.world.state[t] < _EXECUTED and not self.dropped[t] and (owner < 0 or owner == self.index)
+
+    def next_allocated(self) -> int:
+        """The first pending task of the allocation, or -1. Allocated tasks only ever stop being pending,
+        so ``head`` moves forward only and the scan is amortised O(1) per tick."""
+        queue, head, state, owner, dropped, me = self.queue, self.head, self.world.state, self.world.owner, \
+            self.dropped, self.index
+        while head < len(queue):
+            t = queue[head]
+            if state[t] < _EXECUTED and not dropped[t] and (owner[t] < 0 or owner[t] == me):
+                self.head = head
+                return t
+            head += 1
+        self.head = head
+        return -1
+
+    def work_done(self) -> bool:
+        if self.world.claiming:
+            return self.current < 0 and self._nearest_idle() < 0
+        return self.next_allocated() < 0
+
+    def _note(self, event: str) -> None:
+        self.notes.append((self.clock, event))
+
+    def _drop(self, t: int, why: str) -> Status:
+        self.dropped[t] = 1
+        if self.world.owner[t] == self.index and self.world.state[t] == TaskState.CLAIMED:
+            self.world.state[t], self.world.owner[t] = TaskState.IDLE, -1
+        self.current, self.current_type = -1, ""
+        if self.notes is not None:
+            self._note(f"gives up {self.world.tasks[t].id}: {why}")
+        return FAILURE
+
+    def affordable(self, t: int) -> bool:
+        """The reserve rule for travelling there on the Manhattan route and executing it."""
+        if self.exec_energy[t] < 0:
+            return False
+        distance = cost.path_cost(self.x, self.y, self.world.task_x[t], self.world.task_y[t])
+        return cost.affordable(self.energy, cost.travel_energy(distance, self.factor) + self.exec_energy[t], self.e0)
+
+    def _move(self, x: int, y: int, distance: float) -> bool:
+        """Pay for ``distance`` and stand at (x, y); refuse a move the battery cannot pay for."""
+        energy = cost.travel_energy(distance, self.factor)
+        if energy > self.energy:
+            return False
+        self.energy -= energy
+        self.clock += cost.travel_time(distance, self.speed)
+        self.distance += distance
+        self.x, self.y = x, y
+        return True
+
+    # -- leaves --------------------------------------------------------------------------------
+
+    def check_state(self) -> Status:
+        return SUCCESS if self.energy > self.check_level else FAILURE
+
+    def get_tasks(self) -> Status:
+        """Make the next allocated unfinished task current (claim the nearest idle one when claiming);
+        a task this robot cannot afford from here is given up, so it goes on to cheaper ones."""
+        if self.current >= 0 and self.pending(self.current):
+            return SUCCESS
+        self.current = -1
+        while True:
+            t = self._nearest_idle() if self.world.claiming else self.next_allocated()
+            if t < 0:
+                return FAILURE
+            if self.affordable(t):
+                break
+            self._drop(t, "cannot afford it")
+        self.current, self.current_type, self.blocked = t, self.world.task_type[t], False
+        if self.world.claiming:
+            self.world.state[t], self.world.owner[t] = TaskState.CLAIMED, self.index
+        if self.notes is not None:
+            self._note(f"takes {self.world.tasks[t].id}")
+        return SUCCESS
+
+    def _nearest_idle(self) -> int:
+        """The idle task nearest on the Manhattan route (ties: listed first) this robot may take."""
+        best, best_d = -1, 0
+        w = self.world
+        for t, s in enumerate(w.state):
+            if s == _IDLE and not self.dropped[t] and self.exec_energy[t] >= 0:
+                d = cost.path_cost(self.x, self.y, w.task_x[t], w.task_y[t])
+                if best < 0 or d < best_d:
+                    best, best_d = t, d
+        return best
+
+    def move_to_task(self) -> Status:
+        t = self.current
+        if t < 0:
+            return FAILURE
+        tx, ty = self.world.task_x[t], self.world.task_y[t]
+        terrain = self.world.terrain
+        x = terrain.stop_x(self.x, tx, self.y)
+        y = terrain.stop_y(self.y, ty, x) if x == tx else self.y
+        if not self._move(x, y, abs(x - self.x) + abs(y - self.y)):
+            return FAILURE
+        self.blocked = (x, y) != (tx, ty)
+        if self.blocked:
+            if self.notes is not None:
+                self._note(f"blocked at ({x}, {y})")
+            return FAILURE
+        return SUCCESS
+
+    def avoid_obstacle(self) -> Status:
+        t = self.current
+        if t < 0 or not self.blocked:
+            return FAILURE
+        tx, ty = self.world.task_x[t], self.world.task_y[t]
+        length = self.world.terrain.path_length(self.x, self.y, tx, ty)
+        if length < 0:
+            return self._drop(t, "unreachable")
+        if not self._move(tx, ty, length):
+            return FAILURE
+        self.blocked = False
+        if self.notes is not None:
+            self._note(f"detours {length} to ({tx}, {ty})")
+        return SUCCESS
+
+    def reach_location(self) -> Status:
+        t = self.current
+        return SUCCESS if t >= 0 and self.x == self.world.task_x[t] and self.y == self.world.task_y[t] else FAILURE
+
+    def execute(self) -> Status:
+        """Perform the current task if the robot stands at it: time sigma/C, energy mu*sigma/C; refused
+        (and the task given up) if it would break the reserve. ``Execute<Type>`` checks the type first."""
+        t, w = self.current, self.world
+        if t < 0 or self.x != w.task_x[t] or self.y != w.task_y[t]:
+            return FAILURE
+        energy = self.exec_energy[t]
+        if not self.pending(t) or not cost.affordable(self.energy, energy, self.e0):
+            return self._drop(t, "taken or unaffordable")
+        self.energy -= energy
+        self.clock += self.exec_time[t]
+        w.state[t] = TaskState.ACCOMPLISHED if self.clock <= w.task_limit[t] else TaskState.TIMED_OUT
+        w.owner[t] = self.index
+        self.current, self.current_type = -1, ""
+        if self.notes is not None:
+            self._note(f"{w.state[t].name.lower()} {w.tasks[t].id}")
+        return SUCCESS
+
+
+def leaves(world: World, robot_id: str) -> dict[str, Callable[[], Status]]:
+    """The Disaster Rescue leaves of one robot, keyed by palette name; ``Is<Type>`` and
+    ``Execute<Type>`` exist for every task type the world was given or holds a task of."""
+    agent = world.agent(robot_id)
+    table: dict[str, Callable[[], Status]] = {
+        "CheckState": agent.check_state,
+        "GetTasks": agent.get_tasks,
+        "MoveToTask": agent.move_to_task,
+        "AvoidObstacle": agent.avoid_obstacle,
+        "IsBlocked": lambda: SUCCESS if agent.blocked else FAILURE,
+        "ReachLocation": agent.reach_location,
+    }
+    for name in world.type_names:
+        table[f"Is{name}"], table[f"Execute{name}"] = _typed(agent, name)
+    return table
+
+
+def _typed(agent: Agent, name: str) -> tuple[Callable[[], Status], Callable[[], Status]]:
+    """``Is<name>`` and ``Execute<name>`` as closures: they are ticked most often, so no extra call."""
+    execute = agent.execute
+
+    def is_type() -> Status:
+        return SUCCESS if agent.current_type == name else FAILURE
+
+    def execute_type() -> Status:
+        return execute() if agent.current_type == name else FAILURE
+
+    return is_type, execute_type

@@ -1,0 +1,34 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- As disaster_rescue.xml with the authors' limited energy, E0 10000. -->
+<scenario format="1" name="limited-energy">
+  <world width="100" height="100" energy_factor="5">
+    <start x="50" y="50"/>
+    <obstacle x_min="15" x_max="20" y_min="10" y_max="25"/>
+    <obstacle x_min="50" x_max="62" y_min="60" y_max="75"/>
+    <obstacle x_min="40" x_max="58" y_min="42" y_max="48"/>
+  </world>
+  <task_type name="Excavation"     priority="4" time_limit="60" energy_rate="100" workload="100"/>
+  <task_type name="Communication"  priority="3" time_limit="60" energy_rate="100" workload="100"/>
+  <task_type name="Transportation" priority="2" time_limit="60" energy_rate="100" workload="100"/>
+  <task_type name="Search"         priority="1"                 energy_rate="100" workload="100"/>
+  <robot_type name="R1" speed="100" energy="10000">
+    <capability task="Excavation" value="10"/> <capability task="Communication" value="5"/> <capability task="Transportation" value="5"/> <capability task="Search" value="5"/>
+  </robot_type>
+  <robot_type name="R2" speed="100" energy="10000">
+    <capability task="Excavation" value="5"/> <capability task="Communication" value="10"/> <capability task="Transportation" value="5"/> <capability task="Search" value="5"/>
+  </robot_type>
+  <robot_type name="R3" speed="100" energy="10000">
+    <capability task="Excavation" value="5"/> <capability task="Communication" value="5"/> <capability task="Transportation" value="10"/> <capability task="Search" value="5"/>
+  </robot_type>
+  <robot_type name="R4" speed="100" energy="10000">
+    <capability task="Excavation" value="5"/> <capability task="Communication" value="5"/> <capability task="Transportation" value="5"/> <capability task="Search" value="10"/>
+  </robot_type>
+  <team groups="3"/>
+  <tasks generate="60" seed="7"/>
+  <auction order="priority" reply_timeout="1.0"/>
+  <evolution grammar="../grammars/disaster_rescue.bnf" population="100" generations="100"
+             max_depth="7" crossover="variable_onepoint" crossover_probability="0.75"
+             mutation_probability="0.01" tournament_size="2" elite="1" seed="1"/>
+  <fitness alpha="0.02" beta="0.05" gamma="1" unfinished_penalty="10000"/>
+  <simulation max_ticks="200" max_root_failures="50" stop_energy="0.10"/>
+</scenario>
