@@ -22,7 +22,11 @@ from pathlib import Path
 from lxml import etree
 
 from .errors import AbteError, Position, did_you_mean
+from .evolution import EvolutionConfig
 from .xmlsafe import Source, read_xml
+
+# Scenario attribute names (SPEC's) that differ from the GE engine's field names.
+EVOLUTION_NAMES = {"max_depth": "max_tree_depth", "wraps": "max_wraps", "initialisation": "init"}
 
 
 # ---------------------------------------------------------------------------------------------- records
@@ -109,27 +113,6 @@ class AuctionConfig:
 
 
 @dataclass(frozen=True)
-class EvolutionConfig:
-    """Table 1 of the paper; ``max_depth`` bounds the behavior tree, ``max_derivation_depth`` the derivation."""
-
-    grammar: Path
-    population: int = 100
-    generations: int = 100
-    max_depth: int = 7
-    max_derivation_depth: int = 17
-    initialisation: str = "sensible"
-    crossover: str = "variable_onepoint"
-    crossover_probability: float = 0.75
-    mutation_probability: float = 0.01
-    tournament_size: int = 2
-    elite: int = 1
-    codon_size: int = 255
-    genome_length: int = 100
-    wraps: int = 0
-    seed: int = 1
-
-
-@dataclass(frozen=True)
 class FitnessConfig:
     """Eq. 14 weights; ``formula="reference"`` selects the authors' code's formula instead."""
 
@@ -160,6 +143,7 @@ class Scenario:
     robots: tuple[Robot, ...]
     tasks: tuple[Task, ...]
     auction: AuctionConfig
+    grammar: Path
     evolution: EvolutionConfig
     fitness: FitnessConfig = FitnessConfig()
     simulation: SimulationConfig = SimulationConfig()
@@ -279,7 +263,8 @@ class _Reader:
         scenario = Scenario(
             name=root.get("name"), path=self.src.path, world=world, task_types=tuple(task_types.values()),
             robot_types=tuple(robot_types.values()), robots=robots, tasks=tasks,
-            auction=self.auction(root.find("auction")), evolution=self.evolution(root.find("evolution")),
+            auction=self.auction(root.find("auction")), grammar=self.grammar(root.find("evolution")),
+            evolution=self.evolution(root.find("evolution")),
             fitness=self.fitness(root.find("fitness")), simulation=self.simulation(root.find("simulation")),
             groups=groups, task_seed=seed)
         self.warn_unserved(scenario)
@@ -452,21 +437,31 @@ class _Reader:
         return AuctionConfig(elem.get("order", d.order) if elem is not None else d.order,
                              self.number(elem, "reply_timeout", d.reply_timeout, rule="positive", what="auction "))
 
-    def evolution(self, elem) -> EvolutionConfig:
+    def grammar(self, elem) -> Path:
         grammar = (self.folder / elem.get("grammar")).resolve()
-        d = EvolutionConfig(grammar)
-        ints = {"population": "positive", "generations": "nonneg", "max_depth": "positive",
-                "max_derivation_depth": "positive", "tournament_size": "positive", "elite": "nonneg",
-                "codon_size": "positive", "genome_length": "positive", "wraps": "nonneg", "seed": None}
-        values = {k: self.number(elem, k, getattr(d, k), kind=int, rule=r, what="evolution ") for k, r in ints.items()}
-        for k in ("crossover_probability", "mutation_probability"):
-            values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
-        values["initialisation"] = elem.get("initialisation", d.initialisation)
-        values["crossover"] = elem.get("crossover", d.crossover)
         if not grammar.is_file():
             raise AbteError(f"grammar file '{elem.get('grammar')}' does not exist", self.src.pos(elem, "grammar"),
                             "a relative path is resolved against the scenario file's folder")
-        return EvolutionConfig(grammar, **values)
+        return grammar
+
+    def evolution(self, elem) -> EvolutionConfig:
+        """The GE engine's own config; XML names follow SPEC (``max_depth`` is the tree depth bound)."""
+        d = EvolutionConfig()
+        ints = {"population": "positive", "generations": "nonneg", "max_depth": "positive",
+                "max_derivation_depth": "positive", "tournament_size": "positive", "elite": "nonneg",
+                "codon_size": "positive", "genome_length": "positive", "wraps": "nonneg", "seed": None,
+                "max_init_depth": "positive"}
+        values = {EVOLUTION_NAMES.get(k, k): self.number(elem, k, getattr(d, EVOLUTION_NAMES.get(k, k)), kind=int,
+                                                         rule=r, what="evolution ") for k, r in ints.items()}
+        for k in ("crossover_probability", "mutation_probability"):
+            values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
+        for k in ("initialisation", "crossover", "mutation", "replacement"):
+            name = EVOLUTION_NAMES.get(k, k)
+            values[name] = elem.get(k, getattr(d, name))
+        try:
+            return EvolutionConfig(**values)
+        except AbteError as err:
+            raise AbteError(err.message, self.src.pos(elem), err.hint) from None
 
     def fitness(self, elem) -> FitnessConfig:
         d = FitnessConfig()

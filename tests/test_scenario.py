@@ -35,7 +35,7 @@ def test_paper_defaults(scenarios):
     assert {r.type.energy for r in s.robots} == {20000}
     assert s.world.start == (50, 50) and len(s.world.obstacles) == 3
     assert scenarios["limited_energy.xml"].robots[0].type.energy == 10000
-    assert s.evolution.grammar.name == "disaster_rescue.bnf" and s.evolution.grammar.is_absolute()
+    assert s.grammar.name == "disaster_rescue.bnf" and s.grammar.is_absolute()
     assert (s.fitness.alpha, s.fitness.beta, s.fitness.gamma) == (0.02, 0.05, 1.0)
 
 
@@ -149,3 +149,20 @@ def test_schema_messages_are_readable(tmp_path, root, old, new, message):
     (tmp_path / "s.xml").write_text(text)
     with pytest.raises(AbteError, match=re.escape(message)):
         read_scenario(tmp_path / "s.xml")
+
+
+def test_evolution_settings_become_the_engines_config(tmp_path):
+    from abte_dsl.evolution import EvolutionConfig
+    SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+    s = read_scenario(SCENARIOS / "disaster_rescue.xml")
+    assert s.evolution == EvolutionConfig(population=100, generations=100, max_tree_depth=7, crossover="variable_onepoint",
+                                          crossover_probability=0.75, mutation_probability=0.01, tournament_size=2,
+                                          elite=1, seed=s.evolution.seed)
+    text = (SCENARIOS / "tiny.xml").read_text().replace("<evolution ", '<evolution crossover="two_point" ')
+    (tmp_path / "bad.xml").write_text(text)
+    (tmp_path / "g.bnf").write_text(s.grammar.read_text())
+    bad = (tmp_path / "bad.xml").read_text().replace("../grammars/disaster_rescue.bnf", "g.bnf")
+    (tmp_path / "bad.xml").write_text(bad)
+    with pytest.raises(AbteError, match="unknown crossover 'two_point'") as err:
+        read_scenario(tmp_path / "bad.xml")
+    assert err.value.pos.line > 1
