@@ -1,0 +1,251 @@
+""":func:`load` compiles a :class:`~abte_dsl.tree.Node` tree once into the node classes, refusing what
+this runtime cannot run, and returns the :class:`Tree` that ticks them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+from ..btxml import Document, check_children
+from ..errors import AbteError, did_you_mean
+from ..nodes import BUILTINS, NodeModel, Palette
+from ..tree import Node, Path
+from .blackboard import Blackboard, _blackboard_key, _port, _to_bool
+from .controls import (_Fallback, _IfThenElse, _Parallel, _ParallelAll, _ReactiveFallback, _ReactiveSequence,
+                       _Sequence, _SequenceWithMemory, _WhileDoElse)
+from .decorators import _Force, _Inverter, _KeepRunningUntilFailure, _Repeat, _Retry, _RunOnce, _SubTree
+from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
+from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Wake
+
+
+# How many wake-up re-ticks one tick_once may take. BT.CPP has no limit and hangs on trees such as
+# <Repeat num_cycles="-1"> over a leaf that always succeeds; we stop with an error instead.
+MAX_SETTLE = 100_000
+
+OnTick = Callable[[Path, Node, Status], None]
+
+
+class _Traced:
+    """Wraps a compiled node to report each tick; only built when ``on_tick`` is given, so an untraced
+    tree pays nothing for the feature."""
+
+    __slots__ = ("inner", "path", "node", "hook")
+
+    def __init__(self, inner, path: Path, node: Node, hook: OnTick):
+        self.inner, self.path, self.node, self.hook = inner, path, node, hook
+
+    @property
+    def status(self) -> int:
+        return self.inner.status
+
+    @status.setter
+    def status(self, value: int) -> None:
+        self.inner.status = value
+
+    def tick(self) -> int:
+        s = self.inner.tick()
+        self.hook(self.path, self.node, _STATUS[s])
+        return s
+
+    def halt(self) -> None:
+        self.inner.halt()
+
+
+# ------------------------------------------------------------------------------------------ compiling
+
+@dataclass(frozen=True)
+class _Build:
+    """What compiling one tree needs; ``nodes`` collects every compiled node, parents first."""
+
+    leaves: Mapping[str, Leaf]
+    palette: Palette
+    trees: Mapping[str, Node]
+    on_tick: OnTick | None
+    wake: _Wake = field(default_factory=_Wake)
+    nodes: list = field(default_factory=list)
+
+
+def _controls(node: Node, kids: list, board: Blackboard, b: _Build):
+    model = b.palette[node.tag]
+    tag = node.tag
+    if tag == "Parallel":
+        return _Parallel(node, kids, _port(node, model, "success_count", board),
+                         _port(node, model, "failure_count", board))
+    if tag == "ParallelAll":
+        return _ParallelAll(node, kids, _port(node, model, "max_failures", board))
+    if tag == "SequenceWithMemory":
+        return _SequenceWithMemory(node, kids, b.wake)
+    return _SIMPLE_CONTROLS[tag](node, kids)
+
+
+def _decorators(node: Node, child, board: Blackboard, b: _Build):
+    model = b.palette[node.tag]
+    tag = node.tag
+    if tag == "Repeat":
+        return _Repeat(node, child, _port(node, model, "num_cycles", board), b.wake)
+    if tag == "RetryUntilSuccessful":
+        return _Retry(node, child, _port(node, model, "num_attempts", board), b.wake)
+    if tag == "RunOnce":
+        return _RunOnce(node, child, _port(node, model, "then_skip", board, _to_bool, "bool"))
+    if tag in ("ForceSuccess", "ForceFailure"):
+        return _Force(node, child, SUCCESS if tag == "ForceSuccess" else FAILURE)
+    return _SIMPLE_DECORATORS[tag](node, child)
+
+
+_SIMPLE_CONTROLS = {"Sequence": _Sequence, "Fallback": _Fallback, "ReactiveSequence": _ReactiveSequence,
+                    "ReactiveFallback": _ReactiveFallback, "IfThenElse": _IfThenElse,
+                    "WhileDoElse": _WhileDoElse}
+_SIMPLE_DECORATORS = {"Inverter": _Inverter, "KeepRunningUntilFailure": _KeepRunningUntilFailure}
+CONTROLS = frozenset({*_SIMPLE_CONTROLS, "Parallel", "ParallelAll", "SequenceWithMemory"})
+DECORATORS = frozenset({*_SIMPLE_DECORATORS, "Repeat", "RetryUntilSuccessful", "RunOnce", "ForceSuccess",
+                        "ForceFailure"})
+CONSTANTS = {"AlwaysSuccess": SUCCESS, "AlwaysFailure": FAILURE}
+SUPPORTED = frozenset({*CONTROLS, *DECORATORS, *CONSTANTS, "SubTree"})
+# BT.CPP's pre- and post-condition attributes: scripts, which this runtime does not run.
+SCRIPT_ATTRIBUTES = ("_skipIf", "_successIf", "_failureIf", "_while", "_onSuccess", "_onFailure", "_post",
+                     "_onHalted")
+
+
+def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
+    model = _model(node, b)
+    slot = len(b.nodes)
+    b.nodes.append(None)
+    if model.kind == "SubTree":
+        built = _SubTree(node, _subtree(node, path, board, b))
+    elif node.tag in CONSTANTS:
+        built = _Constant(node, CONSTANTS[node.tag])
+    elif model.is_leaf:
+        impl = b.leaves[node.tag]
+        built = _StatefulLeaf(node, impl) if isinstance(impl, StatefulLeaf) else _SyncLeaf(node, impl)
+    else:
+        kids = [_compile(c, path + (i,), board, b) for i, c in enumerate(node.children)]
+        built = _controls(node, kids, board, b) if model.kind == "Control" else _decorators(node, kids[0], board, b)
+    b.nodes[slot] = built
+    return built if b.on_tick is None else _Traced(built, path, node, b.on_tick)
+
+
+def _model(node: Node, b: _Build) -> NodeModel:
+    """The node's model, after refusing what this runtime cannot run."""
+    if node.tag in b.leaves and node.tag not in BUILTINS:
+        model = b.palette.get(node.tag) or NodeModel(node.tag, "Action")
+    else:
+        model = b.palette.require(node.tag, node.pos)
+    check_children(node, model)
+    scripts = [k for k, _ in node.attrs if k in SCRIPT_ATTRIBUTES]
+    if scripts:
+        raise AbteError(f"<{node.tag}> has the script attribute {scripts[0]}, which this runtime cannot run",
+                        node.pos, "use --runtime btcpp to run it with BehaviorTree.CPP")
+    if model.builtin and node.tag not in SUPPORTED:
+        raise AbteError(f"<{node.tag}> cannot run in the Python runtime", node.pos,
+                        "use --runtime btcpp to run it with BehaviorTree.CPP")
+    if not model.builtin and not model.is_leaf:
+        raise AbteError(f"custom {model.kind.lower()} <{node.tag}> cannot run in the Python runtime", node.pos,
+                        "only leaves (actions and conditions) can be bound to Python")
+    if not model.builtin and node.tag not in b.leaves:
+        raise AbteError(f"leaf <{node.tag}> has no implementation", node.pos,
+                        did_you_mean(node.tag, b.leaves, lambda s: f"<{s}>")
+                        or f"bind '{node.tag}' in the leaves mapping")
+    return model
+
+
+def _subtree(node: Node, path: Path, parent: Blackboard, b: _Build):
+    """The SubTree's tree compiled against a new board: ``{key}`` attributes remap to the parent's
+    keys, other attributes are set as literal strings, ``_autoremap`` shares every public key."""
+    tree_id = node.get("ID")
+    if tree_id not in b.trees:
+        raise AbteError(f"<SubTree ID=\"{tree_id}\"> names no tree", node.pos,
+                        did_you_mean(tree_id, b.trees) or "load a Document that defines it")
+    remap, literals = {}, {}
+    for key, value in node.ports.items():
+        target = _blackboard_key(value)
+        if target is None:
+            literals[key] = value
+        else:
+            remap[key] = key if target == "=" else target
+    auto = _to_bool(node.get("_autoremap", "false"))
+    board = Blackboard(parent, remap, auto, literals)
+    return _compile(b.trees[tree_id], path + (0,), board, b)
+
+
+# ------------------------------------------------------------------------------------------ the tree
+
+class Tree:
+    """A compiled tree: tick it, halt it, reset it for a new run. ``blackboard`` is its root board."""
+
+    __slots__ = ("root", "blackboard", "_nodes", "_wake")
+
+    def __init__(self, root, blackboard: Blackboard, nodes: list, wake: _Wake):
+        self.root, self.blackboard, self._nodes, self._wake = root, blackboard, tuple(nodes), wake
+
+    def tick_once(self) -> Status:
+        """``Tree::tickOnce``: tick the root, again at once while RUNNING with the wake-up signal raised,
+        and reset the root to IDLE when it completes."""
+        root, wake = self.root, self._wake
+        s = root.tick()
+        if s == RUNNING and wake.pending:
+            s = self._settle()
+        if s == SUCCESS or s == FAILURE:
+            root.status = IDLE
+        return _STATUS[s]
+
+    def _settle(self) -> int:
+        wake = self._wake
+        for _ in range(MAX_SETTLE):
+            wake.pending = False
+            s = self.root.tick()
+            if s != RUNNING or not wake.pending:
+                return s
+        raise TickError("the tree kept waking itself up without settling", self.root.node.pos,
+                        "a Repeat or RetryUntilSuccessful loops forever within one tick; BT.CPP would hang")
+
+    def tick_while_running(self, max_ticks: int = 1_000_000) -> Status:
+        """``tick_once`` until the root is no longer RUNNING or ``max_ticks`` ticks were taken."""
+        s = Status.RUNNING
+        for _ in range(max_ticks):
+            s = self.tick_once()
+            if s != RUNNING:
+                break
+        return s
+
+    def halt(self) -> None:
+        """``Tree::haltTree``: halt the root (RUNNING leaves get ``on_halted``), then every node, then reset
+        the root's status. Like BT.CPP, SequenceWithMemory and RunOnce keep their memory."""
+        self.root.halt()
+        for node in self._nodes:
+            node.halt()
+        self.root.status = IDLE
+
+    def reset(self) -> None:
+        """Halt, then put every node back as freshly loaded, for a new run of the same compiled tree.
+        The blackboard is left as it is."""
+        self.halt()
+        for node in self._nodes:
+            node.restart()
+        self._wake.pending = False
+
+    def __repr__(self) -> str:
+        return f"Tree(<{self.root.node.tag}>, {len(self._nodes)} nodes)"
+
+
+def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS,
+         tree_id: str | None = None, on_tick: OnTick | None = None) -> Tree:
+    """Compile ``tree`` (a document's main tree, or ``tree_id``) with ``leaves`` bound by name.
+
+    Every custom leaf must be bound; a node this runtime cannot run is an :class:`AbteError` here, with
+    its position. ``on_tick(path, node, status)`` is called after every node's tick; paths are child
+    indices from the tree's root, and a SubTree's tree hangs below its ``<SubTree>`` as child 0."""
+    check_leaves(leaves)
+    if isinstance(tree, Document):
+        trees = tree.all_trees()
+        chosen = tree_id or tree.main
+        if chosen not in trees:
+            raise AbteError(f"no tree '{chosen}' in {tree.path}", hint=did_you_mean(chosen, trees)
+                            or "trees here: " + ", ".join(trees))
+        root, palette = trees[chosen], tree.palette(palette)
+    else:
+        trees, root = {}, tree
+    b = _Build(leaves, palette, trees, on_tick)
+    board = Blackboard()
+    compiled = _compile(root, (), board, b)
+    return Tree(compiled, board, b.nodes, b.wake)

@@ -1,0 +1,106 @@
+"""Leaves bound to Python: plain callables (``SimpleActionNode``), :class:`StatefulLeaf` bindings
+(``StatefulActionNode``), and the constants AlwaysSuccess / AlwaysFailure.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from ..errors import AbteError
+from ..nodes import BUILTINS
+from ..tree import Node
+from .status import _LEAF_RESULT, IDLE, RUNNING, SKIPPED, Status, TickError, _Node
+
+
+@dataclass(frozen=True)
+class StatefulLeaf:
+    """An asynchronous leaf, like BT.CPP's ``StatefulActionNode``: ``on_start`` when ticked from IDLE,
+    ``on_running`` while RUNNING, ``on_halted`` when a parent halts it while RUNNING."""
+
+    on_start: Callable[[], Status]
+    on_running: Callable[[], Status]
+    on_halted: Callable[[], None] | None = None
+
+
+Leaf = Callable[[], Status] | StatefulLeaf
+
+
+class _SyncLeaf(_Node):
+    """A plain callable (``SimpleActionNode``/``SimpleConditionNode``): called on every tick."""
+
+    __slots__ = ("fn",)
+
+    def __init__(self, node: Node, fn: Callable[[], Status]):
+        super().__init__(node)
+        self.fn = fn
+
+    def tick(self) -> int:
+        r = self.fn()
+        try:
+            s = _LEAF_RESULT[r]
+        except (KeyError, TypeError):
+            raise _bad_result(self.node, "returned", r) from None
+        if s != SKIPPED:
+            self.status = s
+        return s
+
+
+class _StatefulLeaf(_Node):
+    """``StatefulActionNode::tick`` and ``halt``."""
+
+    __slots__ = ("on_start", "on_running", "on_halted")
+
+    def __init__(self, node: Node, leaf: StatefulLeaf):
+        super().__init__(node)
+        self.on_start, self.on_running, self.on_halted = leaf.on_start, leaf.on_running, leaf.on_halted
+
+    def tick(self) -> int:
+        prev = self.status
+        if prev == IDLE:
+            fn = self.on_start
+        elif prev == RUNNING:
+            fn = self.on_running
+        else:
+            return prev
+        r = fn()
+        try:
+            s = _LEAF_RESULT[r]
+        except (KeyError, TypeError):
+            raise _bad_result(self.node, "on_start" if prev == IDLE else "on_running", r) from None
+        if s != SKIPPED:
+            self.status = s
+        return s
+
+    def halt(self) -> None:
+        if self.status == RUNNING and self.on_halted is not None:
+            self.on_halted()
+        self.status = IDLE
+
+
+def _bad_result(node: Node, what: str, result) -> TickError:
+    return TickError(f"leaf <{node.tag}> {what} returned {result!r}", node.pos,
+                     "a leaf returns Status.RUNNING, SUCCESS, FAILURE or SKIPPED, never IDLE")
+
+
+class _Constant(_Node):
+    """AlwaysSuccess / AlwaysFailure."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, node: Node, value: int):
+        super().__init__(node)
+        self.value = value
+
+    def tick(self) -> int:
+        self.status = self.value
+        return self.value
+
+
+def check_leaves(leaves: Mapping[str, Leaf]) -> None:
+    """Every binding is a callable or a StatefulLeaf, and none rebinds a built-in."""
+    for name, impl in leaves.items():
+        if name in BUILTINS:
+            raise AbteError(f"<{name}> is a built-in node and cannot be bound to Python")
+        if not (isinstance(impl, StatefulLeaf) or callable(impl)):
+            raise AbteError(f"leaf '{name}' is bound to {impl!r}", hint="bind a callable or a StatefulLeaf")
