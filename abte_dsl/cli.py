@@ -12,7 +12,11 @@ import click
 
 from . import btxml
 from .errors import AbteError
-from .nodes import BUILTINS, Palette, find_palette, read_palette
+from .nodes import BUILTINS, Palette, read_palette
+
+
+PALETTE_FILE = "trees/nodes.xml"
+COMMAND_FILE = "trees/command.xml"
 
 
 class AbteGroup(click.Group):
@@ -37,10 +41,20 @@ palette_option = click.option(
     help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml).")
 
 
+def find_upwards(start: str | Path, relative: str) -> Path | None:
+    """``relative`` (e.g. ``trees/nodes.xml``) in the folder of ``start`` or the nearest parent that has it,
+    the way tools find their project's configuration."""
+    here = Path(start).resolve()
+    for folder in [here if here.is_dir() else here.parent, *here.parents]:
+        if (folder / relative).is_file():
+            return folder / relative
+    return None
+
+
 def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> Palette:
     """Built-ins, the nearest project palette (``trees/nodes.xml`` above ``near``), then ``--palette`` files."""
     palette = BUILTINS
-    found = find_palette(near) if near is not None and not palettes else None
+    found = find_upwards(near, PALETTE_FILE) if near is not None and not palettes else None
     for path in ([found] if found else []) + [Path(p) for p in palettes]:
         palette = palette | read_palette(path)
     return palette
@@ -253,3 +267,178 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
         return
     for key, value in result.metrics.as_dict().items():
         click.echo(f"{key:18} {value:.2f}" if isinstance(value, float) else f"{key:18} {value}")
+
+
+# ---------------------------------------------------------------------------------------- the pipeline
+
+command_option = click.option("--command", "command_path", type=click.Path(dir_okay=False),
+                              help="The command tree (default: the nearest trees/command.xml).")
+order_option = click.option("--order", type=click.Choice(["priority", "listed", "global"]),
+                            help="Auction order (default: the scenario's).")
+
+
+def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
+    """The scenario (with ``--tasks/--groups/--energy``), the palette and the command tree it runs with."""
+    from .scenario import read_scenario
+
+    scenario = read_scenario(scenario_path, **overrides)
+    palette = load_palette(palettes, scenario_path)
+    found = command_path or find_upwards(scenario_path, COMMAND_FILE)
+    if found is None:
+        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(scenario_path),
+                        "pass --command FILE")
+    return scenario, palette, btxml.read_tree(found, palette)
+
+
+def auction_table(allocation) -> "rich.table.Table":
+    from rich.table import Table
+
+    table = Table(title=f"SSI auction ({allocation.order} order)")
+    for column in ("robot", "type", "tasks", "won (bid, margin over the runner-up)"):
+        table.add_column(column)
+    rounds = {r.task.id: r for r in allocation.rounds}
+    for a in allocation.assignments:
+        won = ", ".join(f"{t.id} ({rounds[t.id].price:.2f}, +{rounds[t.id].margin:.2f})" if t.id in rounds else t.id
+                        for t in a.tasks)
+        table.add_row(a.robot, a.type, str(len(a.tasks)), won)
+    return table
+
+
+@main.command("auction")
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@order_option
+@click.option("--json", "as_json", is_flag=True, help="The allocation as JSON on stdout.")
+@command_option
+@scenario_options
+@palette_option
+def auction_command(scenario_path, order, as_json, command_path, palettes, **overrides) -> None:
+    """Run the command layer's auction only: who won what, and by how much."""
+    import json
+
+    from rich.console import Console
+
+    from .command import auction_scenario
+
+    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
+    allocation = auction_scenario(scenario, command, palette, order).allocation
+    if as_json:
+        click.echo(json.dumps(allocation.to_json(), indent=2))
+        return
+    Console(width=160).print(auction_table(allocation))
+    if allocation.unallocated:
+        click.echo("unallocated (nobody can afford them): " + " ".join(t.id for t in allocation.unallocated))
+
+
+@main.command("evolve")
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@click.option("--robot", "robot_id", required=True, help="The robot whose execution subtree to evolve.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the subtree here instead of stdout.")
+@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
+@click.option("--stats", type=click.Path(dir_okay=False), help="Per-generation records (.csv or .json).")
+@order_option
+@command_option
+@scenario_options
+@palette_option
+def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_path, palettes, **overrides) -> None:
+    """Allocate by auction, then evolve one robot's execution subtree; fitness on stderr."""
+    from . import atomic
+    from .command import auction_scenario
+    from .evolution import write_stats
+    from .grammar import read_grammar
+    from .pipeline import evolve_robot, with_seed
+
+    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
+    scenario = with_seed(scenario, seed)
+    scenario.robot(robot_id)
+    tasks = auction_scenario(scenario, command, palette, order).allocation.plan().get(robot_id, ())
+    if not tasks:
+        raise AbteError(f"robot {robot_id} won no task", btxml.Position(scenario_path), "nothing to evolve")
+    evolved = evolve_robot(scenario, read_grammar(scenario.grammar), robot_id, tasks)
+    text = btxml.node_xml(btxml.parse_fragment(evolved.phenotype, palette)) + "\n"
+    click.echo(f"{robot_id}: tasks {' '.join(tasks)}; fitness {evolved.fitness:.3f}", err=True)
+    if stats:
+        write_stats(evolved.history, stats)
+    if output:
+        atomic.write_text(output, text)
+    else:
+        click.echo(text, nl=False)
+
+
+@main.command("run")
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
+              help="Output folder (replaced as a whole when the run succeeds).")
+@click.option("--method", type=click.Choice(["abte"]), default="abte", show_default=True)
+@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
+@click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
+              help="Processes evolving robots in parallel.")
+@click.option("--runtime", type=click.Choice(["ours", "btcpp"]), default="ours", show_default=True,
+              help="Execute the final trees in our runtime or in the real BT.CPP.")
+@click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
+@order_option
+@command_option
+@scenario_options
+@palette_option
+def run_command(scenario_path, out_dir, method, seed, workers, runtime, no_images, as_json, order, command_path,
+                palettes, **overrides) -> None:
+    """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
+    import json
+
+    from rich.console import Console
+
+    from .pipeline import RunOptions, run
+    from .report import metrics_json, write_run
+
+    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
+    options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime)
+    err = Console(stderr=True)
+    try:
+        with progress_bars(err, len(scenario.robots)) as progress:
+            result = run(scenario, command, palette, options, progress)
+        write_run(result, out_dir, command, palette, images=not no_images)
+    except KeyboardInterrupt:
+        err.print(f"interrupted: nothing was written to {out_dir}")
+        sys.exit(130)
+    if as_json:
+        click.echo(json.dumps(metrics_json(result), indent=2))
+        return
+    Console(width=160).print(summary_table(result, out_dir))
+
+
+def progress_bars(console, robots: int):
+    """Rich progress on stderr: robots evolved, then the simulation."""
+    from contextlib import contextmanager
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    @contextmanager
+    def bars():
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                      console=console, transient=False) as progress:
+            evolving = progress.add_task("evolving robots", total=robots)
+            simulating = progress.add_task("simulating", total=1, visible=False)
+
+            def hear(stage: str, detail: str) -> None:
+                if stage == "evolved":
+                    progress.advance(evolving)
+                elif stage == "simulation":
+                    progress.update(evolving, completed=robots)
+                    progress.update(simulating, visible=True)
+            yield hear
+            progress.update(simulating, completed=1, visible=True)
+    return bars()
+
+
+def summary_table(result, out_dir: str):
+    from rich.table import Table
+
+    table = Table(title=f"{result.scenario.name}: {len(result.scenario.robots)} robots, "
+                        f"{len(result.scenario.tasks)} tasks -> {out_dir}/")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, value in result.simulation.metrics.as_dict().items():
+        table.add_row(key, f"{value:.2f}" if isinstance(value, float) else str(value))
+    for stage, seconds in result.timings.items():
+        table.add_row(f"time: {stage}", f"{seconds:.2f} s")
+    return table

@@ -112,3 +112,27 @@ def run_handshake(bus: Bus, states: Sequence[RobotState], tasks: Sequence[TaskSp
                                 boss if s.id == chief else None, evolver) for s in states)
     unfinished = bus.run(robots, timeout)
     return HandshakeResult(boss.allocation, {r.mailbox.robot: r.tasks for r in robots}, unfinished, bus.stats(), robots)
+
+
+def team_states(scenario) -> list[RobotState]:
+    """Each robot's report ``S_i`` at the start, in team order."""
+    return [RobotState(r.id, r.type.name, r.type.speed, r.type.capabilities, r.x, r.y, r.type.energy, r.type.energy,
+                       scenario.world.energy_factor) for r in scenario.robots]
+
+
+def task_specs(scenario) -> list[TaskSpec]:
+    """The scenario's tasks as the TaskInstruction carries them."""
+    return [TaskSpec(t.id, t.type.name, t.x, t.y, t.type.priority, t.type.time_limit, t.type.energy_rate,
+                     t.type.workload) for t in scenario.tasks]
+
+
+def auction_scenario(scenario, command: Document, palette: Palette, order: str | None = None,
+                     evolver: Evolver | None = None, faults=None) -> HandshakeResult:
+    """The command layer on a scenario: the first robot receives the tasks, every robot ticks ``command``
+    on a simulated-time bus; with an ``evolver`` each robot's EvolveBehaviors runs it."""
+    from .bus import Faults, SimulatedBus
+
+    config = HandshakeConfig(order=order or scenario.auction.order, reply_timeout=scenario.auction.reply_timeout,
+                             appoint_timeout=scenario.auction.reply_timeout)
+    return run_handshake(SimulatedBus(faults or Faults()), team_states(scenario), task_specs(scenario), config=config,
+                         timeout=math.inf, command=command, palette=palette, evolver=evolver)

@@ -253,13 +253,3 @@ def read_palette(path: str | Path) -> Palette:
         raise AbteError(f"<{source.root.tag}> is not a palette", source.pos(source.root),
                         "a palette is a BT.CPP file with a <TreeNodesModel>")
     return BUILTINS | models
-
-
-def find_palette(start: str | Path) -> Path | None:
-    """``trees/nodes.xml`` in the folder of ``start`` or the nearest parent that has one."""
-    here = Path(start).resolve()
-    for folder in [here if here.is_dir() else here.parent, *here.parents]:
-        candidate = folder / "trees" / "nodes.xml"
-        if candidate.is_file():
-            return candidate
-    return None

@@ -1,0 +1,202 @@
+"""A run's output folder, written as a whole or not at all.
+
+Everything is first written into a hidden staging folder beside the target, which then replaces the target
+in one rename; an interrupted or failed run leaves the previous output untouched and no half files.
+
+    robots/<id>.xml   the final BT.CPP v4 tree (command tree + evolved slot, with TreeNodesModel)
+    robots/<id>.svg   its drawing, and robots/<id>.png
+    allocation.json   who won what, every bid
+    metrics.json      SPEC's metrics, per-robot outcomes, stage timings
+    trace.csv         time, robot, node, status, event
+    evolution.csv     per robot, per generation
+    report.html       the allocation, a map of the world, each robot's tree, the metrics
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import io
+import json
+import os
+import re
+import shutil
+from dataclasses import asdict, astuple, fields
+from pathlib import Path
+
+from . import btxml, render
+from .evolution import GenerationStats
+from .nodes import Palette
+from .pipeline import RunResult
+from .simulate import TraceRecord
+from .splice import SLOT
+
+POINT = re.compile(r"\((\d+), (\d+)\)")
+
+
+def write_run(result: RunResult, out: str | Path, command: btxml.Document, palette: Palette,
+              images: bool = True) -> Path:
+    """Write the whole output folder ``out`` atomically (staging folder, then one rename)."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = out.parent / f".{out.name}.partial-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    try:
+        _write_all(result, staging, command, palette, images)
+        _swap(staging, out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return out
+
+
+def _swap(staging: Path, out: Path) -> None:
+    old = out.parent / f".{out.name}.old-{os.getpid()}"
+    if out.exists():
+        out.rename(old)
+    staging.rename(out)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool) -> None:
+    robots = folder / "robots"
+    robots.mkdir(parents=True)
+    drawings = {}
+    for robot in result.scenario.robots:
+        doc = result.trees.get(robot.id, command)
+        (robots / f"{robot.id}.xml").write_text(btxml.to_xml(doc, palette))
+        if images:
+            render.render(doc, robots / f"{robot.id}.svg", palette)
+            render.render(doc, robots / f"{robot.id}.png", palette)
+            drawings[robot.id] = (robots / f"{robot.id}.svg").read_text()
+    (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
+    (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
+    (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))
+    (folder / "evolution.csv").write_text(evolution_csv(result))
+    (folder / "report.html").write_text(report_html(result, drawings))
+
+
+def metrics_json(result: RunResult) -> dict:
+    sim = result.simulation
+    return {**sim.metrics.as_dict(),
+            "scenario": result.scenario.name,
+            "seed": result.scenario.evolution.seed,
+            "robots": [asdict(r) for r in sim.robots],
+            "unallocated": [t.id for t in result.allocation.unallocated],
+            "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())}}
+
+
+def trace_csv(trace: tuple[TraceRecord, ...]) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([f.name for f in fields(TraceRecord)])
+    writer.writerows(astuple(r) for r in trace)
+    return out.getvalue()
+
+
+def evolution_csv(result: RunResult) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(["robot", *(f.name for f in fields(GenerationStats))])
+    for robot in result.scenario.robots:
+        evolved = result.evolved.get(robot.id)
+        for record in evolved.history if evolved else ():
+            writer.writerow([robot.id, *astuple(record)])
+    return out.getvalue()
+
+
+# ---------------------------------------------------------------------------------------------- report
+
+def paths(result: RunResult) -> dict[str, list[tuple[int, int]]]:
+    """Each robot's way points, read from the trace: blocked points, detour ends and executed tasks.
+
+    Moves between them follow the Manhattan route (x first), so the drawing is schematic between points."""
+    scenario = result.scenario
+    where = {t.id: (t.x, t.y) for t in scenario.tasks}
+    points = {r.id: [(r.x, r.y)] for r in scenario.robots}
+    for record in result.simulation.trace:
+        for event in record.event.split("; ") if record.event else ():
+            words = event.split()
+            if words[0] in ("accomplished", "timed_out") and words[-1] in where:
+                points[record.robot].append(where[words[-1]])
+            elif words[0] in ("blocked", "detours"):
+                x, y = POINT.search(event).groups()
+                points[record.robot].append((int(x), int(y)))
+    return points
+
+
+def world_map(result: RunResult) -> str:
+    """An SVG map: obstacles, tasks by type (filled when accomplished), each robot's path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    plt.rcParams["svg.hashsalt"] = "abte"
+    scenario, state = result.scenario, dict(result.simulation.tasks)
+    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    for o in scenario.world.obstacles:
+        ax.add_patch(Rectangle((o.x_min, o.y_min), o.x_max - o.x_min, o.y_max - o.y_min, color="#888888", alpha=0.6))
+    markers = "osD^v<>p"
+    for i, kind in enumerate(scenario.task_types):
+        tasks = [t for t in scenario.tasks if t.type.name == kind.name]
+        for done in (True, False):
+            chosen = [t for t in tasks if (state.get(t.id) == "accomplished") == done]
+            ax.scatter([t.x for t in chosen], [t.y for t in chosen], marker=markers[i % len(markers)], s=40,
+                       facecolors=f"C{i}" if done else "none", edgecolors=f"C{i}",
+                       label=f"{kind.name} ({'done' if done else 'not done'})")
+    for k, (robot, way) in enumerate(paths(result).items()):
+        xs, ys = _manhattan(way)
+        ax.plot(xs, ys, linewidth=0.8, alpha=0.7, color=f"C{k % 10}")
+    ax.scatter(*scenario.world.start, marker="*", s=150, color="black", label="start", zorder=5)
+    ax.set_xlim(-2, scenario.world.width + 2)
+    ax.set_ylim(-2, scenario.world.height + 2)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _manhattan(way: list[tuple[int, int]]) -> tuple[list[int], list[int]]:
+    xs, ys = [way[0][0]], [way[0][1]]
+    for x, y in way[1:]:
+        xs += [x, x]
+        ys += [ys[-1], y]
+    return xs, ys
+
+
+def report_html(result: RunResult, drawings: dict[str, str]) -> str:
+    """One self-contained page (inline SVG), readable without a server."""
+    esc = html.escape
+    rows = "".join(
+        f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>{len(a.tasks)}</td>"
+        f"<td>{esc(' '.join(t.id for t in a.tasks))}</td>"
+        f"<td>{result.evolved[a.robot].fitness:.1f}</td></tr>" if a.robot in result.evolved else
+        f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>0</td><td></td><td></td></tr>"
+        for a in result.allocation.assignments)
+    metrics = "".join(f"<tr><th>{esc(k)}</th><td>{v:.2f}</td></tr>" if isinstance(v, float) else
+                      f"<tr><th>{esc(k)}</th><td>{v}</td></tr>" for k, v in result.simulation.metrics.as_dict().items())
+    unallocated = ", ".join(t.id for t in result.allocation.unallocated) or "none"
+    trees = "".join(f"<h3>{esc(rid)}</h3><div class='tree'>{_inline(svg)}</div>" for rid, svg in drawings.items())
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>ABTE run: {esc(result.scenario.name)}</title>
+<style>body{{font-family:sans-serif;margin:2em;max-width:1200px}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left}}.tree{{overflow-x:auto}}</style></head><body>
+<h1>ABTE run: {esc(result.scenario.name)}</h1>
+<p>{len(result.scenario.robots)} robots, {len(result.scenario.tasks)} tasks, seed {result.scenario.evolution.seed};
+the evolved part of each tree is the dashed cluster ({SLOT}).</p>
+<h2>Metrics</h2><table>{metrics}</table>
+<h2>Allocation</h2><table><tr><th>robot</th><th>type</th><th>tasks</th><th>in execution order</th>
+<th>GE fitness</th></tr>{rows}</table><p>Unallocated: {esc(unallocated)}</p>
+<h2>World</h2><div>{_inline(world_map(result))}</div>
+<h2>Trees</h2>{trees}
+</body></html>
+"""
+
+
+def _inline(svg: str) -> str:
+    """An SVG document without its XML prolog, ready to sit inside HTML."""
+    return svg[svg.index("<svg"):]
