@@ -1,0 +1,101 @@
+"""End to end on scenarios/tiny.xml: every output file exists and is valid, and one seed reproduces the run
+byte for byte, serial or with two worker processes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from abte_dsl import btxml
+from abte_dsl.cli import main
+from test_btxml import load_in_btcpp
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ROOT / "scenarios" / "tiny.xml"
+SPEC_KEYS = {"energy_mean_pct", "energy_std_pct", "dissipation_pct", "coverage_pct", "tasks_accomplished",
+             "tasks_total"}
+
+
+def run_cli(*args: str):
+    result = CliRunner().invoke(main, list(args))
+    assert result.exit_code == 0, result.stderr + str(result.exception)
+    return result
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "out"
+    run_cli("run", str(TINY), "--out", str(out), "--seed", "3")
+    return out
+
+
+def test_every_output_exists_and_is_valid(serial, palette):
+    robots = ["R1-1", "R4-1"]
+    for robot in robots:
+        xml = (serial / "robots" / f"{robot}.xml").read_text()
+        doc = btxml.parse_tree(xml, palette=palette)
+        assert {"Command", "ExecutionBehaviors"} <= set(doc.all_trees()) and "<TreeNodesModel>" in xml
+        factory, tree = load_in_btcpp(xml, palette)
+        tree.tick_once()
+        assert ET.parse(serial / "robots" / f"{robot}.svg").getroot().tag.endswith("svg")
+        png = (serial / "robots" / f"{robot}.png").read_bytes()
+        assert png[:4] == b"\x89PNG" and int.from_bytes(png[16:20], "big") > 100
+    metrics = json.loads((serial / "metrics.json").read_text())
+    assert SPEC_KEYS <= set(metrics) and metrics["tasks_total"] == 4
+    allocation = json.loads((serial / "allocation.json").read_text())
+    assert [a["robot"]["id"] for a in allocation["allocation"]] == robots
+    assert all({"id", "type", "x", "y"} <= set(t) for a in allocation["allocation"] for t in a["tasks"])
+    assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event\n")
+    assert (serial / "evolution.csv").read_text().startswith("robot,generation,best,")
+    report = (serial / "report.html").read_text()
+    assert report.count("<svg") >= 3 and "Allocation" in report
+    assert not list(serial.parent.glob(".*partial*"))
+
+
+def test_same_seed_same_bytes_with_two_workers(serial, tmp_path):
+    out = tmp_path / "parallel"
+    run_cli("run", str(TINY), "--out", str(out), "--seed", "3", "--workers", "2", "--no-images")
+    for name in ("robots/R1-1.xml", "robots/R4-1.xml", "metrics.json", "allocation.json", "trace.csv"):
+        assert (out / name).read_bytes() == (serial / name).read_bytes(), name
+    assert without_seconds(out / "evolution.csv") == without_seconds(serial / "evolution.csv")
+
+
+def without_seconds(path: Path) -> list[list[str]]:
+    """evolution.csv without its wall-time column, the one value that differs between runs."""
+    import csv
+    rows = list(csv.reader(path.open()))
+    drop = rows[0].index("seconds")
+    return [row[:drop] + row[drop + 1:] for row in rows]
+
+
+def test_json_metrics_on_stdout_in_a_real_process(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "abte_dsl", "run", str(TINY), "--out", str(tmp_path / "o"),
+                           "--json", "--no-images"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert SPEC_KEYS <= set(json.loads(proc.stdout))
+
+
+def test_a_failed_run_leaves_the_previous_output(serial, tmp_path):
+    out = tmp_path / "keep"
+    run_cli("run", str(TINY), "--out", str(out), "--no-images")
+    before = (out / "metrics.json").read_bytes()
+    bad = CliRunner().invoke(main, ["run", str(ROOT / "tests" / "bad" / "scenario_zero_energy.xml"), "--out", str(out)])
+    assert bad.exit_code == 2 and (out / "metrics.json").read_bytes() == before
+
+
+def test_auction_and_evolve_commands(tmp_path):
+    table = run_cli("auction", str(TINY))
+    assert "R1-1" in table.stdout and "priority" in table.stdout
+    data = json.loads(run_cli("auction", str(TINY), "--json", "--order", "listed").stdout)
+    assert data["order"] == "listed" and {a["robot"]["id"] for a in data["allocation"]} == {"R1-1", "R4-1"}
+    evolved = run_cli("evolve", str(TINY), "--robot", "R1-1", "-o", str(tmp_path / "sub.xml"),
+                      "--stats", str(tmp_path / "stats.csv"))
+    assert "fitness" in evolved.stderr and (tmp_path / "stats.csv").read_text().startswith("generation,")
+    spliced = run_cli("splice", str(ROOT / "trees" / "command.xml"), str(tmp_path / "sub.xml"))
+    assert "<SubTree ID=\"ExecutionBehaviors\"/>" in spliced.stdout
