@@ -102,16 +102,17 @@ class Fitness:
         state = dict(self.__dict__)
         state["_world"] = None  # leaves are closures; a worker rebuilds the world on first use
         state["_compiled"] = {}
-        state.pop("_leaves", None)
+        state.pop("_loader", None)
         state.pop("_rules", None)
         return state
 
     def _build(self) -> None:
         self._world = World(self.scenario.world, (self.robot,), self.tasks, {self.robot.id: [t.id for t in self.tasks]},
                             type_names=[t.name for t in self.scenario.task_types])
-        self._leaves = leaves(self._world, self.robot.id)
+        bound = leaves(self._world, self.robot.id)
         if self._palette is None:
             self._palette = palette_for(self._world)
+        self._loader = runtime.Loader(bound, self._palette)
         self._rules = phenotype_rules(self._palette)
 
     @property
@@ -122,70 +123,149 @@ class Fitness:
 
     def __call__(self, phenotype: str) -> float:
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
-        of the palette (the grammar should never produce one)."""
-        return self.evaluate_phenotype(phenotype).fitness
+        of the palette (the grammar should never produce one). The GE's path: no record is built."""
+        tree, dims = self._tree(phenotype)
+        self._run(tree)
+        return self._value(dims, len(self._world.state) - self._finished()[1])
 
     def evaluate_phenotype(self, phenotype: str) -> FitnessResult:
         """Parse and compile ``phenotype`` once (kept for when it comes again), reset, run, score."""
-        entry = self._compiled.get(phenotype)
-        if entry is None:
-            node = parse_phenotype(phenotype, self.palette, self._rules)
-            entry = runtime.load(node, self._leaves, self._palette), shape(node)
-            if len(self._compiled) >= COMPILED_CACHE:
-                del self._compiled[next(iter(self._compiled))]
-            self._compiled[phenotype] = entry
-        else:
-            entry[0].reset()
-        return self._score(entry[1], self._run(entry[0]))
+        tree, dims = self._tree(phenotype)
+        return self._score(dims, self._run(tree))
 
     def evaluate(self, node: Node) -> FitnessResult:
         """Score a parsed tree, compiled afresh (nothing is kept)."""
         if self._world is None:
             self._build()
-        tree = runtime.load(node, self._leaves, self._palette)
+        tree = self._loader.load(node)
         return self._score(shape(node), self._run(tree))
 
+    def _tree(self, phenotype: str) -> tuple[runtime.Tree, tuple[int, int, int]]:
+        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size."""
+        entry = self._compiled.get(phenotype)
+        if entry is None:
+            node = parse_phenotype(phenotype, self.palette, self._rules)
+            entry = self._loader.load(node), shape(node)
+            if len(self._compiled) >= COMPILED_CACHE:
+                del self._compiled[next(iter(self._compiled))]
+            self._compiled[phenotype] = entry
+        else:
+            entry[0].reset()
+        return entry
+
     def _run(self, tree: runtime.Tree) -> int:
-        """The stopping rules of :func:`abte_dsl.simulate.stop_reason`, inlined for one robot."""
+        """The stopping rules of :func:`abte_dsl.simulate.stop_reason`, inlined for one robot.
+
+        An evolved tree often fails the same way tick after tick. The world's leaves return only SUCCESS
+        or FAILURE, so a memoryless tree (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as
+        loaded, and a tick is a function of the world alone: once a failed tick leaves the world as the
+        failed tick before it did, every later tick fails the same way and changes nothing. The loop then
+        stops counting them one by one and returns the tick the rules would stop at."""
         world = self._world
         world.reset()
         agent = world.agents[0]
         sim = self.simulation
         stop_level = sim.stop_energy * agent.e0
-        failures, max_failures = 0, sim.max_root_failures
+        failures, max_failures, max_ticks = 0, sim.max_root_failures, sim.max_ticks
         tick_once, work_done, failure = tree.tick_once, agent.work_done, Status.FAILURE
-        for tick in range(sim.max_ticks):
+        snapshot = agent.snapshot if tree.memoryless else None
+        after = None  # the world after the last tick, when that tick failed
+        for tick in range(max_ticks):
             if work_done() or agent.energy <= stop_level:
                 return tick
             if tick_once() is failure:
                 failures += 1
                 if failures >= max_failures:
                     return tick + 1
-        return sim.max_ticks
+                if snapshot is not None:
+                    before, after = after, snapshot()
+                    if after == before:
+                        return min(tick + 1 + max_failures - failures, max_ticks)
+            else:
+                after = None
+        return max_ticks
 
     def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
-        world = self._world
-        agent = world.agents[0]
-        states = world.state
+        agent = self._world.agents[0]
+        accomplished, finished = self._finished()
+        unfinished = len(self._world.state) - finished
+        width, depth, size = dims
+        return FitnessResult(self._value(dims, unfinished), agent.distance, agent.clock, width, depth, size,
+                             finished, accomplished, unfinished, ticks)
+
+    def _finished(self) -> tuple[int, int]:
+        """Allocated tasks executed within their limit, and executed at all."""
+        states = self._world.state
         accomplished = states.count(TaskState.ACCOMPLISHED)
-        finished = accomplished + states.count(TaskState.TIMED_OUT)
-        unfinished = len(states) - finished
+        return accomplished, accomplished + states.count(TaskState.TIMED_OUT)
+
+    def _value(self, dims: tuple[int, int, int], unfinished: int) -> float:
+        agent = self._world.agents[0]
         width, depth, size = dims
         if self.config.formula == "eq14":
-            value = eq14(self.config, agent.distance, agent.clock, width, depth, unfinished)
-        else:
-            value = reference(agent.distance, agent.clock, depth, size, unfinished)
-        return FitnessResult(value, agent.distance, agent.clock, width, depth, size, finished, accomplished,
-                             unfinished, ticks)
+            return eq14(self.config, agent.distance, agent.clock, width, depth, unfinished)
+        return reference(agent.distance, agent.clock, depth, size, unfinished)
 
 
 _TAG = re.compile(r"<(/?)([A-Za-z_][\w-]*)\s*(/?)>")
 _TAGS_ONLY = re.compile(r"(?:\s*<(?:/?)[A-Za-z_][\w-]*\s*/?>)*\s*")
+_NAME = re.compile(r"[A-Za-z_][\w-]*")
+
+
+class PhenotypeRules(dict):
+    """Tag to its allowed child counts (``least, most``), for the nodes the fast parsers may build.
+
+    ``tokens`` serves the fastest of them: a phenotype exactly as the grammar writes it splits at ``>``
+    into ``<Tag``, ``</Tag`` and ``<Tag/``, and each maps to what it opens (``(tag, least, most)``), closes
+    (the tag) or is (one shared, immutable leaf :class:`~abte_dsl.tree.Node`)."""
+
+    def __init__(self, rules: dict[str, tuple[int, float]]):
+        super().__init__(rules)
+        self.tokens: dict[str, tuple[str, int, float] | str | Node] = {}
+        for tag, (least, most) in rules.items():
+            if _NAME.fullmatch(tag):
+                self.tokens[f"<{tag}"], self.tokens[f"</{tag}"] = (tag, least, most), tag
+                if least == 0:
+                    self.tokens[f"<{tag}/"] = Node(tag)
 
 
 def parse_phenotype(text: str, palette: Palette, rules: dict[str, tuple[int, float]] | None = None) -> Node:
     """A phenotype as the grammar writes it (compact tags, no attributes) without lxml; anything else,
     and anything wrong, goes through :func:`~abte_dsl.btxml.parse_fragment` for its checks and messages."""
+    tokens = getattr(rules, "tokens", None)
+    node = None if tokens is None else _parse_compact(text, tokens)
+    return node if node is not None else _parse_tags(text, palette, rules)
+
+
+def _parse_compact(text: str, tokens: dict) -> Node | None:
+    """Tags back to back, nothing between them, one lookup per tag; ``None`` for anything else, which
+    :func:`_parse_tags` then decides (it accepts what this accepts, and builds the same tree)."""
+    parts = text.split(">")
+    if parts.pop():
+        return None
+    stack: list = []  # (what the open tag maps to, the children of its parent so far)
+    kids: list[Node] = []
+    for part in parts:
+        entry = tokens.get(part)
+        if entry is None:
+            return None
+        if entry.__class__ is Node:
+            kids.append(entry)
+        elif entry.__class__ is tuple:
+            stack.append((entry, kids))
+            kids = []
+        else:
+            if not stack:
+                return None
+            (tag, least, most), outer = stack.pop()
+            if tag != entry or not least <= len(kids) <= most:
+                return None
+            outer.append(Node(tag, (), tuple(kids)))
+            kids = outer
+    return kids[0] if not stack and len(kids) == 1 else None
+
+
+def _parse_tags(text: str, palette: Palette, rules: dict[str, tuple[int, float]] | None) -> Node:
     if not _TAGS_ONLY.fullmatch(text):
         return parse_fragment(text, palette)
     rules = phenotype_rules(palette) if rules is None else rules
@@ -210,7 +290,7 @@ def parse_phenotype(text: str, palette: Palette, rules: dict[str, tuple[int, flo
     return stack[0][1][0]
 
 
-def phenotype_rules(palette: Palette) -> dict[str, tuple[int, float]]:
+def phenotype_rules(palette: Palette) -> PhenotypeRules:
     """Tag to its allowed child counts, for the nodes the fast path may build (no ports, no special
     child rules); other tags are absent, so they take the full parser."""
     rules = {}
@@ -218,4 +298,4 @@ def phenotype_rules(palette: Palette) -> dict[str, tuple[int, float]]:
         least, most = model.children_range
         if not model.ports and model.min_children is None and model.max_children is None:
             rules[tag] = (least, float("inf") if most is None else most)
-    return rules
+    return PhenotypeRules(rules)

@@ -47,9 +47,20 @@ class Terrain:
     def __init__(self, world: WorldMap):
         self.map = world
         self.columns = world.width + 1
-        self.free = bytearray(world.free(x, y) for y in range(world.height + 1) for x in range(self.columns))
+        self.free = self._free_points(world)
         self.rects = tuple((o.x_min, o.x_max, o.y_min, o.y_max) for o in world.obstacles)
         self._fields: dict[tuple[int, int], array] = {}
+
+    def _free_points(self, world: WorldMap) -> bytearray:
+        """``world.free(x, y)`` for every point, row by row: every point, less each obstacle's (clipped to
+        the map), one slice per obstacle row instead of one call per point."""
+        free = bytearray(b"\x01") * (self.columns * (world.height + 1))
+        for o in world.obstacles:
+            x0, x1 = max(o.x_min, 0), min(o.x_max, world.width)
+            if x0 <= x1:
+                for y in range(max(o.y_min, 0), min(o.y_max, world.height) + 1):
+                    free[y * self.columns + x0:y * self.columns + x1 + 1] = bytes(x1 - x0 + 1)
+        return free
 
     def stop_x(self, x0: int, x1: int, y: int) -> int:
         """Where a walk along row ``y`` from ``x0`` towards ``x1`` ends: ``x1``, or before an obstacle."""
@@ -112,8 +123,9 @@ class World:
         self.task_type = [t.type.name for t in self.tasks]
         self.type_names = tuple(dict.fromkeys([*type_names, *self.task_type]))
         self.task_limit = [t.type.time_limit if t.type.time_limit is not None else float("inf") for t in self.tasks]
-        self.state = [TaskState.IDLE] * len(self.tasks)
-        self.owner = [-1] * len(self.tasks)
+        self._initial_state, self._initial_owner = (TaskState.IDLE,) * len(self.tasks), (-1,) * len(self.tasks)
+        self.state = list(self._initial_state)
+        self.owner = list(self._initial_owner)
         self.claiming = claiming
         allocation = allocation or {}
         self.agents = tuple(Agent(self, i, r, [self.task_index[t] for t in allocation.get(r.id, ())])
@@ -121,10 +133,9 @@ class World:
         self.agent_index = {a.robot.id: a for a in self.agents}
 
     def reset(self) -> None:
-        """Back to the initial state, in place."""
-        for i in range(len(self.tasks)):
-            self.state[i] = TaskState.IDLE
-            self.owner[i] = -1
+        """Back to the initial state, in place (the lists stay the same objects: agents hold them)."""
+        self.state[:] = self._initial_state
+        self.owner[:] = self._initial_owner
         for agent in self.agents:
             agent.reset()
 
@@ -139,7 +150,7 @@ class Agent:
     """One robot's body in the world and the leaves that act on it (bound by palette name in :func:`leaves`)."""
 
     __slots__ = ("world", "index", "robot", "queue", "e0", "speed", "factor", "check_level", "exec_energy",
-                 "exec_time", "dropped", "notes", "x", "y", "energy", "clock", "distance", "current",
+                 "exec_time", "dropped", "_no_drops", "notes", "x", "y", "energy", "clock", "distance", "current",
                  "current_type", "head", "blocked")
 
     def __init__(self, world: World, index: int, robot: Robot, queue: list[int]):
@@ -153,6 +164,7 @@ class Agent:
         self.exec_time = [cost.execution_time(t.type.workload, c) if c > 0 else -1.0
                           for t, c in zip(world.tasks, caps)]
         self.dropped = bytearray(len(world.tasks))
+        self._no_drops = bytes(len(world.tasks))
         self.notes: list | None = None  # (clock, event) pairs when tracing
         self.reset()
 
@@ -165,10 +177,17 @@ class Agent:
         self.current_type = ""
         self.head = 0
         self.blocked = False
-        for i in range(len(self.dropped)):
-            self.dropped[i] = 0
+        self.dropped[:] = self._no_drops
         if self.notes is not None:
             self.notes.clear()
+
+    def snapshot(self) -> tuple:
+        """Everything of the world a leaf of this robot reads and may change, as one value: from two
+        equal snapshots the same leaves do the same things. (What :meth:`reset` puts back, and the tasks'
+        states and owners.)"""
+        w = self.world
+        return (self.x, self.y, self.energy, self.clock, self.distance, self.current, self.current_type, self.head,
+                self.blocked, bytes(self.dropped), tuple(w.state), tuple(w.owner))
 
     # -- state ---------------------------------------------------------------------------------
 
@@ -180,8 +199,9 @@ class Agent:
     def next_allocated(self) -> int:
         """The first pending task of the allocation, or -1. Allocated tasks only ever stop being pending,
         so ``head`` moves forward only and the scan is amortised O(1) per tick."""
-        queue, head, state, owner, dropped, me = self.queue, self.head, self.world.state, self.world.owner, \
-            self.dropped, self.index
+        queue, head = self.queue, self.head
+        state, owner, dropped = self.world.state, self.world.owner, self.dropped
+        me = self.index
         while head < len(queue):
             t = queue[head]
             if state[t] < _EXECUTED and not dropped[t] and (owner[t] < 0 or owner[t] == me):

@@ -20,11 +20,11 @@ Nodes that need scripting, clocks or typed queues are refused at load, never run
 """
 
 from .blackboard import Blackboard
-from .compiler import (CONSTANTS, CONTROLS, DECORATORS, MAX_SETTLE, SCRIPT_ATTRIBUTES, SUPPORTED, OnTick, Tree,
-                       load)
+from .compiler import (CONSTANTS, CONTROLS, DECORATORS, MAX_SETTLE, SCRIPT_ATTRIBUTES, SUPPORTED, Loader, OnTick,
+                       Tree, load)
 from .leaves import Leaf, StatefulLeaf, check_leaves
 from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError
 
-__all__ = ["Blackboard", "CONSTANTS", "CONTROLS", "DECORATORS", "FAILURE", "IDLE", "Leaf", "MAX_SETTLE",
+__all__ = ["Blackboard", "CONSTANTS", "CONTROLS", "DECORATORS", "FAILURE", "IDLE", "Leaf", "Loader", "MAX_SETTLE",
            "OnTick", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "StatefulLeaf",
            "Status", "TickError", "Tree", "check_leaves", "load"]

@@ -1,11 +1,18 @@
 """:func:`load` compiles a :class:`~abte_dsl.tree.Node` tree once into the node classes, refusing what
 this runtime cannot run, and returns the :class:`Tree` that ticks them.
+
+A :class:`Loader` compiles many trees against one leaves mapping and palette, as the GE's fitness does
+for every new phenotype. It checks the leaves once and remembers, per tag, the model and the checks that
+depend on the tag alone; a later node with that tag only has its child count and attributes checked.
+The first node of a tag always takes every check, so a bad tree fails with the same message either way.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import partial
+from math import inf
 
 from ..btxml import Document, check_children
 from ..errors import AbteError, did_you_mean
@@ -16,7 +23,7 @@ from .controls import (_Fallback, _IfThenElse, _Parallel, _ParallelAll, _Reactiv
                        _Sequence, _SequenceWithMemory, _WhileDoElse)
 from .decorators import _Force, _Inverter, _KeepRunningUntilFailure, _Repeat, _Retry, _RunOnce, _SubTree
 from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
-from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Wake
+from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Node, _Wake
 
 
 # How many wake-up re-ticks one tick_once may take. BT.CPP has no limit and hangs on trees such as
@@ -54,14 +61,29 @@ class _Traced:
 
 # ------------------------------------------------------------------------------------------ compiling
 
+@dataclass(frozen=True, slots=True)
+class _Kind:
+    """What a tag's first node established: its model, its allowed child counts, and for nodes that need
+    no ports, board or wake-up signal, ``make`` that builds one: ``make(node)`` for a leaf (``leaf``),
+    ``make(node, kids)`` otherwise."""
+
+    model: NodeModel
+    least: int
+    most: float
+    leaf: bool
+    make: Callable | None
+
+
 @dataclass(frozen=True)
 class _Build:
-    """What compiling one tree needs; ``nodes`` collects every compiled node, parents first."""
+    """What compiling one tree needs; ``nodes`` collects every compiled node, parents first; ``kinds``
+    outlives the tree when a :class:`Loader` passes its own."""
 
     leaves: Mapping[str, Leaf]
     palette: Palette
     trees: Mapping[str, Node]
     on_tick: OnTick | None
+    kinds: dict[str, _Kind] = field(default_factory=dict)
     wake: _Wake = field(default_factory=_Wake)
     nodes: list = field(default_factory=list)
 
@@ -108,21 +130,66 @@ SCRIPT_ATTRIBUTES = ("_skipIf", "_successIf", "_failureIf", "_while", "_onSucces
 
 
 def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
-    model = _model(node, b)
-    slot = len(b.nodes)
-    b.nodes.append(None)
-    if model.kind == "SubTree":
-        built = _SubTree(node, _subtree(node, path, board, b))
-    elif node.tag in CONSTANTS:
-        built = _Constant(node, CONSTANTS[node.tag])
-    elif model.is_leaf:
-        impl = b.leaves[node.tag]
-        built = _StatefulLeaf(node, impl) if isinstance(impl, StatefulLeaf) else _SyncLeaf(node, impl)
+    kind = b.kinds.get(node.tag)
+    children = node.children
+    if kind is None or node.attrs or not kind.least <= len(children) <= kind.most:
+        kind = _kind(node, b)
+    nodes = b.nodes
+    slot = len(nodes)
+    nodes.append(None)
+    if kind.make is None:
+        built = _build(node, kind.model, path, board, b)
+    elif kind.leaf:
+        built = kind.make(node)
+    elif b.on_tick is None:
+        kids = []
+        for c in children:  # a loop, not a comprehension: this is the GE's compile path
+            kids.append(_compile(c, path, board, b))
+        built = kind.make(node, kids)
     else:
-        kids = [_compile(c, path + (i,), board, b) for i, c in enumerate(node.children)]
-        built = _controls(node, kids, board, b) if model.kind == "Control" else _decorators(node, kids[0], board, b)
-    b.nodes[slot] = built
+        built = kind.make(node, [_compile(c, path + (i,), board, b) for i, c in enumerate(children)])
+    nodes[slot] = built
     return built if b.on_tick is None else _Traced(built, path, node, b.on_tick)
+
+
+def _build(node: Node, model: NodeModel, path: Path, board: Blackboard, b: _Build):
+    """A node that needs its ports, board or the wake-up signal."""
+    if model.kind == "SubTree":
+        return _SubTree(node, _subtree(node, path, board, b))
+    kids = [_compile(c, path + (i,), board, b) for i, c in enumerate(node.children)]
+    return _controls(node, kids, board, b) if model.kind == "Control" else _decorators(node, kids[0], board, b)
+
+
+def _kind(node: Node, b: _Build) -> _Kind:
+    """Every check of ``node`` (:func:`_model`); the first time its tag is seen, the tag's :class:`_Kind`."""
+    model = _model(node, b)
+    kind = b.kinds.get(node.tag)
+    if kind is None:
+        least, most = model.children_range
+        leaf = model.is_leaf or node.tag in CONSTANTS
+        most = 0 if model.is_leaf else inf if most is None else most
+        kind = b.kinds[node.tag] = _Kind(model, least, most, leaf, _maker(node.tag, model, b.leaves))
+    return kind
+
+
+def _maker(tag: str, model: NodeModel, leaves: Mapping[str, Leaf]) -> Callable | None:
+    """The ``make`` of :class:`_Kind`, for the nodes built from the node and its children alone."""
+    if model.kind == "SubTree":
+        return None
+    if tag in CONSTANTS:
+        return partial(_Constant, value=CONSTANTS[tag])
+    if model.is_leaf:
+        impl = leaves[tag]
+        return partial(_StatefulLeaf, leaf=impl) if isinstance(impl, StatefulLeaf) else partial(_SyncLeaf, fn=impl)
+    if tag in _SIMPLE_CONTROLS:
+        return _SIMPLE_CONTROLS[tag]
+    if tag in _SIMPLE_DECORATORS:
+        cls = _SIMPLE_DECORATORS[tag]
+        return lambda node, kids: cls(node, kids[0])
+    if tag in ("ForceSuccess", "ForceFailure"):
+        value = SUCCESS if tag == "ForceSuccess" else FAILURE
+        return lambda node, kids: _Force(node, kids[0], value)
+    return None
 
 
 def _model(node: Node, b: _Build) -> NodeModel:
@@ -170,13 +237,29 @@ def _subtree(node: Node, path: Path, parent: Blackboard, b: _Build):
 
 # ------------------------------------------------------------------------------------------ the tree
 
+_MEMORYLESS = frozenset({_Sequence, _Fallback, _Constant, _SyncLeaf})
+
+
 class Tree:
     """A compiled tree: tick it, halt it, reset it for a new run. ``blackboard`` is its root board."""
 
-    __slots__ = ("root", "blackboard", "_nodes", "_wake")
+    __slots__ = ("root", "blackboard", "_nodes", "_wake", "_halts", "_idles", "_restarts", "_memoryless")
 
     def __init__(self, root, blackboard: Blackboard, nodes: list, wake: _Wake):
         self.root, self.blackboard, self._nodes, self._wake = root, blackboard, tuple(nodes), wake
+        self._halts = self._idles = self._restarts = None  # bound on the first halt: most trees never halt
+        self._memoryless: bool | None = None
+
+    @property
+    def memoryless(self) -> bool:
+        """Only Sequences, Fallbacks, constants and plain leaves: such a tree behaves as loaded after every
+        tick that completes. A completing control resets its children, halting the RUNNING ones, and a
+        halt or a completion rewinds a Sequence or Fallback; what is left (the count of SKIPPED children)
+        is cleared when the node is next ticked from IDLE. With leaves that return only SUCCESS or
+        FAILURE every tick completes, so each tick depends on nothing but what the leaves read."""
+        if self._memoryless is None:
+            self._memoryless = all(type(n) in _MEMORYLESS for n in self._nodes)
+        return self._memoryless
 
     def tick_once(self) -> Status:
         """``Tree::tickOnce``: tick the root, again at once while RUNNING with the wake-up signal raised,
@@ -211,21 +294,55 @@ class Tree:
     def halt(self) -> None:
         """``Tree::haltTree``: halt the root (RUNNING leaves get ``on_halted``), then every node, then reset
         the root's status. Like BT.CPP, SequenceWithMemory and RunOnce keep their memory."""
+        if self._halts is None:
+            self._bind()
         self.root.halt()
-        for node in self._nodes:
-            node.halt()
+        for halt in self._halts:
+            halt()
+        for node in self._idles:
+            node.status = IDLE
         self.root.status = IDLE
 
     def reset(self) -> None:
         """Halt, then put every node back as freshly loaded, for a new run of the same compiled tree.
-        The blackboard is left as it is."""
+        The blackboard is left as it is. A memoryless tree whose root is IDLE is already as loaded (its
+        last tick completed, or it never ran), so there is nothing to do."""
+        if self.root.status == IDLE and self.memoryless:
+            return
         self.halt()
-        for node in self._nodes:
-            node.restart()
+        for restart in self._restarts:
+            restart()
         self._wake.pending = False
+
+    def _bind(self) -> None:
+        """The calls ``halt`` and ``reset`` make, found once. A node whose halt only sets its status
+        (a plain leaf, a constant) has no effect on any other, so its status is set after the rest,
+        without a call. After a halt every node is IDLE with what its halt clears cleared, and halting it
+        again changes nothing: only a restart that is neither the node's halt nor a status reset is left."""
+        plain = _Node.halt
+        self._halts = tuple(n.halt for n in self._nodes if type(n).halt is not plain)
+        self._idles = tuple(n for n in self._nodes if type(n).halt is plain)
+        self._restarts = tuple(n.restart for n in self._nodes
+                               if type(n).restart not in (type(n).halt, plain, _Node.restart))
 
     def __repr__(self) -> str:
         return f"Tree(<{self.root.node.tag}>, {len(self._nodes)} nodes)"
+
+
+class Loader:
+    """``Loader(leaves, palette).load(node)``: :func:`load` for many trees bound to the same leaves and
+    palette, with the leaves checked once and each tag's model looked up and checked once."""
+
+    __slots__ = ("leaves", "palette", "on_tick", "_kinds")
+
+    def __init__(self, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS, on_tick: OnTick | None = None):
+        check_leaves(leaves)
+        self.leaves, self.palette, self.on_tick = leaves, palette, on_tick
+        self._kinds: dict[str, _Kind] = {}
+
+    def load(self, root: Node, trees: Mapping[str, Node] | None = None) -> Tree:
+        """Compile ``root``; ``trees`` are the trees its SubTrees may name."""
+        return _tree(root, _Build(self.leaves, self.palette, trees or {}, self.on_tick, self._kinds))
 
 
 def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS,
@@ -245,7 +362,10 @@ def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = B
         root, palette = trees[chosen], tree.palette(palette)
     else:
         trees, root = {}, tree
-    b = _Build(leaves, palette, trees, on_tick)
+    return _tree(root, _Build(leaves, palette, trees, on_tick))
+
+
+def _tree(root: Node, b: _Build) -> Tree:
     board = Blackboard()
     compiled = _compile(root, (), board, b)
     return Tree(compiled, board, b.nodes, b.wake)

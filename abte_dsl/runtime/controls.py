@@ -13,7 +13,7 @@ class _Control(_Node):
     __slots__ = ("children", "n")
 
     def __init__(self, node: Node, children: list):
-        super().__init__(node)
+        self.node, self.status = node, IDLE  # _Node's, inlined
         self.children = tuple(children)
         self.n = len(children)
 
@@ -35,7 +35,7 @@ class _Sequence(_Control):
     __slots__ = ("idx", "skipped")
 
     def __init__(self, node: Node, children: list):
-        super().__init__(node, children)
+        _Control.__init__(self, node, children)
         self.idx = self.skipped = 0
 
     def tick(self) -> int:
@@ -48,7 +48,10 @@ class _Sequence(_Control):
             if s == RUNNING:
                 return RUNNING
             if s == FAILURE:
-                self.reset_children()
+                for c in children:  # reset_children, inlined: this is the hot path
+                    if c.status == RUNNING:
+                        c.halt()
+                    c.status = IDLE
                 self.idx = 0
                 self.status = FAILURE
                 return FAILURE
@@ -59,7 +62,10 @@ class _Sequence(_Control):
 
     def _done(self, result: int) -> int:
         all_skipped = self.skipped == self.n
-        self.reset_children()
+        for c in self.children:  # reset_children, inlined
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
         self.idx = self.skipped = 0
         if all_skipped:
             return SKIPPED
@@ -88,7 +94,10 @@ class _Fallback(_Sequence):
             if s == RUNNING:
                 return RUNNING
             if s == SUCCESS:
-                self.reset_children()
+                for c in children:  # reset_children, inlined
+                    if c.status == RUNNING:
+                        c.halt()
+                    c.status = IDLE
                 self.idx = 0
                 self.status = SUCCESS
                 return SUCCESS

@@ -32,8 +32,7 @@ class _SyncLeaf(_Node):
     __slots__ = ("fn",)
 
     def __init__(self, node: Node, fn: Callable[[], Status]):
-        super().__init__(node)
-        self.fn = fn
+        self.node, self.status, self.fn = node, IDLE, fn  # _Node's, inlined: one is built per leaf per tree
 
     def tick(self) -> int:
         r = self.fn()

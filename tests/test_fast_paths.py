@@ -1,0 +1,237 @@
+"""The GE's fast paths against the plain ones they stand for: each must give the same result.
+
+- ``Fitness`` (compact phenotype parser, a :class:`~abte_dsl.runtime.Loader`, a tree reused across
+  evaluations, failing ticks fast-forwarded) against parsing with lxml, a fresh world, ``runtime.load``
+  and the stopping rules of :func:`~abte_dsl.simulate.stop_reason` tick by tick;
+- the compact parser against the tag parser, on good and bad phenotypes;
+- a ``Loader`` reused for many trees against ``runtime.load``, for ticks and for error messages;
+- ``Tree.reset`` against loading the tree again;
+- the terrain's free points against ``WorldMap.free``.
+"""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from abte_dsl import runtime
+from abte_dsl.btxml import parse_fragment
+from abte_dsl.errors import AbteError
+from abte_dsl.fitness import Fitness, _parse_tags, parse_phenotype, phenotype_rules
+from abte_dsl.grammar import read_grammar
+from abte_dsl.mapping import sample
+from abte_dsl.nodes import BUILTINS, NodeModel
+from abte_dsl.runtime import Status
+from abte_dsl.scenario import Obstacle, WorldMap, read_scenario
+from abte_dsl.simulate import stop_reason
+from abte_dsl.tree import Node
+from abte_dsl.world import Terrain, TaskState, World, leaves
+
+# ------------------------------------------------------------------------------------------ fitness
+
+HAND_WRITTEN = [
+    "<Sequence><GetTasks/><MoveToTask/><ExecuteSearch/></Sequence>",
+    "<Sequence><GetTasks/><MoveToTask/><ReachLocation/><ExecuteExcavation/></Sequence>",
+    "<Sequence><GetTasks/><Fallback><MoveToTask/><Sequence><IsBlocked/><AvoidObstacle/></Sequence></Fallback>"
+    "<Fallback><Sequence><IsSearch/><ExecuteSearch/></Sequence><Sequence><IsExcavation/><ExecuteExcavation/>"
+    "</Sequence></Fallback></Sequence>",
+    "<Fallback><Sequence><GetTasks/><MoveToTask/></Sequence><AvoidObstacle/></Fallback>",
+    "<Sequence><CheckState/><GetTasks/></Sequence>",
+    "<Sequence><ExecuteSearch/></Sequence>",
+    "<Sequence><GetTasks/> <MoveToTask/></Sequence>",  # not compact: the tag parser's path
+]
+
+
+def plain_result(fitness: Fitness, phenotype: str) -> tuple:
+    """The fitness the straightforward way: lxml, a new world, ``runtime.load``, tick by tick."""
+    scenario, robot = fitness.scenario, fitness.robot
+    node = parse_fragment(phenotype, fitness.palette)
+    world = World(scenario.world, (robot,), fitness.tasks, {robot.id: [t.id for t in fitness.tasks]},
+                  type_names=[t.name for t in scenario.task_types])
+    tree = runtime.load(node, leaves(world, robot.id), fitness.palette)
+    agent, ticks, failures = world.agents[0], 0, 0
+    while stop_reason(agent, ticks, failures, fitness.simulation) is None:
+        ticks += 1
+        failures += tree.tick_once() is Status.FAILURE
+    accomplished = world.state.count(TaskState.ACCOMPLISHED)
+    finished = accomplished + world.state.count(TaskState.TIMED_OUT)
+    width, depth = node.width(), node.depth()
+    config = fitness.config
+    value = (config.alpha * agent.distance ** 2 + config.beta * agent.clock + config.gamma * (width ** 2 + depth ** 2)
+             + config.unfinished_penalty * (len(world.state) - finished))
+    return value, agent.distance, agent.clock, width, depth, node.size(), finished, accomplished, ticks
+
+
+def fast_result(fitness: Fitness, phenotype: str) -> tuple:
+    r = fitness.evaluate_phenotype(phenotype)
+    return r.fitness, r.distance, r.time, r.width, r.depth, r.size, r.finished, r.accomplished, r.ticks
+
+
+@pytest.fixture(scope="module")
+def phenotypes(root):
+    grammar = read_grammar(root / "grammars" / "disaster_rescue.bnf")
+    return HAND_WRITTEN + sample(grammar, 150, random.Random(3))
+
+
+@pytest.mark.parametrize("scenario, robot, tasks", [
+    ("tiny.xml", "R1-1", ["T1", "T2", "T3", "T4"]),
+    ("paper_tasks.xml", "R1-1", ["T1", "T2", "T3", "T4", "T5"]),
+    ("limited_energy.xml", "R2-1", None),  # too little energy for them all: tasks are given up
+])
+def test_fitness_equals_the_plain_evaluation(root, palette, phenotypes, scenario, robot, tasks):
+    s = read_scenario(root / "scenarios" / scenario)
+    tasks = tasks or [t.id for t in s.tasks[:12]]
+    fitness = Fitness(s, robot, tasks, palette=palette)
+    for phenotype in phenotypes:
+        expected = plain_result(fitness, phenotype)
+        assert fast_result(fitness, phenotype) == expected, phenotype  # new: parsed and compiled
+        assert fast_result(fitness, phenotype) == expected, phenotype  # seen: the same tree reused
+        assert fitness(phenotype) == expected[0]
+
+
+def test_a_failing_loop_is_fast_forwarded_to_the_same_stop(root, palette):
+    """A tree that fails without changing anything stops at the 50th failure, as if ticked 50 times."""
+    s = read_scenario(root / "scenarios" / "tiny.xml")
+    fitness = Fitness(s, "R1-1", ["T1", "T2"], palette=palette)
+    phenotype = "<Sequence><GetTasks/><IsBlocked/></Sequence>"
+    assert fast_result(fitness, phenotype) == plain_result(fitness, phenotype)
+    assert fitness.evaluate_phenotype(phenotype).ticks == s.simulation.max_root_failures
+
+
+# ------------------------------------------------------------------------------------------ parser
+
+TOKENS = ["<Sequence>", "</Sequence>", "<Fallback>", "</Fallback>", "<GetTasks/>", "<MoveToTask/>",
+          "<IsBlocked/>", "<Inverter>", "</Inverter>", "<GetTasks>", "</GetTasks>", "<Sequence/>", "<Nope/>",
+          " ", "<Parallel>", "</Parallel>", "<MoveToTask />"]
+
+
+def parse_or_error(parse, text: str):
+    try:
+        return parse()
+    except AbteError as e:
+        return str(e)
+
+
+@given(st.lists(st.sampled_from(TOKENS), min_size=1, max_size=12))
+def test_compact_parser_agrees_with_the_tag_parser(palette, tokens):
+    text = "".join(tokens)
+    rules = phenotype_rules(palette)
+    assert (parse_or_error(lambda: parse_phenotype(text, palette, rules), text)
+            == parse_or_error(lambda: _parse_tags(text, palette, rules), text))
+
+
+# ------------------------------------------------------------------------------------------ runtime
+
+SCRIPTS = {"S": Status.SUCCESS, "F": Status.FAILURE, "R": Status.RUNNING}
+TAGS = ("Sequence", "Fallback", "SequenceWithMemory", "ReactiveSequence", "ReactiveFallback", "Inverter",
+        "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure", "RunOnce", "Repeat", "IfThenElse")
+
+
+@st.composite
+def trees(draw, depth: int = 0) -> Node:
+    if depth >= 3 or draw(st.integers(0, 3)) == 0:
+        return Node(draw(st.sampled_from(("L0", "L1", "L2", "AlwaysSuccess"))))
+    tag = draw(st.sampled_from(TAGS))
+    least, most = {"Inverter": (1, 1), "ForceSuccess": (1, 1), "ForceFailure": (1, 1), "RunOnce": (1, 1),
+                   "KeepRunningUntilFailure": (1, 1), "Repeat": (1, 1), "IfThenElse": (2, 3)}.get(tag, (1, 3))
+    attrs = {"num_cycles": "2"} if tag == "Repeat" else {}
+    return Node(tag, attrs, tuple(draw(st.lists(trees(depth + 1), min_size=least, max_size=most))))
+
+
+class Script:
+    """Leaves L0..L2, each cycling through its statuses, logging every call."""
+
+    def __init__(self, codes: list[str]):
+        self.codes, self.log, self.calls = codes, [], [0, 0, 0]
+
+    def leaves(self) -> dict:
+        return {f"L{i}": (lambda i=i: self._call(i)) for i in range(3)}
+
+    def _call(self, i: int) -> Status:
+        self.log.append(i)
+        self.calls[i] += 1
+        return SCRIPTS[self.codes[i][self.calls[i] % len(self.codes[i])]]
+
+
+PALETTE = BUILTINS | [NodeModel(f"L{i}", "Action") for i in range(3)]
+CODES = st.lists(st.text("SFR", min_size=1, max_size=4), min_size=3, max_size=3)
+
+
+def ticks(tree: runtime.Tree, n: int) -> list:
+    """Each tick's status, up to the error that ends them, if one does."""
+    out = []
+    try:
+        for _ in range(n):
+            out.append(tree.tick_once())
+    except runtime.TickError as e:
+        out.append(str(e))
+    return out
+
+
+@given(st.lists(trees(), min_size=1, max_size=4), CODES)
+def test_a_loader_ticks_like_load(many, codes):
+    """One loader for several trees (its per-tag records reused) against a fresh ``load`` each."""
+    a, b = Script(codes), Script(codes)
+    loader = runtime.Loader(a.leaves(), PALETTE)
+    for node in many:
+        assert ticks(loader.load(node), 5) == ticks(runtime.load(node, b.leaves(), PALETTE), 5)
+        assert a.log == b.log
+
+
+BAD = [Node("Inverter", (), (Node("L0"), Node("L1"))), Node("Sequence"),
+       Node("Sequence", {"_skipIf": "x"}, (Node("L0"),)), Node("Inverter", (), (Node("L0", {"_while": "y"}),)),
+       Node("Sequence", (), (Node("L0", (), (Node("L1"),)),)), Node("Sequence", (), (Node("Sleep", {"msec": "1"}),)),
+       Node("Sequence", (), (Node("L9"),))]
+
+
+@pytest.mark.parametrize("bad", BAD)
+def test_a_loader_refuses_what_load_refuses_with_the_same_message(bad):
+    script = Script(["S", "S", "S"])
+    loader = runtime.Loader(script.leaves(), PALETTE)
+    loader.load(Node("Sequence", (), (Node("Inverter", (), (Node("L0"),)), Node("L1"))))  # tags now known
+    with pytest.raises(AbteError) as expected:
+        runtime.load(bad, script.leaves(), PALETTE)
+    with pytest.raises(AbteError) as got:
+        loader.load(bad)
+    assert str(got.value) == str(expected.value)
+
+
+def reset_then_tick(node: Node, codes: list[str], before: int, after: int) -> None:
+    a, b = Script(codes), Script(codes)
+    tree = runtime.load(node, a.leaves(), PALETTE)
+    ticks(tree, before)
+    tree.reset()
+    a.log.clear()
+    a.calls = [0, 0, 0]
+    assert ticks(tree, after) == ticks(runtime.load(node, b.leaves(), PALETTE), after)
+    assert a.log == b.log
+
+
+@settings(max_examples=300)
+@given(trees(), CODES, st.integers(0, 6), st.integers(1, 6))
+def test_reset_behaves_like_a_new_load(node, codes, before, after):
+    reset_then_tick(node, codes, before, after)
+
+
+@pytest.mark.parametrize("node", [
+    Node("RunOnce", (), (Node("L0"),)),  # completed, so its root is IDLE: it still remembers
+    Node("SequenceWithMemory", (), (Node("L0"), Node("L1"))),
+    Node("Fallback", (), (Node("L1"), Node("SequenceWithMemory", (), (Node("L0"), Node("L1"))))),
+    Node("Sequence", (), (Node("L0"), Node("L2"))),  # memoryless, left RUNNING
+])
+def test_reset_forgets_what_a_completed_run_remembers(node):
+    for before in range(4):
+        reset_then_tick(node, ["S", "F", "RS"], before, 4)
+
+
+# ------------------------------------------------------------------------------------------ world
+
+@given(st.integers(0, 12), st.integers(0, 12),
+       st.lists(st.tuples(*[st.integers(-3, 15)] * 4), max_size=4))
+def test_terrain_free_points_are_the_maps(width, height, corners):
+    obstacles = tuple(Obstacle(min(a, b), max(a, b), min(c, d), max(c, d)) for a, b, c, d in corners)
+    world = WorldMap(width, height, 5.0, (0, 0), obstacles)
+    expected = bytearray(world.free(x, y) for y in range(height + 1) for x in range(width + 1))
+    assert Terrain(world).free == expected
