@@ -10,11 +10,20 @@ BT.CPP forbids a synchronous action to return RUNNING (``SyncActionNode`` throws
 RUNNING must be a StatefulLeaf. The factory is kept alive with the tree: BT.CPP crashes when a tree
 outlives its factory. An exception raised by a leaf is carried out of BT.CPP and raised again from
 ``tick_once`` (the bindings alone would print it and report FAILURE).
+
+:func:`groot2` publishes a running tree to Groot2. BT.CPP's publisher binds all interfaces on ``port``
+(requests) and ``port + 1`` (its second socket), and holds pointers into the tree's nodes, so it lives
+inside a ``with`` block that ends before the tree can go. Its server thread sets its "active" flag
+only once it runs, so a publisher destroyed before that thread started would wait for it forever
+(a BehaviorTree.CPP bug, GitHub #1057, fixed after 4.8): :func:`groot2` therefore asks it for the tree, as
+Groot2 does, and waits for the answer before the block starts. That request needs ``pyzmq``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import struct
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
 from .btxml import Document, document, to_xml
@@ -135,3 +144,50 @@ def _adapt_halt(fn, raised: _Raised):
                 raised.error = exc
 
     return callback
+
+
+@contextmanager
+def groot2(tree: BtcppTree, port: int, timeout: float = 10.0) -> Iterator[None]:
+    """Publish ``tree`` to Groot2 on ``port`` and ``port + 1`` (all interfaces) for the block's duration.
+    Closing takes BT.CPP about 0.1 s per publisher (its server thread finishes its poll)."""
+    bt, zmq = _bindings(), _zmq()
+    if not 1 <= port <= 65534:
+        raise AbteError(f"Groot2 port {port} is out of range", hint="a port from 1 to 65534; it also uses port + 1")
+    try:
+        publisher = bt.Groot2Publisher(tree.tree, port)
+    except RuntimeError as exc:
+        raise AbteError(f"cannot publish to Groot2 on port {port}: {exc}",
+                        hint="choose another port; Groot2 uses the port and the one after it") from None
+    try:
+        _await_server(zmq, port, timeout)
+        yield
+    finally:
+        del publisher
+
+
+def _zmq():
+    try:
+        import zmq
+    except ImportError:
+        raise AbteError("publishing to Groot2 needs pyzmq", hint="pip install pyzmq") from None
+    return zmq
+
+
+FULLTREE = struct.pack("<BBI", 2, ord("T"), 1)  # Groot2 protocol 2, request 'T' (the full tree), id 1
+
+
+def _await_server(zmq, port: int, timeout: float) -> None:
+    """Block until the publisher's server thread answers a request: from then on it can be destroyed."""
+    context = zmq.Context()
+    sock = context.socket(zmq.REQ)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+    try:
+        sock.connect(f"tcp://127.0.0.1:{port}")
+        sock.send(FULLTREE)
+        sock.recv_multipart()
+    except zmq.ZMQError as exc:
+        raise AbteError(f"the Groot2 publisher on port {port} did not answer: {exc}") from None
+    finally:
+        sock.close()
+        context.term()

@@ -223,6 +223,16 @@ def scenario_options(command):
     return click.option("--tasks", type=int, help="The first N listed tasks, or N generated ones.")(command)
 
 
+def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
+    """``--runtime``, where ``--groot`` implies ``btcpp``: only BT.CPP can publish to Groot2, so asking for
+    it says which runtime is wanted; an explicit ``--runtime ours`` with it is a contradiction."""
+    if groot_port is None:
+        return runtime or "ours"
+    if runtime not in (None, "btcpp"):
+        raise click.UsageError("--groot publishes from BT.CPP: use --runtime btcpp, or leave out --groot")
+    return "btcpp"
+
+
 @main.command("simulate")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--trees", "trees_dir", required=True, type=click.Path(file_okay=False),
@@ -232,12 +242,23 @@ def scenario_options(command):
               help="The allocation (abte auction --json); without it robots claim the nearest idle task.")
 @click.option("--trace", "trace_csv", type=click.Path(dir_okay=False), help="Write the trace as CSV here.")
 @click.option("--json", "as_json", is_flag=True, help="Metrics and robots as JSON on stdout.")
+@click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
+              help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")
+@click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
+              help="Publish each robot's tree to Groot2: team robot k on PORT+2k (and the port after it). "
+                   "Implies --runtime btcpp.")
+@click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
+              help="Pause after each root tick, so Groot2 can follow the run.")
 @scenario_options
 @palette_option
 def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, allocation: str | None,
-                     trace_csv: str | None, as_json: bool, tasks: int | None, groups: int | None,
-                     energy: float | None, palettes: tuple[str, ...]) -> None:
-    """Run the given per-robot trees in the scenario's world and print the metrics."""
+                     trace_csv: str | None, as_json: bool, runtime: str | None, groot_port: int | None,
+                     tick_delay: float, tasks: int | None, groups: int | None, energy: float | None,
+                     palettes: tuple[str, ...]) -> None:
+    """Run the given per-robot trees in the scenario's world and print the metrics.
+
+    With --runtime btcpp the trees run in BehaviorTree.CPP with the same leaves; the metrics are the
+    same, and the trace holds only the leaves' records (BT.CPP shows Python no control-node ticks)."""
     import csv
     import dataclasses
     import io
@@ -245,15 +266,19 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
     from . import atomic
     from .scenario import read_scenario
-    from .simulate import read_allocation, read_trees, simulate
+    from .simulate import groot_ports, read_allocation, read_trees, simulate
 
+    runtime = simulation_runtime(runtime, groot_port)
     scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
     palette = load_palette(palettes, scenario_path)
     trees = read_trees(trees_dir, scenario, palette, tree_id)
     plan = read_allocation(allocation, scenario) if allocation else None
     if plan is None:
         click.echo("no --allocation: each robot claims the nearest idle task", err=True)
-    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_csv is not None)
+    for robot, port in groot_ports(scenario, trees, groot_port).items():
+        click.echo(f"Groot2: {robot} on port {port}", err=True)
+    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_csv is not None,
+                      runtime=runtime, groot_port=groot_port, tick_delay=tick_delay)
     if trace_csv:
         out = io.StringIO()
         writer = csv.writer(out, lineterminator="\n")
@@ -442,3 +467,50 @@ def summary_table(result, out_dir: str):
     for stage, seconds in result.timings.items():
         table.add_row(f"time: {stage}", f"{seconds:.2f} s")
     return table
+
+
+@main.command("experiment")
+@click.argument("name", type=click.Choice(["energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks",
+                                           "coverage-vs-groups", "all"]))
+@click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
+              help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
+@click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
+              help="Scenario (default: the nearest scenarios/paper_tasks.xml).")
+@click.option("--methods", default="abte,greedy", show_default=True, help="Comma-separated methods.")
+@click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
+@click.option("--tasks-range", help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+@click.option("--groups-range", help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+@click.option("--workers", type=click.IntRange(1), default=1, show_default=True, help="Local worker processes.")
+@click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")
+@order_option
+@command_option
+@palette_option
+def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, workers, scheduler,
+                       order, command_path, palettes) -> None:
+    """Reproduce the paper's sweeps (Fig. 6-9): results.csv, one row per cell, and PNG/SVG plots."""
+    from dataclasses import replace
+
+    from rich.console import Console
+
+    from . import experiment
+
+    scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
+    if scenario_path is None:
+        raise AbteError("no scenarios/paper_tasks.xml here", hint="pass --scenario FILE")
+    command = command_path or find_upwards(scenario_path, COMMAND_FILE)
+    palette_files = palettes or tuple(str(p) for p in [find_upwards(scenario_path, PALETTE_FILE)] if p)
+    job = experiment.CellJob(str(Path(scenario_path).resolve()), str(Path(command).resolve()),
+                             tuple(str(Path(p).resolve()) for p in palette_files), order)
+    names = [n for n in experiment.EXPERIMENTS if n != "all"] if name == "all" else [name]
+    chosen = [experiment.EXPERIMENTS[n] for n in names]
+    if tasks_range:
+        chosen = [replace(e, tasks=experiment.parse_range(tasks_range)) if e.x == "tasks" else e for e in chosen]
+    if groups_range:
+        chosen = [replace(e, groups=experiment.parse_range(groups_range)) if e.x == "groups" else e for e in chosen]
+    cells = sorted({c for e in chosen for c in e.cells(methods.split(","), range(1, seeds + 1))})
+    out = Path(out_dir)
+    err = Console(stderr=True)
+    rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler,
+                                lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"))
+    for path in experiment.iter_plots(rows, [e.name for e in chosen], out, chosen):
+        click.echo(str(path))

@@ -13,6 +13,18 @@ Event loop::
         pop the smallest (clock, i)
         if robot i meets a stopping rule: record why, drop it
         else: tick its tree once, push (its new clock, i)
+
+Two runtimes run the trees: ours (:mod:`abte_dsl.runtime`, the default, the one the GE's fitness uses)
+and the real BehaviorTree.CPP (:mod:`abte_dsl.btcpp`), with the same world leaves registered from Python.
+Both follow BT.CPP's tick semantics, so they give the same metrics, outcomes and task states; the choice
+is made once before the loop, so the default pays nothing for the other. BT.CPP reports no per-node
+ticks to Python, so under it the trace holds only the records of the world's leaves, written where each
+leaf is called; ours also records every control and decorator tick. The leaf records, and the robots'
+stop records, are the same in both.
+
+With BT.CPP each running tree can be published to Groot2 (``groot_port``): team robot ``k`` (from 0) on
+``groot_port + 2k``, since Groot2 uses a port and the one after it. ``tick_delay`` pauses after each root
+tick, in wall-clock seconds, so a watcher can follow a run that would otherwise end in milliseconds.
 """
 
 from __future__ import annotations
@@ -20,11 +32,13 @@ from __future__ import annotations
 import heapq
 import json
 import statistics
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
+from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from . import runtime
+from . import btcpp, runtime
 from .btxml import Document
 from .errors import AbteError, Position, did_you_mean
 from .nodes import BUILTINS, Palette
@@ -93,20 +107,64 @@ def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfi
     return None
 
 
+RUNTIMES = ("ours", "btcpp")
+
+
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
              allocation: Mapping[str, Sequence[str]] | None = None, *, claiming: bool = False,
-             palette: Palette = BUILTINS, config: SimulationConfig | None = None,
-             trace: bool = True) -> SimulationResult:
+             palette: Palette = BUILTINS, config: SimulationConfig | None = None, trace: bool = True,
+             runtime: str = "ours", groot_port: int | None = None, tick_delay: float = 0.0) -> SimulationResult:
     """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
-    execution order), or with nearest-task claiming; ``trace=False`` records no per-node trace."""
+    execution order), or with nearest-task claiming; ``trace=False`` records no per-node trace.
+    ``runtime`` is ``"ours"`` or ``"btcpp"``; ``groot_port`` (BT.CPP only) publishes each tree to Groot2;
+    ``tick_delay`` is a wall-clock pause after each root tick (see the module docstring)."""
+    _check_runtime(runtime, groot_port)
     config = config or scenario.simulation
     world = World(scenario.world, scenario.robots, scenario.tasks, allocation, claiming=claiming,
                   type_names=[t.name for t in scenario.task_types])
-    records: list[TraceRecord] = []
-    compiled = {rid: _load(world, rid, tree, palette, records if trace else None) for rid, tree in trees.items()}
-    counts = {rid: [0, 0] for rid in compiled}  # ticks, root failures
-    stops = {a.robot.id: "idle" for a in world.agents if a.robot.id not in compiled}
-    queue = [(0.0, a.index) for a in world.agents if a.robot.id in compiled]
+    records: list[TraceRecord] | None = [] if trace else None
+    load = _load if runtime == "ours" else _load_btcpp
+    compiled = {rid: load(world, rid, tree, palette, records) for rid, tree in trees.items()}
+    with ExitStack() as published:
+        for rid, port in groot_ports(scenario, compiled, groot_port).items():
+            published.enter_context(btcpp.groot2(compiled[rid], port))
+        if tick_delay > 0:
+            compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
+        counts, stops = _run(world, compiled, config, records)
+    outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *counts.get(a.robot.id, (0, 0)),
+                                  stops[a.robot.id]) for a in world.agents)
+    return SimulationResult(metrics(world), outcomes,
+                            tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)),
+                            tuple(records or ()))
+
+
+def _check_runtime(runtime: str, groot_port: int | None) -> None:
+    if runtime not in RUNTIMES:
+        raise AbteError(f"unknown runtime '{runtime}'",
+                        hint=did_you_mean(runtime, RUNTIMES, lambda s: f"'{s}'") or "one of " + ", ".join(RUNTIMES))
+    if groot_port is not None and runtime != "btcpp":
+        raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint="use runtime 'btcpp'")
+
+
+def groot_ports(scenario: Scenario, trees: Mapping[str, object], port: int | None) -> dict[str, int]:
+    """The Groot2 port of each robot with a tree: team robot ``k`` on ``port + 2k`` (Groot2 also uses
+    the next port), so a robot keeps its port whichever robots have trees."""
+    if port is None:
+        return {}
+    ports = {r.id: port + 2 * k for k, r in enumerate(scenario.robots) if r.id in trees}
+    if ports and max(ports.values()) > 65534:
+        raise AbteError(f"Groot2 port {port} leaves no room for {len(scenario.robots)} robots",
+                        hint=f"robot k uses port {port} + 2k and the one after it; choose a port up to "
+                             f"{65536 - 2 * len(scenario.robots)}")
+    return ports
+
+
+def _run(world: World, trees: Mapping[str, runtime.Tree | btcpp.BtcppTree], config: SimulationConfig,
+         records: list[TraceRecord] | None) -> tuple[dict[str, list[int]], dict[str, str]]:
+    """The event loop of the module docstring; returns each robot's (ticks, root failures) and stop."""
+    counts = {rid: [0, 0] for rid in trees}  # ticks, root failures
+    stops = {a.robot.id: "idle" for a in world.agents if a.robot.id not in trees}
+    queue = [(0.0, a.index) for a in world.agents if a.robot.id in trees]
     heapq.heapify(queue)
     while queue:
         _, i = heapq.heappop(queue)
@@ -116,16 +174,26 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
         reason = stop_reason(agent, ticks, failures, config)
         if reason is not None:
             stops[rid] = reason
-            if trace:
+            if records is not None:
                 records.append(TraceRecord(agent.clock, rid, "", "", f"stops: {reason}"))
             continue
-        status = compiled[rid].tick_once()
+        status = trees[rid].tick_once()
         counts[rid] = [ticks + 1, failures + (status is Status.FAILURE)]
         heapq.heappush(queue, (agent.clock, i))
-    outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *counts.get(a.robot.id, (0, 0)),
-                                  stops[a.robot.id]) for a in world.agents)
-    return SimulationResult(metrics(world), outcomes,
-                            tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)), tuple(records))
+    return counts, stops
+
+
+@dataclass(frozen=True)
+class _Paced:
+    """A tree that pauses after each root tick, so a live watcher (Groot2) sees each state."""
+
+    tree: runtime.Tree | btcpp.BtcppTree
+    delay: float
+
+    def tick_once(self) -> Status:
+        status = self.tree.tick_once()
+        time.sleep(self.delay)
+        return status
 
 
 def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
@@ -141,6 +209,34 @@ def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
         records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, event))
 
     return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick)
+
+
+def _load_btcpp(world: World, robot_id: str, tree: Node | Document, palette: Palette,
+                records: list[TraceRecord] | None) -> btcpp.BtcppTree:
+    """The tree in BT.CPP with the world's leaves; when tracing, each leaf records its own tick, since
+    BT.CPP has no per-node tick hook that reaches Python."""
+    table = leaves(world, robot_id)
+    if records is not None:
+        agent = world.agent(robot_id)
+        agent.notes = []
+        table = {name: _traced_leaf(records, agent, name, leaf) for name, leaf in table.items()}
+    return btcpp.load(tree, table, palette)
+
+
+def _traced_leaf(records: list[TraceRecord], agent: Agent, name: str,
+                 leaf: Callable[[], Status]) -> Callable[[], Status]:
+    """``leaf`` writing the record our runtime's ``on_tick`` writes for it: the clock after the call and
+    what the leaf noted in the world."""
+    robot_id = agent.robot.id
+
+    def traced() -> Status:
+        status = leaf()
+        event = "; ".join(e for _, e in agent.notes)
+        agent.notes.clear()
+        records.append(TraceRecord(agent.clock, robot_id, name, status.name, event))
+        return status
+
+    return traced
 
 
 def metrics(world: World) -> Metrics:
