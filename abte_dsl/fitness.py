@@ -6,9 +6,10 @@ Eq. 14 of the paper, minimised::
 
 D is the distance the robot travelled, T its clock at the end (travel plus execution), w and d the
 evolved tree's width (most nodes on one level) and depth, and ``unfinished`` the allocated tasks the
-robot never executed (a timed task executed late is finished, and already paid for in D and T). The
-penalty (``unfinished_penalty``, 10000 by default) dwarfs every other term, so a tree that finishes
-more tasks always wins; among trees that finish the same tasks, D, T and size decide.
+robot never executed (a timed task executed late is finished, and already paid for in D and T), less
+the progress on the task in hand: a third of a task for having selected it, two thirds for standing at
+it. The penalty (``unfinished_penalty``, 10000 by default) dwarfs every other term, so a tree that
+finishes more tasks always wins; among trees that finish the same tasks, D, T and size decide.
 
 ``formula="reference"`` is the authors' code's formula instead: ``D/50 + T/50 + sqrt(d**2 + n**2)``
 (n the number of nodes) for a tree that finished every task, and 10000 plus the same terms otherwise.
@@ -53,12 +54,12 @@ class FitnessResult:
     ticks: int
 
 
-def eq14(config: FitnessConfig, distance: float, time: float, width: int, depth: int, unfinished: int) -> float:
+def eq14(config: FitnessConfig, distance: float, time: float, width: int, depth: int, unfinished: float) -> float:
     return (config.alpha * distance ** 2 + config.beta * time + config.gamma * (width ** 2 + depth ** 2)
             + config.unfinished_penalty * unfinished)
 
 
-def reference(distance: float, time: float, depth: int, size: int, unfinished: int) -> float:
+def reference(distance: float, time: float, depth: int, size: int, unfinished: float) -> float:
     """The authors' code's formula (not the paper's Eq. 14)."""
     score = distance / 50 + time / 50 + math.sqrt(depth ** 2 + size ** 2)
     return score if unfinished == 0 else 10000 + score
@@ -126,7 +127,7 @@ class Fitness:
         of the palette (the grammar should never produce one). The GE's path: no record is built."""
         tree, dims = self._tree(phenotype)
         self._run(tree)
-        return self._value(dims, len(self._world.state) - self._finished()[1])
+        return self._value(dims, self._unfinished(self._finished()[1]))
 
     def evaluate_phenotype(self, phenotype: str) -> FitnessResult:
         """Parse and compile ``phenotype`` once (kept for when it comes again), reset, run, score."""
@@ -188,10 +189,21 @@ class Fitness:
     def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
         agent = self._world.agents[0]
         accomplished, finished = self._finished()
-        unfinished = len(self._world.state) - finished
         width, depth, size = dims
-        return FitnessResult(self._value(dims, unfinished), agent.distance, agent.clock, width, depth, size,
-                             finished, accomplished, unfinished, ticks)
+        return FitnessResult(self._value(dims, self._unfinished(finished)), agent.distance, agent.clock, width,
+                             depth, size, finished, accomplished, len(self._world.state) - finished, ticks)
+
+    def _unfinished(self, finished: int) -> float:
+        """Unfinished tasks, less the progress made on the one in hand: a third of a task for having
+        selected it, two thirds for standing at it. Without this credit every tree that finishes nothing
+        scores alike but for its size, and the GE collapses onto the smallest of them before it finds one
+        that works; with it, GetTasks, then MoveToTask, then Execute<Type> are each a step downhill."""
+        agent = self._world.agents[0]
+        credit = 0.0
+        if agent.current >= 0 and agent.pending(agent.current):
+            here = agent.x == self._world.task_x[agent.current] and agent.y == self._world.task_y[agent.current]
+            credit = 2 / 3 if here else 1 / 3
+        return len(self._world.state) - finished - credit
 
     def _finished(self) -> tuple[int, int]:
         """Allocated tasks executed within their limit, and executed at all."""
