@@ -59,8 +59,11 @@ def plain_result(fitness: Fitness, phenotype: str) -> tuple:
     finished = accomplished + world.state.count(TaskState.TIMED_OUT)
     width, depth = node.width(), node.depth()
     config = fitness.config
+    in_hand = agent.current >= 0 and agent.pending(agent.current)
+    at_it = in_hand and (agent.x, agent.y) == (world.task_x[agent.current], world.task_y[agent.current])
+    credit = 2 / 3 if at_it else 1 / 3 if in_hand else 0.0
     value = (config.alpha * agent.distance ** 2 + config.beta * agent.clock + config.gamma * (width ** 2 + depth ** 2)
-             + config.unfinished_penalty * (len(world.state) - finished))
+             + config.unfinished_penalty * (len(world.state) - finished - credit))
     return value, agent.distance, agent.clock, width, depth, node.size(), finished, accomplished, ticks
 
 

@@ -45,9 +45,21 @@ def test_fitness_equals_a_one_robot_simulation(tiny, fixed, palette):
 def test_unfinished_tasks_are_penalised(tiny, palette):
     no_detour = parse_fragment("<Sequence><GetTasks/><MoveToTask/><ExecuteExcavation/></Sequence>", palette)
     result = Fitness(tiny, "R1-1", TASKS).evaluate(no_detour)
-    # Stuck behind the obstacle at T1 until 50 root failures: everything unfinished.
+    # Stuck behind the obstacle at T1 until 50 root failures: everything unfinished, but T1 is in hand
+    # (a third of a task's credit for having selected it).
     assert (result.unfinished, result.ticks) == (4, 50)
-    assert result.fitness == pytest.approx(0.02 * 5 ** 2 + 0.05 * 0.5 + (3 ** 2 + 2 ** 2) + 4 * 10000)
+    assert result.fitness == pytest.approx(0.02 * 5 ** 2 + 0.05 * 0.5 + (3 ** 2 + 2 ** 2) + (4 - 1 / 3) * 10000)
+
+
+def test_progress_on_the_task_in_hand_is_credited(tiny, palette):
+    def unfinished_penalty(xml: str) -> float:
+        result = Fitness(tiny, "R1-1", TASKS).evaluate(parse_fragment(xml, palette))
+        return round((result.fitness - 0.02 * result.distance ** 2 - 0.05 * result.time
+                      - (result.width ** 2 + result.depth ** 2)) / 10000, 6)
+    assert unfinished_penalty("<Sequence><MoveToTask/></Sequence>") == 4
+    assert unfinished_penalty("<Sequence><GetTasks/></Sequence>") == round(4 - 1 / 3, 6)
+    detour = "<Sequence><GetTasks/><Fallback><MoveToTask/><AvoidObstacle/></Fallback></Sequence>"
+    assert unfinished_penalty(detour) == round(4 - 2 / 3, 6)
 
 
 def test_the_reference_formula(tiny, fixed):
