@@ -302,17 +302,27 @@ order_option = click.option("--order", type=click.Choice(["priority", "listed", 
                             help="Auction order (default: the scenario's).")
 
 
+GREEDY_FILE = "trees/greedy.xml"
+
+
+def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
+    """Paths of the palette files, the command tree and the greedy tree a scenario runs with: given, or
+    the nearest ``trees/…`` above it."""
+    palette_files = tuple(palettes) or tuple(str(p) for p in [find_upwards(near, PALETTE_FILE)] if p)
+    command = command_path or find_upwards(near, COMMAND_FILE)
+    if command is None:
+        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(near), "pass --command FILE")
+    greedy = Path(command).parent / "greedy.xml"
+    return palette_files, str(command), str(greedy) if greedy.is_file() else None
+
+
 def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
-    """The scenario (with ``--tasks/--groups/--energy``), the palette and the command tree it runs with."""
+    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with."""
+    from .pipeline import read_project
     from .scenario import read_scenario
 
     scenario = read_scenario(scenario_path, **overrides)
-    palette = load_palette(palettes, scenario_path)
-    found = command_path or find_upwards(scenario_path, COMMAND_FILE)
-    if found is None:
-        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(scenario_path),
-                        "pass --command FILE")
-    return scenario, palette, btxml.read_tree(found, palette)
+    return scenario, read_project(*project_paths(scenario_path, command_path, palettes))
 
 
 def auction_table(allocation) -> "rich.table.Table":
@@ -344,8 +354,8 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 
     from .command import auction_scenario
 
-    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
-    allocation = auction_scenario(scenario, command, palette, order).allocation
+    scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
+    allocation = auction_scenario(scenario, project.command, project.palette, order).allocation
     if as_json:
         click.echo(json.dumps(allocation.to_json(), indent=2))
         return
@@ -372,10 +382,11 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
     from .grammar import read_grammar
     from .pipeline import evolve_robot, with_seed
 
-    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
+    scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
+    palette = project.palette
     scenario = with_seed(scenario, seed)
     scenario.robot(robot_id)
-    tasks = auction_scenario(scenario, command, palette, order).allocation.plan().get(robot_id, ())
+    tasks = auction_scenario(scenario, project.command, palette, order).allocation.plan().get(robot_id, ())
     if not tasks:
         raise AbteError(f"robot {robot_id} won no task", btxml.Position(scenario_path), "nothing to evolve")
     evolved = evolve_robot(scenario, read_grammar(scenario.grammar), robot_id, tasks)
@@ -393,7 +404,8 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (replaced as a whole when the run succeeds).")
-@click.option("--method", type=click.Choice(["abte"]), default="abte", show_default=True)
+@click.option("--method", type=click.Choice(["abte", "greedy", "geese"]), default="abte", show_default=True,
+              help="ABTE, or a baseline: greedy (nearest task, fixed tree) or geese (one evolved tree for the team).")
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
@@ -415,13 +427,13 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, no_image
     from .pipeline import RunOptions, run
     from .report import metrics_json, write_run
 
-    scenario, palette, command = load_project(scenario_path, command_path, palettes, **overrides)
+    scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime)
     err = Console(stderr=True)
     try:
-        with progress_bars(err, len(scenario.robots)) as progress:
-            result = run(scenario, command, palette, options, progress)
-        write_run(result, out_dir, command, palette, images=not no_images)
+        with progress_bars(err, len(scenario.robots) if method == "abte" else 1) as progress:
+            result = run(scenario, project, options, progress)
+        write_run(result, out_dir, project.command, project.palette, images=not no_images)
     except KeyboardInterrupt:
         err.print(f"interrupted: nothing was written to {out_dir}")
         sys.exit(130)
@@ -497,10 +509,10 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:
         raise AbteError("no scenarios/paper_tasks.xml here", hint="pass --scenario FILE")
-    command = command_path or find_upwards(scenario_path, COMMAND_FILE)
-    palette_files = palettes or tuple(str(p) for p in [find_upwards(scenario_path, PALETTE_FILE)] if p)
-    job = experiment.CellJob(str(Path(scenario_path).resolve()), str(Path(command).resolve()),
-                             tuple(str(Path(p).resolve()) for p in palette_files), order)
+    palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
+    absolute = lambda p: str(Path(p).resolve())
+    job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
+                             absolute(greedy) if greedy else None, order)
     names = [n for n in experiment.EXPERIMENTS if n != "all"] if name == "all" else [name]
     chosen = [experiment.EXPERIMENTS[n] for n in names]
     if tasks_range:

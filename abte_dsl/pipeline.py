@@ -1,11 +1,13 @@
-"""The whole ABTE flow, one stage per line of :func:`run`:
+"""The whole ABTE flow, one stage per line of :func:`run_abte`:
 
 scenario -> command layer (every robot ticks the command tree: handshake, SSI auction, EvolveBehaviors runs
 the GE for its tasks, robots in parallel processes) -> splice each evolved subtree into the robot's command
 tree -> simulate all robots in the world -> metrics.
 
 Each robot's GE has its own seed, derived from the run's seed and the robot id, so a run gives the same
-trees and metrics serial or with any number of workers.
+trees and metrics serial or with any number of workers. The baselines (``greedy``, ``geese``) give the same
+:class:`RunResult`, so every method writes the same outputs; their "allocation" is what each robot ended
+up executing.
 """
 
 from __future__ import annotations
@@ -19,17 +21,29 @@ from dataclasses import dataclass, field, replace
 
 from . import btxml
 from .btxml import Document
-from .command import HandshakeResult, auction_scenario
+from .auction import Allocation, Assignment
+from .command import HandshakeResult, auction_scenario, task_specs
 from .evolution import GenerationStats, evolve
 from .fitness import Fitness
 from .grammar import Grammar, read_grammar
+from .errors import AbteError
 from .nodes import Palette
 from .protocol import TaskSpec
 from .scenario import Scenario
 from .simulate import SimulationResult, simulate
 from .splice import SLOT, splice
 
-METHODS = ("abte",)
+METHODS = ("abte", "greedy", "geese")
+
+
+@dataclass(frozen=True)
+class Project:
+    """The editable files a run uses besides the scenario: the palette, the command tree, and the
+    greedy baseline's tree."""
+
+    palette: Palette
+    command: Document
+    greedy: Document | None = None
 
 
 @dataclass(frozen=True)
@@ -54,23 +68,27 @@ class Evolved:
 @dataclass(frozen=True)
 class RunResult:
     scenario: Scenario
-    handshake: HandshakeResult
-    evolved: dict[str, Evolved]
-    trees: dict[str, Document]  # robot id -> its final BT.CPP file (command tree with the evolved slot)
+    method: str
+    allocation: Allocation
+    evolved: dict[str, Evolved]  # robot id (or "team" for geese) -> its GE result
+    trees: dict[str, Document]  # robot id -> its final BT.CPP file
     simulation: SimulationResult
     timings: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def allocation(self):
-        return self.handshake.allocation
+    handshake: HandshakeResult | None = None
 
 
-def run(scenario: Scenario, command: Document, palette: Palette, options: RunOptions = RunOptions(),
+def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions(),
         progress: Callable[[str, str], None] | None = None) -> RunResult:
-    """Auction, evolve, splice, simulate; ``progress(stage, detail)`` hears each step."""
-    clock = Stopwatch()
-    grammar = read_grammar(scenario.grammar)
+    """One run of ``options.method``; ``progress(stage, detail)`` hears each step."""
     scenario = with_seed(scenario, options.seed)
+    method = {"abte": run_abte, "greedy": run_greedy, "geese": run_geese}[options.method]
+    return method(scenario, project, options, progress)
+
+
+def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
+    """Auction, evolve, splice, simulate."""
+    clock, palette, command = Stopwatch(), project.palette, project.command
+    grammar = read_grammar(scenario.grammar)
     with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress) as evolver:
         handshake = auction_scenario(scenario, command, palette, options.order, evolver)
     evolved = handshake.evolved
@@ -80,7 +98,65 @@ def run(scenario: Scenario, command: Document, palette: Palette, options: RunOpt
         notify(progress, "simulation", f"{len(trees)} robots")
         result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
                           palette=palette, **runtime_options(options))
-    return RunResult(scenario, handshake, evolved, trees, result, clock.laps)
+    return RunResult(scenario, "abte", handshake.allocation, evolved, trees, result, clock.laps, handshake)
+
+
+def run_greedy(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
+    """Every robot runs ``trees/greedy.xml``, claiming the nearest idle task."""
+    from . import baselines
+
+    clock = Stopwatch()
+    if project.greedy is None:
+        raise AbteError("the greedy method needs its tree", hint="keep trees/greedy.xml beside trees/command.xml")
+    with clock("simulation"):
+        notify(progress, "simulation", f"{len(scenario.robots)} robots")
+        result = baselines.run_greedy(scenario, project.greedy, palette=project.palette, **runtime_options(options))
+    trees = {r.id: project.greedy for r in scenario.robots}
+    return RunResult(scenario, "greedy", executed(scenario, result.simulation), {}, trees, result.simulation, clock.laps)
+
+
+def run_geese(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
+    """One tree for the whole team, evolved on the team's simulated result, with nearest-task claiming."""
+    from . import baselines
+
+    clock, palette = Stopwatch(), project.palette
+    grammar = read_grammar(scenario.grammar)
+    rng = random.Random(f"{scenario.evolution.seed}:team")
+    with clock("evolution + simulation"):
+        result = baselines.run_geese(scenario, grammar, scenario.evolution, rng=rng, palette=palette,
+                                     **runtime_options(options))
+    notify(progress, "evolved", "team")
+    tree = next(iter(result.trees.values()))
+    doc = tree if isinstance(tree, Document) else btxml.document(tree, "TeamBehaviors")
+    last = result.history[-1] if result.history else None  # elitism: the last generation holds the best
+    evolved = {"team": Evolved("team", last.best_phenotype, last.best, result.history)} if last else {}
+    trees = {r.id: doc for r in scenario.robots}
+    return RunResult(scenario, "geese", executed(scenario, result.simulation), evolved, trees, result.simulation,
+                     clock.laps)
+
+
+def executed(scenario: Scenario, result: SimulationResult) -> Allocation:
+    """What each robot executed, in order, read from the trace: the baselines' allocation."""
+    specs = {t.id: t for t in task_specs(scenario)}
+    done: dict[str, list[TaskSpec]] = {r.id: [] for r in scenario.robots}
+    for record in result.trace:
+        for event in record.event.split("; ") if record.event else ():
+            words = event.split()
+            if len(words) == 2 and words[0] in ("accomplished", "timed_out") and words[1] in specs:
+                done[record.robot].append(specs[words[1]])
+    taken = {t.id for tasks in done.values() for t in tasks}
+    return Allocation("claimed", tuple(Assignment(r.id, r.type.name, tuple(done[r.id])) for r in scenario.robots),
+                      tuple(t for t in specs.values() if t.id not in taken))
+
+
+def read_project(palettes: tuple[str, ...], command: str, greedy: str | None = None) -> Project:
+    """The project's files by path (how a worker process, local or remote, gets them)."""
+    from .nodes import BUILTINS, read_palette
+
+    palette = BUILTINS
+    for path in palettes:
+        palette = palette | read_palette(path)
+    return Project(palette, btxml.read_tree(command, palette), btxml.read_tree(greedy, palette) if greedy else None)
 
 
 def runtime_options(options: RunOptions) -> dict:

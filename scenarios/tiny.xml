@@ -30,6 +30,6 @@
     <task id="T4" type="Transportation" x="3"  y="4"/>
   </tasks>
   <auction order="priority" reply_timeout="1.0"/>
-  <evolution grammar="../grammars/disaster_rescue.bnf" population="20" generations="10" max_depth="7" seed="1"/>
+  <evolution grammar="../grammars/abte_template.bnf" population="20" generations="10" max_depth="7" seed="1"/>
   <fitness alpha="0.02" beta="0.05" gamma="1" unfinished_penalty="10000"/>
 </scenario>

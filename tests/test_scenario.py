@@ -161,7 +161,7 @@ def test_evolution_settings_become_the_engines_config(tmp_path):
     text = (SCENARIOS / "tiny.xml").read_text().replace("<evolution ", '<evolution crossover="two_point" ')
     (tmp_path / "bad.xml").write_text(text)
     (tmp_path / "g.bnf").write_text(s.grammar.read_text())
-    bad = (tmp_path / "bad.xml").read_text().replace("../grammars/disaster_rescue.bnf", "g.bnf")
+    bad = re.sub(r'grammar="[^"]*"', 'grammar="g.bnf"', (tmp_path / "bad.xml").read_text())
     (tmp_path / "bad.xml").write_text(bad)
     with pytest.raises(AbteError, match="unknown crossover 'two_point'") as err:
         read_scenario(tmp_path / "bad.xml")
