@@ -265,8 +265,10 @@ def metrics(world: World) -> Metrics:
 
 def read_trees(folder: str | Path, scenario: Scenario, palette: Palette = BUILTINS,
                tree_id: str | None = None) -> dict[str, Node]:
-    """``folder/<robot id>.xml`` for each robot that has one: its main tree (or ``tree_id``)."""
+    """``folder/<robot id>.xml`` for each robot that has one: ``tree_id``, else its execution slot's tree
+    when it has one (the files ``abte run`` writes), else its main tree."""
     from .btxml import read_tree
+    from .splice import SLOT
 
     folder = Path(folder)
     if not folder.is_dir():
@@ -279,7 +281,7 @@ def read_trees(folder: str | Path, scenario: Scenario, palette: Palette = BUILTI
             if tree_id is not None and tree_id not in doc.all_trees():
                 raise AbteError(f"no tree '{tree_id}' in {path}", Position(str(path), 1, 1),
                                 did_you_mean(tree_id, doc.all_trees()) or "trees here: " + ", ".join(doc.all_trees()))
-            found[robot.id] = doc.tree(tree_id)
+            found[robot.id] = doc.tree(tree_id or (SLOT if SLOT in doc.all_trees() else None))
     return found
 
 

@@ -99,3 +99,11 @@ def test_auction_and_evolve_commands(tmp_path):
     assert "fitness" in evolved.stderr and (tmp_path / "stats.csv").read_text().startswith("generation,")
     spliced = run_cli("splice", str(ROOT / "trees" / "command.xml"), str(tmp_path / "sub.xml"))
     assert "<SubTree ID=\"ExecutionBehaviors\"/>" in spliced.stdout
+
+
+def test_simulating_the_written_trees_gives_the_run_metrics(serial):
+    result = run_cli("simulate", str(TINY), "--trees", str(serial / "robots"), "--allocation",
+                     str(serial / "allocation.json"), "--json")
+    again = json.loads(result.stdout)["metrics"]
+    written = json.loads((serial / "metrics.json").read_text())
+    assert again == {k: written[k] for k in again}
