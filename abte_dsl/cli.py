@@ -411,13 +411,15 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               help="Processes evolving robots in parallel.")
 @click.option("--runtime", type=click.Choice(["ours", "btcpp"]), default="ours", show_default=True,
               help="Execute the final trees in our runtime or in the real BT.CPP.")
+@click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME",
+              help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
 @order_option
 @command_option
 @scenario_options
 @palette_option
-def run_command(scenario_path, out_dir, method, seed, workers, runtime, no_images, as_json, order, command_path,
+def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no_images, as_json, order, command_path,
                 palettes, **overrides) -> None:
     """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
     import json
@@ -428,7 +430,8 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, no_image
     from .report import metrics_json, write_run
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
-    options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime)
+    failures = tuple(parse_failure(text, scenario) for text in fail)
+    options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime, failures=failures)
     err = Console(stderr=True)
     try:
         with progress_bars(err, len(scenario.robots) if method == "abte" else 1) as progress:
@@ -441,6 +444,16 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, no_image
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
     Console(width=160).print(summary_table(result, out_dir))
+
+
+def parse_failure(text: str, scenario) -> tuple[str, float]:
+    """``R1-1@20`` -> (robot, time)."""
+    robot, _, at = text.partition("@")
+    try:
+        scenario.robot(robot)
+        return robot, float(at)
+    except ValueError:
+        raise AbteError(f"--fail {text}: '{at}' is not a time", hint="write ROBOT@TIME, e.g. R1-1@20") from None
 
 
 def progress_bars(console, robots: int):
@@ -481,6 +494,30 @@ def summary_table(result, out_dir: str):
     return table
 
 
+def range_option(ctx, param, value):
+    """``--tasks-range``/``--groups-range`` parsed at the command line, so a bad range fails before any cell."""
+    from . import experiment
+
+    try:
+        return experiment.parse_range(value) if value else None
+    except AbteError as err:
+        raise click.BadParameter(f"{err.message} ({err.hint})") from None
+
+
+def methods_option(ctx, param, value):
+    from .errors import did_you_mean
+    from .pipeline import METHODS
+
+    methods = tuple(dict.fromkeys(m.strip() for m in value.split(",") if m.strip()))
+    for m in methods:
+        if m not in METHODS:
+            hint = did_you_mean(m, METHODS) or f"choose from {', '.join(METHODS)}"
+            raise click.BadParameter(f"unknown method '{m}' ({hint})")
+    if not methods:
+        raise click.BadParameter("no method given")
+    return methods
+
+
 @main.command("experiment")
 @click.argument("name", type=click.Choice(["energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks",
                                            "coverage-vs-groups", "all"]))
@@ -488,23 +525,28 @@ def summary_table(result, out_dir: str):
               help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
 @click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
               help="Scenario (default: the nearest scenarios/paper_tasks.xml).")
-@click.option("--methods", default="abte,greedy", show_default=True, help="Comma-separated methods.")
+@click.option("--methods", default="abte,greedy", show_default=True, callback=methods_option,
+              help="Comma-separated methods.")
 @click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
-@click.option("--tasks-range", help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
-@click.option("--groups-range", help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+@click.option("--tasks-range", callback=range_option,
+              help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+@click.option("--groups-range", callback=range_option,
+              help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+@click.option("--energy", type=click.FloatRange(min=0, min_open=True), help="Every robot's E0 (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True, help="Local worker processes.")
 @click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")
 @order_option
 @command_option
 @palette_option
-def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, workers, scheduler,
-                       order, command_path, palettes) -> None:
+def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, workers,
+                       scheduler, order, command_path, palettes) -> None:
     """Reproduce the paper's sweeps (Fig. 6-9): results.csv, one row per cell, and PNG/SVG plots."""
     from dataclasses import replace
 
     from rich.console import Console
 
     from . import experiment
+    from .scenario import read_scenario
 
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:
@@ -512,17 +554,20 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
-                             absolute(greedy) if greedy else None, order)
+                             absolute(greedy) if greedy else None, order, energy)
     names = [n for n in experiment.EXPERIMENTS if n != "all"] if name == "all" else [name]
     chosen = [experiment.EXPERIMENTS[n] for n in names]
     if tasks_range:
-        chosen = [replace(e, tasks=experiment.parse_range(tasks_range)) if e.x == "tasks" else e for e in chosen]
+        chosen = [replace(e, tasks=tasks_range) if e.x == "tasks" else e for e in chosen]
     if groups_range:
-        chosen = [replace(e, groups=experiment.parse_range(groups_range)) if e.x == "groups" else e for e in chosen]
-    cells = sorted({c for e in chosen for c in e.cells(methods.split(","), range(1, seeds + 1))})
+        chosen = [replace(e, groups=groups_range) if e.x == "groups" else e for e in chosen]
+    cells = sorted({c for e in chosen for c in e.cells(methods, range(1, seeds + 1))})
+    # Bad input shows here, once, as exit 2, rather than as a failure in every worker.
+    read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy)
     out = Path(out_dir)
     err = Console(stderr=True)
     rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler,
-                                lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"))
-    for path in experiment.iter_plots(rows, [e.name for e in chosen], out, chosen):
+                                lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"), job.settings())
+    swept = {c: rows[c] for c in cells}  # plots show this sweep's cells, not every row the folder holds
+    for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen):
         click.echo(str(path))

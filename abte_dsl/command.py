@@ -136,3 +136,37 @@ def auction_scenario(scenario, command: Document, palette: Palette, order: str |
                              appoint_timeout=scenario.auction.reply_timeout)
     return run_handshake(SimulatedBus(faults or Faults()), team_states(scenario), task_specs(scenario), config=config,
                          timeout=math.inf, command=command, palette=palette, evolver=evolver)
+
+
+class Reauction:
+    """The command layer again, mid-execution: a failed robot's unfinished tasks are auctioned among the
+    live robots by ticking their command trees (auction ids ``A2``, ``A3``, ...), each bidding from where
+    its own remaining tasks leave it; every winner evolves a new execution tree for its remaining and new
+    tasks. A :data:`~abte_dsl.simulate.Reassign` for :func:`~abte_dsl.simulate.simulate`."""
+
+    def __init__(self, scenario, command: Document, palette: Palette, evolve: Callable, order: str | None = None):
+        self.scenario, self.command, self.palette, self.evolve = scenario, command, palette, evolve
+        self.order = order or scenario.auction.order
+        self.specs = {t.id: t for t in task_specs(scenario)}
+        self.results: list[tuple[str, HandshakeResult]] = []
+
+    def __call__(self, world, failed: str, left: tuple[str, ...], live: tuple[str, ...]) -> dict:
+        from .auction import advance
+        from .bus import SimulatedBus
+
+        pending = {rid: tuple(self.specs[world.tasks[t].id] for t in world.agent(rid).queue[world.agent(rid).head:]
+                              if world.agent(rid).pending(t)) for rid in live}
+        states = [advance(current_state(world.agent(rid), self.scenario), pending[rid]) for rid in live]
+        config = HandshakeConfig(self.order, self.scenario.auction.reply_timeout, self.scenario.auction.reply_timeout)
+        result = run_handshake(SimulatedBus(), states, [self.specs[t] for t in left], live[0], config,
+                               f"A{len(self.results) + 2}", math.inf, command=self.command, palette=self.palette)
+        self.results.append((failed, result))
+        won = {rid: tuple(t.id for t in tasks) for rid, tasks in result.received.items() if tasks}
+        return {rid: (ids, self.evolve(rid, tuple(t.id for t in pending[rid]) + ids)) for rid, ids in won.items()}
+
+
+def current_state(agent, scenario) -> RobotState:
+    """A robot's report ``S_i`` from where it stands now in the world."""
+    rt = agent.robot.type
+    return RobotState(agent.robot.id, rt.name, rt.speed, rt.capabilities, agent.x, agent.y, agent.energy, rt.energy,
+                      scenario.world.energy_factor)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 from . import btxml
 from .btxml import Document
 from .auction import Allocation, Assignment
-from .command import HandshakeResult, auction_scenario, task_specs
+from .command import HandshakeResult, Reauction, auction_scenario, task_specs
 from .evolution import GenerationStats, evolve
 from .fitness import Fitness
 from .grammar import Grammar, read_grammar
@@ -53,6 +53,7 @@ class RunOptions:
     workers: int = 1
     order: str | None = None  # overrides the scenario's auction order
     runtime: str = "ours"  # or "btcpp": execute the final trees in the real BT.CPP
+    failures: tuple[tuple[str, float], ...] = ()  # fault injection: (robot, time on its clock it fails at)
 
 
 @dataclass(frozen=True)
@@ -94,11 +95,29 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
     evolved = handshake.evolved
     with clock("splice"):
         trees = {rid: splice(command, btxml.parse_fragment(e.phenotype, palette), palette) for rid, e in evolved.items()}
+    reauction = Reauction(scenario, command, palette, lambda rid, tasks: evolve_subtree(
+        scenario, grammar, palette, rid, tasks, evolved), options.order)
     with clock("simulation"):
         notify(progress, "simulation", f"{len(trees)} robots")
         result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
-                          palette=palette, **runtime_options(options))
-    return RunResult(scenario, "abte", handshake.allocation, evolved, trees, result, clock.laps, handshake)
+                          palette=palette, failures=dict(options.failures), reassign=reauction,
+                          **runtime_options(options))
+    retrained = {rid for _, again in reauction.results for rid, won in again.received.items() if won}
+    trees |= {rid: splice(command, btxml.parse_fragment(evolved[rid].phenotype, palette), palette) for rid in retrained}
+    allocation = handshake.allocation
+    for _, again in reauction.results:
+        allocation = allocation.extended(again.allocation)
+    return RunResult(scenario, "abte", allocation, evolved, trees, result, clock.laps, handshake)
+
+
+def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot: str, tasks: tuple[str, ...],
+                   evolved: dict[str, Evolved]):
+    """A new execution tree for ``robot`` on ``tasks`` after a re-auction (kept in ``evolved``).
+
+    Its fitness runs the robot from the scenario's start, not from where it stands: the tree's shape is
+    what is evolved, and the world run afterwards takes it from where the robot really is."""
+    evolved[robot] = evolve_robot(scenario, grammar, robot, tasks)
+    return btxml.parse_fragment(evolved[robot].phenotype, palette)
 
 
 def run_greedy(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:

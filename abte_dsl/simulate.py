@@ -12,6 +12,8 @@ Event loop::
     while queue:
         pop the smallest (clock, i)
         if robot i meets a stopping rule: record why, drop it
+            if it failed (injected at a time, or out of energy) with allocated work left and a
+            ``reassign`` is given: its unfinished tasks go to live robots, with their new trees
         else: tick its tree once, push (its new clock, i)
 
 Two runtimes run the trees: ours (:mod:`abte_dsl.runtime`, the default, the one the GE's fitness uses)
@@ -30,6 +32,7 @@ tick, in wall-clock seconds, so a watcher can follow a run that would otherwise 
 from __future__ import annotations
 
 import heapq
+import math
 import json
 import statistics
 import time
@@ -108,16 +111,24 @@ def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfi
 
 
 RUNTIMES = ("ours", "btcpp")
+FAILED = ("failed", "energy")  # stops that leave allocated work to re-auction
+
+# (world, the failed robot, its unfinished task ids, the live robots) -> per live robot: the task ids it
+# takes over and its new execution tree
+Reassign = Callable[[World, str, tuple[str, ...], tuple[str, ...]], Mapping[str, tuple[Sequence[str], Node]]]
 
 
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
              allocation: Mapping[str, Sequence[str]] | None = None, *, claiming: bool = False,
              palette: Palette = BUILTINS, config: SimulationConfig | None = None, trace: bool = True,
-             runtime: str = "ours", groot_port: int | None = None, tick_delay: float = 0.0) -> SimulationResult:
+             runtime: str = "ours", groot_port: int | None = None, tick_delay: float = 0.0,
+             failures: Mapping[str, float] | None = None, reassign: Reassign | None = None) -> SimulationResult:
     """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
     execution order), or with nearest-task claiming; ``trace=False`` records no per-node trace.
     ``runtime`` is ``"ours"`` or ``"btcpp"``; ``groot_port`` (BT.CPP only) publishes each tree to Groot2;
-    ``tick_delay`` is a wall-clock pause after each root tick (see the module docstring)."""
+    ``tick_delay`` is a wall-clock pause after each root tick (see the module docstring). ``failures``
+    injects faults: robot id to the time on its clock at which it fails; ``reassign`` re-auctions a failed
+    robot's unfinished tasks among the live ones."""
     _check_runtime(runtime, groot_port)
     config = config or scenario.simulation
     world = World(scenario.world, scenario.robots, scenario.tasks, allocation, claiming=claiming,
@@ -130,7 +141,8 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
             published.enter_context(btcpp.groot2(compiled[rid], port))
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
-        counts, stops = _run(world, compiled, config, records)
+        reload = lambda rid, tree: load(world, rid, tree, palette, records)
+        counts, stops = _run(world, compiled, config, records, failures or {}, reassign and (reassign, reload))
     outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *counts.get(a.robot.id, (0, 0)),
                                   stops[a.robot.id]) for a in world.agents)
     return SimulationResult(metrics(world), outcomes,
@@ -159,8 +171,9 @@ def groot_ports(scenario: Scenario, trees: Mapping[str, object], port: int | Non
     return ports
 
 
-def _run(world: World, trees: Mapping[str, runtime.Tree | btcpp.BtcppTree], config: SimulationConfig,
-         records: list[TraceRecord] | None) -> tuple[dict[str, list[int]], dict[str, str]]:
+def _run(world: World, trees: dict, config: SimulationConfig, records: list[TraceRecord] | None,
+         failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None,
+         ) -> tuple[dict[str, list[int]], dict[str, str]]:
     """The event loop of the module docstring; returns each robot's (ticks, root failures) and stop."""
     counts = {rid: [0, 0] for rid in trees}  # ticks, root failures
     stops = {a.robot.id: "idle" for a in world.agents if a.robot.id not in trees}
@@ -170,17 +183,43 @@ def _run(world: World, trees: Mapping[str, runtime.Tree | btcpp.BtcppTree], conf
         _, i = heapq.heappop(queue)
         agent = world.agents[i]
         rid = agent.robot.id
-        ticks, failures = counts[rid]
-        reason = stop_reason(agent, ticks, failures, config)
-        if reason is not None:
-            stops[rid] = reason
-            if records is not None:
-                records.append(TraceRecord(agent.clock, rid, "", "", f"stops: {reason}"))
+        ticks, failures_so_far = counts[rid]
+        reason = "failed" if agent.clock >= failures.get(rid, math.inf) else stop_reason(
+            agent, ticks, failures_so_far, config)
+        if reason is None:
+            status = trees[rid].tick_once()
+            counts[rid] = [ticks + 1, failures_so_far + (status is Status.FAILURE)]
+            heapq.heappush(queue, (agent.clock, i))
             continue
-        status = trees[rid].tick_once()
-        counts[rid] = [ticks + 1, failures + (status is Status.FAILURE)]
-        heapq.heappush(queue, (agent.clock, i))
+        stops[rid] = reason
+        _note(records, agent, f"stops: {reason}")
+        if reason in FAILED and reassigning is not None:
+            for other in _reassign(world, agent, trees, stops, records, *reassigning):
+                stops.pop(other.robot.id, None)
+                heapq.heappush(queue, (other.clock, other.index))
     return counts, stops
+
+
+def _reassign(world: World, failed: Agent, trees: dict, stops: dict, records, reassign: Reassign,
+              reload: Callable) -> list[Agent]:
+    """Hand the failed robot's unfinished tasks to live robots; the robots that must run (again)."""
+    left = tuple(world.tasks[t].id for t in failed.queue[failed.head:] if failed.pending(t))
+    live = tuple(a.robot.id for a in world.agents if a.robot.id in trees and stops.get(a.robot.id) not in FAILED)
+    if not left or not live:
+        return []
+    woken = []
+    for rid, (task_ids, tree) in reassign(world, failed.robot.id, left, live).items():
+        agent = world.agent(rid)
+        agent.queue.extend(world.task_index[t] for t in task_ids)
+        trees[rid] = reload(rid, tree)
+        _note(records, agent, f"takes over {' '.join(task_ids)} from {failed.robot.id}")
+        woken.append(agent)
+    return [a for a in woken if a.robot.id in stops]
+
+
+def _note(records: list[TraceRecord] | None, agent: Agent, event: str) -> None:
+    if records is not None:
+        records.append(TraceRecord(agent.clock, agent.robot.id, "", "", event))
 
 
 @dataclass(frozen=True)
