@@ -5,6 +5,7 @@ Exit status: 0 done, 2 bad input (``path:line:col: message``, no traceback), 1 i
 
 from __future__ import annotations
 
+import shutil
 import sys
 from pathlib import Path
 
@@ -431,6 +432,9 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     failures = tuple(parse_failure(text, scenario) for text in fail)
+    if not no_images and shutil.which("dot") is None:
+        click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
+                   "(apt-get install graphviz)", err=True)
     options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime, failures=failures)
     err = Console(stderr=True)
     try:

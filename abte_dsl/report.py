@@ -4,7 +4,7 @@ Everything is first written into a hidden staging folder beside the target, whic
 in one rename; an interrupted or failed run leaves the previous output untouched and no half files.
 
     robots/<id>.xml   the final BT.CPP v4 tree (command tree + evolved slot, with TreeNodesModel)
-    robots/<id>.svg   its drawing, and robots/<id>.png
+    robots/<id>.svg   its drawing, and robots/<id>.png (robots/<id>.dot where graphviz is missing)
     allocation.json   who won what, every bid
     metrics.json      SPEC's metrics, per-robot outcomes, stage timings
     trace.csv         time, robot, node, status, event
@@ -65,10 +65,12 @@ def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette
     for robot in result.scenario.robots:
         doc = result.trees.get(robot.id, command)
         (robots / f"{robot.id}.xml").write_text(btxml.to_xml(doc, palette))
-        if images:
+        if images and shutil.which("dot"):
             render.render(doc, robots / f"{robot.id}.svg", palette)
             render.render(doc, robots / f"{robot.id}.png", palette)
             drawings[robot.id] = (robots / f"{robot.id}.svg").read_text()
+        elif images:  # no graphviz: the DOT source, which any graphviz renders later
+            render.render(doc, robots / f"{robot.id}.dot", palette)
     (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
     (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))

@@ -107,3 +107,15 @@ def test_simulating_the_written_trees_gives_the_run_metrics(serial):
     again = json.loads(result.stdout)["metrics"]
     written = json.loads((serial / "metrics.json").read_text())
     assert again == {k: written[k] for k in again}
+
+
+def test_without_graphviz_the_run_writes_dot_sources(tmp_path, monkeypatch):
+    # Hides `dot` from PATH to stand for a machine without graphviz; the rest of the run is real.
+    import shutil as sh
+    python_dir = str(Path(sys.executable).parent)
+    monkeypatch.setenv("PATH", python_dir)
+    assert sh.which("dot") is None
+    result = CliRunner().invoke(main, ["run", str(TINY), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 0 and "apt-get install graphviz" in result.stderr
+    assert (tmp_path / "o" / "robots" / "R1-1.dot").read_text().startswith("digraph")
+    assert not list((tmp_path / "o" / "robots").glob("*.svg"))
