@@ -29,7 +29,7 @@ from . import runtime
 from .btxml import Document, document
 from .errors import AbteError
 from .evolution import EvolutionConfig, GenerationStats, Run, evolve
-from .fitness import FORMULAS, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
+from .fitness import FORMULAS, WorldBound, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
 from .grammar import Grammar
 from .nodes import BUILTINS, Palette
 from .runtime import Status
@@ -109,7 +109,7 @@ def team_score(config: FitnessConfig, distances: list[float], clocks: list[float
     return robots + config.unfinished_penalty * unfinished
 
 
-class TeamFitness:
+class TeamFitness(WorldBound):
     """``TeamFitness(scenario)(phenotype) -> float``: the fitness of one tree (an XML element string)
     run by every robot of the team, all claiming the nearest idle task, minimised.
 
@@ -133,13 +133,6 @@ class TeamFitness:
         self._world: World | None = None
         self._compiled: dict[str, tuple[tuple[runtime.Tree, ...], tuple[int, int, int]]] = {}
 
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        state["_world"] = None  # leaves are closures; a worker rebuilds the world on first use
-        state["_compiled"] = {}
-        state.pop("_leaves", None)
-        state.pop("_rules", None)
-        return state
 
     def _build(self) -> None:
         s = self.scenario

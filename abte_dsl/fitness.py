@@ -81,7 +81,19 @@ def palette_for(world: World) -> Palette:
                        for n in names]
 
 
-class Fitness:
+class WorldBound:
+    """A fitness that builds its world on first use and pickles without it: the world's leaves are
+    closures, so a worker process rebuilds it (and its compiled trees) on its first evaluation."""
+
+    _TRANSIENT = ("_world", "_compiled", "_loader", "_leaves", "_rules")
+
+    def __getstate__(self) -> dict:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
+        state["_world"], state["_compiled"] = None, {}
+        return state
+
+
+class Fitness(WorldBound):
     """``Fitness(scenario, robot_id, tasks)(phenotype) -> float``: the fitness of an execution subtree
     (one XML element string) for this robot on these tasks (ids or records, in execution order)."""
 
@@ -99,13 +111,6 @@ class Fitness:
         self._world: World | None = None
         self._compiled: dict[str, tuple[runtime.Tree, tuple[int, int, int]]] = {}
 
-    def __getstate__(self) -> dict:
-        state = dict(self.__dict__)
-        state["_world"] = None  # leaves are closures; a worker rebuilds the world on first use
-        state["_compiled"] = {}
-        state.pop("_loader", None)
-        state.pop("_rules", None)
-        return state
 
     def _build(self) -> None:
         self._world = World(self.scenario.world, (self.robot,), self.tasks, {self.robot.id: [t.id for t in self.tasks]},

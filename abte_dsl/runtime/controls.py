@@ -150,13 +150,16 @@ class _SequenceWithMemory(_Sequence):
 
 class _ReactiveSequence(_Control):
     """``ReactiveSequence``: ticks every child from the first on each tick; a RUNNING child halts all the
-    others. Several children may take turns RUNNING (BT.CPP 4.8 throws only if told to)."""
+    others. Several children may take turns RUNNING (BT.CPP 4.8 throws only if told to). A child that
+    returns ``_stop`` ends the tick with it; when every child returned the other, that is the result."""
 
     __slots__ = ()
+    _stop, _through = FAILURE, SUCCESS
 
     def tick(self) -> int:
         self.status = RUNNING
         all_skipped = True
+        stop = self._stop
         for c in self.children:
             s = c.tick()
             if s != SKIPPED:
@@ -168,46 +171,24 @@ class _ReactiveSequence(_Control):
                             other.halt()
                         other.status = IDLE
                 return RUNNING
-            if s == FAILURE:
+            if s == stop:
                 self.reset_children()
-                self.status = FAILURE
-                return FAILURE
+                self.status = stop
+                return stop
             if s == SKIPPED:
                 _halt_child(c)
-        return self._end(all_skipped, SUCCESS)
-
-    def _end(self, all_skipped: bool, result: int) -> int:
         self.reset_children()
         if all_skipped:
             return SKIPPED
-        self.status = result
-        return result
+        self.status = self._through
+        return self._through
 
 
 class _ReactiveFallback(_ReactiveSequence):
-    __slots__ = ()
+    """``ReactiveFallback``: the same loop, ended by the first SUCCESS."""
 
-    def tick(self) -> int:
-        self.status = RUNNING
-        all_skipped = True
-        for c in self.children:
-            s = c.tick()
-            if s != SKIPPED:
-                all_skipped = False
-            if s == RUNNING:
-                for other in self.children:  # haltChild, inlined: this is the hot path
-                    if other is not c:
-                        if other.status == RUNNING:
-                            other.halt()
-                        other.status = IDLE
-                return RUNNING
-            if s == SUCCESS:
-                self.reset_children()
-                self.status = SUCCESS
-                return SUCCESS
-            if s == SKIPPED:
-                _halt_child(c)
-        return self._end(all_skipped, FAILURE)
+    __slots__ = ()
+    _stop, _through = SUCCESS, FAILURE
 
 
 def _threshold(raw: int, n: int) -> int:
