@@ -38,7 +38,7 @@ def _bindings():
         import behaviortreepy
     except ImportError:
         raise AbteError("BehaviorTree.CPP's Python bindings are not installed",
-                        hint="pip install behaviortreepy (or pip install 'abte_dsl[test]')") from None
+                        hint="pip install 'abte_dsl[btcpp]'") from None
     return behaviortreepy
 
 
@@ -169,7 +169,7 @@ def _zmq():
     try:
         import zmq
     except ImportError:
-        raise AbteError("publishing to Groot2 needs pyzmq", hint="pip install pyzmq") from None
+        raise AbteError("publishing to Groot2 needs pyzmq", hint="pip install 'abte_dsl[btcpp]'") from None
     return zmq
 
 

@@ -252,5 +252,5 @@ def test_bridge_without_bindings(monkeypatch):
     import sys
 
     monkeypatch.setitem(sys.modules, "behaviortreepy", None)
-    with pytest.raises(AbteError, match="pip install behaviortreepy"):
+    with pytest.raises(AbteError, match=r"pip install .abte_dsl\[btcpp\]."):
         btcpp.load(Node("AlwaysSuccess"), {})
