@@ -21,6 +21,7 @@ import json
 import os
 import re
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
 from pathlib import Path
 
@@ -61,21 +62,25 @@ def _swap(staging: Path, out: Path) -> None:
 def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool) -> None:
     robots = folder / "robots"
     robots.mkdir(parents=True)
-    drawings = {}
-    for robot in result.scenario.robots:
-        doc = result.trees.get(robot.id, command)
-        (robots / f"{robot.id}.xml").write_text(btxml.to_xml(doc, palette))
-        if images and shutil.which("dot"):
-            render.render(doc, robots / f"{robot.id}.svg", palette)
-            render.render(doc, robots / f"{robot.id}.png", palette)
-            drawings[robot.id] = (robots / f"{robot.id}.svg").read_text()
-        elif images:  # no graphviz: the DOT source, which any graphviz renders later
-            render.render(doc, robots / f"{robot.id}.dot", palette)
+    docs = {robot.id: result.trees.get(robot.id, command) for robot in result.scenario.robots}
+    for rid, doc in docs.items():
+        (robots / f"{rid}.xml").write_text(btxml.to_xml(doc, palette))
+    drawings = draw_all(docs, robots, palette) if images else {}
     (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
     (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))
     (folder / "evolution.csv").write_text(evolution_csv(result))
     (folder / "report.html").write_text(report_html(result, drawings))
+
+
+def draw_all(docs: dict[str, btxml.Document], folder: Path, palette: Palette) -> dict[str, str]:
+    """Each robot's SVG and PNG (without graphviz, the DOT source, which any graphviz renders later); the
+    SVG text by robot. Every drawing is one ``dot`` process, so they run side by side in threads."""
+    suffixes = (".svg", ".png") if shutil.which("dot") else (".dot",)
+    jobs = [(doc, folder / f"{rid}{suffix}") for rid, doc in docs.items() for suffix in suffixes]
+    with ThreadPoolExecutor(min(len(jobs), os.cpu_count() or 1) or 1) as pool:
+        list(pool.map(lambda job: render.render(*job, palette), jobs))
+    return {rid: (folder / f"{rid}.svg").read_text() for rid in docs} if ".svg" in suffixes else {}
 
 
 def metrics_json(result: RunResult) -> dict:

@@ -16,7 +16,7 @@ from abte_dsl.protocol import RobotState, TaskSpec
 
 TYPES = ("Excavation", "Communication", "Transportation", "Search")
 PRIORITY = dict(zip(TYPES, (4, 3, 2, 1)))
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "abte_tasks_120.csv"
+REFERENCE = Path(__file__).resolve().parent / "data" / "abte_tasks_120.csv"  # the authors' published list
 
 
 # ------------------------------------------------------------------------------------------- builders

@@ -45,7 +45,7 @@ def test_generated_team_order(scenarios):
 
 
 def test_paper_tasks_are_the_csv_in_order(root, scenarios):
-    with open(root.parent / "shared" / "reference" / "abte_tasks_120.csv") as f:
+    with open(root / "tests" / "data" / "abte_tasks_120.csv") as f:  # the authors' published list
         rows = [(r["id"], r["type"], int(r["x"]), int(r["y"])) for r in csv.DictReader(f)]
     tasks = scenarios["paper_tasks.xml"].tasks
     assert [(t.id, t.type.name, t.x, t.y) for t in tasks] == rows
