@@ -23,9 +23,10 @@ from abte_dsl.protocol import CapabilityInstruction, RobotState, TaskAppointment
 from test_auction import paper_tasks, states_st, tasks_st, team
 
 # Bus seconds: real on the threaded bus. A run where every robot answers ends as soon as they have, so its
-# deadlines are generous (never reached); a run that must wait out a deadline keeps it short.
+# deadlines are generous (never reached); a run that must wait out a deadline keeps it short, yet long
+# enough that a loaded machine still schedules every present robot in time.
 PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0)
-MISSING = HandshakeConfig(reply_timeout=0.1, appoint_timeout=0.2)
+MISSING = HandshakeConfig(reply_timeout=0.4, appoint_timeout=0.6)
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
 TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind
 BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
