@@ -18,7 +18,8 @@ class Position:
     col: int = 0
 
     def __str__(self) -> str:
-        return f"{self.path}:{self.line}:{self.col}"
+        """``path:line:col``, or just ``path`` for a problem with the file as a whole (gcc's style)."""
+        return f"{self.path}:{self.line}:{self.col}" if self.line else self.path
 
 
 NOWHERE = Position()

@@ -6,7 +6,7 @@ in one rename; an interrupted or failed run leaves the previous output untouched
     robots/<id>.xml   the final BT.CPP v4 tree (command tree + evolved slot, with TreeNodesModel)
     robots/<id>.svg   its drawing, and robots/<id>.png (robots/<id>.dot where graphviz is missing)
     allocation.json   who won what, every bid
-    metrics.json      SPEC's metrics, per-robot outcomes, stage timings
+    metrics.json      SPEC's metrics, per-robot outcomes, GE fitness per robot
     trace.csv         time, robot, node, status, event
     evolution.csv     per robot, per generation
     report.html       the allocation, a map of the world, each robot's tree, the metrics
