@@ -119,3 +119,25 @@ def test_without_graphviz_the_run_writes_dot_sources(tmp_path, monkeypatch):
     assert result.exit_code == 0 and "apt-get install graphviz" in result.stderr
     assert (tmp_path / "o" / "robots" / "R1-1.dot").read_text().startswith("digraph")
     assert not list((tmp_path / "o" / "robots").glob("*.svg"))
+
+
+def test_abte_run_in_the_real_btcpp_gives_the_same_metrics(tmp_path):
+    options = ["--no-images", "--json"]
+    ours = json.loads(run_cli("run", str(TINY), "--out", str(tmp_path / "ours"), *options).stdout)
+    btcpp = json.loads(run_cli("run", str(TINY), "--out", str(tmp_path / "b"), "--runtime", "btcpp", *options).stdout)
+    assert {k: btcpp[k] for k in SPEC_KEYS | {"robots"}} == {k: ours[k] for k in SPEC_KEYS | {"robots"}}
+
+
+def test_the_evolved_paper_world_runs_the_same_in_btcpp():
+    from abte_dsl import pipeline
+    from abte_dsl.scenario import read_scenario
+    from abte_dsl.simulate import simulate
+    from abte_dsl.splice import SLOT
+
+    project = pipeline.read_project((str(ROOT / "trees" / "nodes.xml"),), str(ROOT / "trees" / "command.xml"))
+    scenario = read_scenario(ROOT / "scenarios" / "disaster_rescue.xml", groups=1)
+    ours = pipeline.run(scenario, project, pipeline.RunOptions(workers=2))
+    trees = {rid: doc.tree(SLOT) for rid, doc in ours.trees.items()}
+    btcpp = simulate(scenario, trees, ours.allocation.plan(), palette=project.palette, runtime="btcpp")
+    assert btcpp.metrics == ours.simulation.metrics and btcpp.robots == ours.simulation.robots
+    assert ours.simulation.metrics.tasks_accomplished > 0
