@@ -14,8 +14,15 @@ def snippets(doc: str, lang: str) -> list[str]:
     return re.findall(rf"```{lang}\n(.*?)```", (ROOT / "docs" / doc).read_text(), re.S)
 
 
+def test_formats_excerpts_stand_in_their_files():
+    grammar, = snippets("formats.md", "bnf")
+    scenario = snippets("formats.md", "xml")[0]
+    assert grammar in (ROOT / "grammars" / "abte_template.bnf").read_text()
+    assert scenario in (ROOT / "scenarios" / "tiny.xml").read_text()
+
+
 def test_formats_tree_example_is_the_shipped_file(palette):
-    (snippet,) = snippets("formats.md", "xml")
+    snippet = snippets("formats.md", "xml")[1]
     shown = btxml.parse_tree(snippet, palette=palette)
     shipped = btxml.read_tree(ROOT / "trees" / "examples" / "fixed_execution.xml", palette)
     assert shown.trees == shipped.trees and shown.main == shipped.main
