@@ -438,7 +438,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no
     options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime, failures=failures)
     err = Console(stderr=True)
     try:
-        with progress_bars(err, len(scenario.robots) if method == "abte" else 1) as progress:
+        with progress_bars(err, {"abte": len(scenario.robots), "geese": 1}.get(method, 0)) as progress:
             result = run(scenario, project, options, progress)
         write_run(result, out_dir, project.command, project.palette, images=not no_images)
     except KeyboardInterrupt:
@@ -470,7 +470,8 @@ def progress_bars(console, robots: int):
     def bars():
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                       console=console, transient=False) as progress:
-            evolving = progress.add_task("evolving robots", total=robots)
+            evolving = progress.add_task("evolving robots" if robots > 1 else "evolving", total=robots,
+                                         visible=robots > 0)
             simulating = progress.add_task("simulating", total=1, visible=False)
 
             def hear(stage: str, detail: str) -> None:
@@ -533,7 +534,8 @@ def methods_option(ctx, param, value):
               help="Comma-separated methods.")
 @click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
-              help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
+              help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
+                   "the groups sweep runs at the largest.")
 @click.option("--groups-range", callback=range_option,
               help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
 @click.option("--energy", type=click.FloatRange(min=0, min_open=True), help="Every robot's E0 (default: the scenario's).")
@@ -544,7 +546,7 @@ def methods_option(ctx, param, value):
 @palette_option
 def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, workers,
                        scheduler, order, command_path, palettes) -> None:
-    """Reproduce the paper's sweeps (Fig. 6-9): results.csv, one row per cell, and PNG/SVG plots."""
+    """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots."""
     from dataclasses import replace
 
     from rich.console import Console
@@ -561,8 +563,8 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
                              absolute(greedy) if greedy else None, order, energy)
     names = [n for n in experiment.EXPERIMENTS if n != "all"] if name == "all" else [name]
     chosen = [experiment.EXPERIMENTS[n] for n in names]
-    if tasks_range:
-        chosen = [replace(e, tasks=tasks_range) if e.x == "tasks" else e for e in chosen]
+    if tasks_range:  # the groups sweep runs at the largest count (Fig. 9: 120, the end of Fig. 8's range)
+        chosen = [replace(e, tasks=tasks_range if e.x == "tasks" else (max(tasks_range),)) for e in chosen]
     if groups_range:
         chosen = [replace(e, groups=groups_range) if e.x == "groups" else e for e in chosen]
     cells = sorted({c for e in chosen for c in e.cells(methods, range(1, seeds + 1))})

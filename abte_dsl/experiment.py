@@ -2,17 +2,24 @@
 
 A cell is one (method, tasks, groups, seed) run. Each finished cell becomes one row of
 ``results.csv``; the file is rewritten atomically after every cell, rows in cell order, so a rerun skips
-the finished cells (resumption) and a crash loses at most the cells in flight. Metrics depend only on the
-cell and the scenario, so the same seeds give the same metric columns whichever executor ran them; only
-``wall_s`` differs.
+the finished cells (resumption), a crash loses at most the cells in flight, and a reader never sees a
+half-written file. Metrics depend only on the cell and the project's files, so the same seeds give the same
+metric columns whichever executor ran them; only ``wall_s`` differs.
+
+A rerun may only resume rows made from the same files and settings: ``settings.json`` beside the results
+records a digest of every input (scenario, grammar, trees, palettes, auction order, energy), and a sweep
+with other inputs refuses the folder instead of mixing rows from two configurations in one figure.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import time
-from collections.abc import Callable, Iterable, Iterator
+import uuid
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
@@ -23,6 +30,10 @@ from .errors import AbteError, Position
 
 METRICS = ("energy_mean_pct", "energy_std_pct", "dissipation_pct", "coverage_pct",
            "tasks_accomplished", "tasks_timed_out", "tasks_total", "distance", "makespan")
+LABELS = {"energy_mean_pct": "energy consumed, mean over robots (%)",
+          "energy_std_pct": "energy consumed, std over robots (%)",
+          "dissipation_pct": "resource dissipation (% of E0 per task)",
+          "coverage_pct": "high-priority coverage (%)"}
 TASK_COUNTS = tuple(range(12, 121, 4))
 GROUP_COUNTS = tuple(range(1, 16))
 
@@ -37,14 +48,14 @@ class Cell:
 
 @dataclass(frozen=True)
 class Experiment:
-    """One figure: what varies on the x axis, what is plotted, and the paper's stated points."""
+    """One figure: what varies on the x axis, what is plotted (one panel per metric), and the paper's
+    stated points (drawn on the first panel)."""
 
     name: str
     x: str  # "tasks" or "groups"
     metrics: tuple[str, ...]
     tasks: tuple[int, ...]
     groups: tuple[int, ...]
-    ylabel: str
     paper: tuple[tuple[str, float, float], ...] = ()  # (method, x, y) stated in the paper's text
     ideal: float | None = None
 
@@ -53,15 +64,12 @@ class Experiment:
 
 
 EXPERIMENTS = {e.name: e for e in (
-    Experiment("energy-vs-tasks", "tasks", ("energy_mean_pct", "energy_std_pct"), TASK_COUNTS, (3,),
-               "energy consumed (%)"),
-    Experiment("dissipation-vs-tasks", "tasks", ("dissipation_pct",), TASK_COUNTS, (3,),
-               "resource dissipation (% of E0 per task)", ideal=5.0),
+    Experiment("energy-vs-tasks", "tasks", ("energy_mean_pct", "energy_std_pct"), TASK_COUNTS, (3,)),
+    Experiment("dissipation-vs-tasks", "tasks", ("dissipation_pct",), TASK_COUNTS, (3,), ideal=5.0),
     Experiment("coverage-vs-tasks", "tasks", ("coverage_pct",), TASK_COUNTS, (3,),
-               "high-priority coverage (%)",
                paper=(("abte", 60, 100), ("abte", 120, 50), ("greedy", 28, 100), ("greedy", 120, 24.4))),
     Experiment("coverage-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
-               "high-priority coverage (%)", paper=(("abte", 7, 100), ("greedy", 12, 100))),
+               paper=(("abte", 7, 100), ("greedy", 12, 100))),
 )}
 
 COLUMNS = (*(f.name for f in fields(Cell)), *METRICS, "wall_s")
@@ -78,11 +86,18 @@ def read_results(path: Path) -> dict[Cell, dict]:
         if tuple(reader.fieldnames or ()) != COLUMNS:
             raise AbteError("results.csv has other columns than this version writes", Position(str(path), 1, 1),
                             "choose another --out folder")
-        rows = list(reader)
-    return {Cell(r["method"], int(r["tasks"]), int(r["groups"]), int(r["seed"])): r for r in rows}
+        return dict(read_row(path, reader.line_num, row) for row in reader)
 
 
-def write_results(path: Path, rows: dict[Cell, dict]) -> None:
+def read_row(path: Path, line: int, row: dict) -> tuple[Cell, dict]:
+    try:
+        return Cell(row["method"], int(row["tasks"]), int(row["groups"]), int(row["seed"])), row
+    except (TypeError, ValueError):
+        raise AbteError("malformed row in results.csv", Position(str(path), line, 1),
+                        "delete the row to rerun its cell") from None
+
+
+def write_results(path: Path, rows: Mapping[Cell, dict]) -> None:
     out = io.StringIO()
     writer = csv.DictWriter(out, COLUMNS, lineterminator="\n")
     writer.writeheader()
@@ -91,11 +106,24 @@ def write_results(path: Path, rows: dict[Cell, dict]) -> None:
     atomic.write_text(path, out.getvalue())
 
 
-def format_row(metrics: dict, wall: float) -> dict:
-    """Metrics rounded to fixed decimals, so the CSV text is reproducible."""
+def format_row(metrics: Mapping, wall: float) -> dict:
+    """Metrics as fixed-decimal text, so the CSV text is reproducible (and a resumed row byte-identical)."""
     row = {k: (f"{float(metrics[k]):.6f}" if isinstance(metrics[k], float) else str(metrics[k])) for k in METRICS}
     row["wall_s"] = f"{wall:.3f}"
     return row
+
+
+def check_settings(path: Path, settings: Mapping, fresh: bool = False) -> None:
+    """Record ``settings`` in ``path``, or refuse if the folder's rows were made with other ones (a
+    ``fresh`` folder, with no rows yet, takes the new settings)."""
+    if path.exists() and not fresh:
+        old = json.loads(path.read_text())
+        changed = sorted(k for k in {*old, *settings} if old.get(k) != settings.get(k))
+        if changed:
+            raise AbteError(f"the results here were made with other inputs ({', '.join(changed)} changed)",
+                            Position(str(path), 1, 1), "choose another --out folder, or delete this one")
+        return
+    atomic.write_text(path, json.dumps(dict(settings), indent=2, sort_keys=True) + "\n")
 
 
 # ------------------------------------------------------------------------------------------- executors
@@ -109,28 +137,53 @@ def timed(evaluate: Callable[[Cell], dict], cell: Cell) -> tuple[Cell, dict, flo
 @contextmanager
 def executor(workers: int = 1, scheduler: str | None = None):
     """A function ``run(evaluate, cells)`` yielding ``(cell, metrics, wall)`` as cells finish: inline for one
-    worker, local processes for several, or the Dask cluster at ``scheduler``."""
+    worker, local processes for several, or the Dask cluster at ``scheduler``. On an error or an interrupt
+    the cells not yet started are cancelled, so the sweep stops at once instead of finishing work whose
+    results nobody will record."""
     if scheduler:
-        from dask.distributed import Client, as_completed as dask_completed
-
-        client = Client(scheduler)
-        try:
-            yield lambda ev, cells: (f.result() for f in dask_completed(
-                [client.submit(timed, ev, c, pure=False, key=f"cell-{c.method}-{c.tasks}-{c.groups}-{c.seed}")
-                 for c in cells]))
-        finally:
-            client.close()
+        with dask_executor(scheduler) as run:
+            yield run
     elif workers > 1:
         with ProcessPoolExecutor(workers) as pool:
-            yield lambda ev, cells: (f.result() for f in as_completed([pool.submit(timed, ev, c) for c in cells]))
+            try:
+                yield lambda ev, cells: (f.result() for f in as_completed([pool.submit(timed, ev, c) for c in cells]))
+            finally:
+                pool.shutdown(wait=False, cancel_futures=True)
     else:
         yield lambda ev, cells: (timed(ev, c) for c in cells)
 
 
+@contextmanager
+def dask_executor(scheduler: str):
+    """Cells as Dask tasks. Keys name the cell (readable in the dashboard) plus a fresh token: a key is
+    Dask's cache identity, and two sweeps of the same cell with other inputs must never share a result."""
+    from dask.distributed import Client, as_completed as dask_completed
+
+    client = Client(scheduler)
+    futures = []
+
+    def run(ev, cells):
+        token = uuid.uuid4().hex[:12]
+        key = lambda c: f"cell-{c.method}-{c.tasks}-{c.groups}-{c.seed}-{token}"
+        submitted = [client.submit(timed, ev, c, pure=False, key=key(c)) for c in cells]
+        futures.extend(submitted)
+        return (f.result() for f in dask_completed(submitted))
+
+    try:
+        yield run
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+        client.close()
+
+
 def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path, workers: int = 1,
-              scheduler: str | None = None, progress: Callable[[Cell, int, int], None] | None = None) -> dict[Cell, dict]:
-    """Run the cells not yet in ``results``, rewriting the file after each one."""
+              scheduler: str | None = None, progress: Callable[[Cell, int, int], None] | None = None,
+              settings: Mapping | None = None) -> dict[Cell, dict]:
+    """Run the cells not yet in ``results``, rewriting the file after each one; return every row in it.
+    ``settings`` (see :meth:`CellJob.settings`) guard the folder against resuming from other inputs."""
     rows = read_results(results)
+    if settings is not None:
+        check_settings(results.with_name("settings.json"), settings, fresh=not rows)
     todo = [c for c in cells if c not in rows]
     with executor(workers, scheduler) as run:
         for done, (cell, metrics, wall) in enumerate(run(evaluate, todo), 1):
@@ -143,8 +196,9 @@ def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path
 
 # ---------------------------------------------------------------------------------------------- plots
 
-def series(rows: dict[Cell, dict], exp: Experiment, metric: str) -> dict[str, tuple[list, list, list]]:
-    """Per method: x values, mean and sample std over seeds of ``metric``."""
+def series(rows: Mapping[Cell, dict], exp: Experiment, metric: str) -> dict[str, tuple[list, list, list]]:
+    """Per method: x values, mean and sample std over seeds of ``metric``, for the cells on ``exp``'s axes
+    (0 std with one seed)."""
     from statistics import mean, stdev
 
     grouped: dict[str, dict[int, list[float]]] = {}
@@ -158,53 +212,73 @@ def series(rows: dict[Cell, dict], exp: Experiment, metric: str) -> dict[str, tu
     return out
 
 
-def plot(rows: dict[Cell, dict], exp: Experiment, out_dir: Path) -> list[Path]:
-    """``<name>.png`` and ``<name>.svg``: mean with a std band per method, the paper's points marked."""
+def draw(ax, rows: Mapping[Cell, dict], exp: Experiment, metric: str) -> dict[str, str]:
+    """One panel: a line and a std band per method; returns each method's colour."""
+    colours = {}
+    for method, (xs, means, stds) in series(rows, exp, metric).items():
+        line, = ax.plot(xs, means, marker="o", markersize=3, label=method)
+        ax.fill_between(xs, [m - s for m, s in zip(means, stds)], [m + s for m, s in zip(means, stds)],
+                        color=line.get_color(), alpha=0.2)
+        colours[method] = line.get_color()
+    ax.set_xlabel("tasks (12 robots)" if exp.x == "tasks" else "groups of 4 robots (120 tasks)")
+    ax.set_ylabel(LABELS.get(metric, metric))
+    ax.grid(alpha=0.3)
+    return colours
+
+
+def mark_paper(ax, exp: Experiment, colours: Mapping[str, str]) -> None:
+    for method, x, y in exp.paper:
+        ax.plot([x], [y], marker="x", color=colours.get(method, "black"), markersize=9, mew=2, linestyle="none")
+        ax.annotate(f"paper {method}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    if exp.ideal is not None:
+        ax.axhline(exp.ideal, color="green", linestyle="--", label=f"ideal {exp.ideal:g} %")
+
+
+def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path) -> list[Path]:
+    """``<name>.png`` and ``<name>.svg``: one panel per metric, mean with a std band over seeds per method,
+    the paper's points marked. The SVG is byte-stable (fixed hash salt, no date)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     plt.rcParams["svg.hashsalt"] = "abte"
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for metric in exp.metrics[:1]:
-        for method, (xs, means, stds) in series(rows, exp, metric).items():
-            line, = ax.plot(xs, means, marker="o", markersize=3, label=method)
-            ax.fill_between(xs, [m - s for m, s in zip(means, stds)], [m + s for m, s in zip(means, stds)],
-                            color=line.get_color(), alpha=0.2)
-    for method, x, y in exp.paper:
-        ax.plot([x], [y], marker="x", color="black", markersize=8, linestyle="none")
-        ax.annotate(f"paper {method}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-    if exp.ideal is not None:
-        ax.axhline(exp.ideal, color="gray", linestyle="--", label=f"ideal {exp.ideal:g} %")
-    ax.set_xlabel("tasks" if exp.x == "tasks" else "groups of 4 robots")
-    ax.set_ylabel(exp.ylabel)
-    ax.set_title(exp.name)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    paths = []
-    for suffix in (".png", ".svg"):
+    fig, axes = plt.subplots(1, len(exp.metrics), figsize=(6.4 * len(exp.metrics), 4.2), squeeze=False)
+    for i, (ax, metric) in enumerate(zip(axes[0], exp.metrics)):
+        colours = draw(ax, rows, exp, metric)
+        if i == 0:
+            mark_paper(ax, exp, colours)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend()
+    fig.suptitle(exp.name)
+    fig.tight_layout()
+    paths = [out_dir / f"{exp.name}{suffix}" for suffix in (".png", ".svg")]
+    for path in paths:
         buf = io.BytesIO()
-        fig.savefig(buf, format=suffix[1:], dpi=120, metadata={"Date": None} if suffix == ".svg" else None)
-        atomic.write_bytes(out_dir / f"{exp.name}{suffix}", buf.getvalue())
-        paths.append(out_dir / f"{exp.name}{suffix}")
+        fig.savefig(buf, format=path.suffix[1:], dpi=120, metadata={"Date": None} if path.suffix == ".svg" else None)
+        atomic.write_bytes(path, buf.getvalue())
     plt.close(fig)
     return paths
 
 
 def parse_range(text: str) -> tuple[int, ...]:
-    """``12:120:4`` (inclusive), ``1:15`` or ``12,40,60``."""
+    """``12:120:4`` (inclusive), ``1:15`` or ``12,40,60``: positive counts, sorted, each once."""
+    hint = "write START:STOP[:STEP] or a,b,c with positive whole numbers"
     try:
-        if ":" in text:
-            parts = [int(p) for p in text.split(":")]
-            start, stop, step = (parts + [1])[:3]
-            return tuple(range(start, stop + 1, step))
-        return tuple(int(p) for p in text.split(","))
+        parts = [int(p) for p in text.split(":" if ":" in text else ",")]
     except ValueError:
-        raise AbteError(f"'{text}' is not a range", hint="write START:STOP[:STEP] or a,b,c") from None
+        raise AbteError(f"'{text}' is not a range", hint=hint) from None
+    if ":" in text:
+        if len(parts) > 3 or (len(parts) == 3 and parts[2] <= 0):
+            raise AbteError(f"'{text}' is not a range", hint=hint)
+        start, stop, step = (parts + [1])[:3]
+        parts = list(range(start, stop + 1, step))
+    if not parts or min(parts) < 1:
+        raise AbteError(f"'{text}' is an empty range or has a count below 1", hint=hint)
+    return tuple(sorted(set(parts)))
 
 
-def iter_plots(rows: dict[Cell, dict], names: Iterable[str], out_dir: Path,
+def iter_plots(rows: Mapping[Cell, dict], names: Iterable[str], out_dir: Path,
                experiments: Iterable[Experiment] = ()) -> Iterator[Path]:
     """The plots of ``names``, with ranges as given in ``experiments`` (default: the figures')."""
     given = {e.name: e for e in experiments}
@@ -216,20 +290,37 @@ def iter_plots(rows: dict[Cell, dict], names: Iterable[str], out_dir: Path,
 
 @dataclass(frozen=True)
 class CellJob:
-    """Runs one cell from files (so it pickles to any worker, local or remote): the scenario with the cell's
-    tasks and groups, the cell's seed, the chosen method; returns SPEC's metrics."""
+    """Runs one cell from files (so it pickles to any worker, local or remote, which must see the same
+    paths): the scenario with the cell's tasks and groups, the cell's seed, the chosen method; returns
+    SPEC's metrics."""
 
     scenario: str
     palettes: tuple[str, ...]
     command: str
     greedy: str | None = None
     order: str | None = None
+    energy: float | None = None
 
     def __call__(self, cell: Cell) -> dict:
         from . import pipeline
         from .scenario import read_scenario
 
         project = pipeline.read_project(self.palettes, self.command, self.greedy)
-        scenario = read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups)
+        scenario = read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups, energy=self.energy)
         options = pipeline.RunOptions(method=cell.method, seed=cell.seed, order=self.order)
         return pipeline.run(scenario, project, options).simulation.metrics.as_dict()
+
+    def settings(self) -> dict:
+        """What the metrics depend on besides the cell: a digest of each input file's content (so moving
+        the project keeps a folder resumable) and the overrides."""
+        from .scenario import read_scenario
+
+        scenario = read_scenario(self.scenario)
+        files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,
+                 "greedy": self.greedy, **{f"palette{i}": p for i, p in enumerate(self.palettes, 1)}}
+        return {**{k: digest(p) for k, p in files.items()}, "order": self.order or scenario.auction.order,
+                "energy": self.energy}
+
+
+def digest(path: str | None) -> str | None:
+    return None if path is None else hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]

@@ -1,0 +1,261 @@
+"""Sweeps: same CSV from local processes and a real Dask cluster, resumption after a SIGKILL, plots,
+ranges, and the commands docs/experiments.md shows."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from statistics import stdev
+from xml.etree import ElementTree
+
+import pytest
+from click.testing import CliRunner
+
+from abte_dsl import experiment
+from abte_dsl.cli import main
+from abte_dsl.errors import AbteError
+from abte_dsl.experiment import EXPERIMENTS, METRICS, Cell, parse_range, read_results, run_sweep, series
+
+ROOT = Path(__file__).resolve().parent.parent
+SMALL = ["coverage-vs-tasks", "--tasks-range", "12,16", "--seeds", "2", "--methods", "abte,greedy"]
+
+
+def fake_metrics(cell: Cell) -> dict:
+    """Metrics that depend only on the cell, for tests of the sweep machinery without simulations."""
+    value = float(cell.tasks * 10 + cell.groups + cell.seed / 10)
+    return {k: (cell.tasks if k.startswith("tasks_") else value) for k in METRICS}
+
+
+def failing_at_16(cell: Cell) -> dict:
+    if cell.tasks == 16:
+        raise ValueError("cell 16 broke")
+    return fake_metrics(cell)
+
+
+def without_wall(text: str) -> list[list[str]]:
+    rows = list(csv.reader(io.StringIO(text)))
+    wall = rows[0].index("wall_s")
+    return [r[:wall] + r[wall + 1:] for r in rows]
+
+
+def experiment_cli(*args: str) -> str:
+    result = CliRunner().invoke(main, ["experiment", *args], catch_exceptions=False)
+    assert result.exit_code == 0, result.output
+    return result.stdout
+
+
+# ------------------------------------------------------------------------------------- executors agree
+
+def test_local_processes_and_dask_cluster_give_the_same_csv(tmp_path, monkeypatch):
+    from dask.distributed import LocalCluster
+
+    monkeypatch.chdir(ROOT)
+    experiment_cli(*SMALL, "--workers", "2", "--out", str(tmp_path / "local"))
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        experiment_cli(*SMALL, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask"))
+    local = (tmp_path / "local" / "results.csv").read_text()
+    dask = (tmp_path / "dask" / "results.csv").read_text()
+    assert len(local.splitlines()) == 1 + 2 * 2 * 2
+    assert without_wall(local) == without_wall(dask)
+
+
+def test_inline_and_process_pool_agree_on_the_tiny_world(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    args = ["energy-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4", "--seeds", "2"]
+    experiment_cli(*args, "--out", str(tmp_path / "one"))
+    experiment_cli(*args, "--workers", "2", "--out", str(tmp_path / "two"))
+    one, two = ((tmp_path / d / "results.csv").read_text() for d in ("one", "two"))
+    assert without_wall(one) == without_wall(two)
+
+
+# ------------------------------------------------------------------------------------------ resumption
+
+def parsed(path: Path) -> list[dict]:
+    """The rows of a results.csv, checking it is whole: the full header and every field of every row."""
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert tuple(reader.fieldnames) == experiment.COLUMNS
+    assert all(None not in r and all(v not in (None, "") for v in r.values()) for r in rows)
+    return rows
+
+
+def kill_after_first_rows(args: list[str], results: Path, rows: int = 1, timeout: float = 60) -> None:
+    """Start the sweep as a real process and SIGKILL its whole group once ``rows`` rows have landed,
+    parsing the file every time it is seen."""
+    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "experiment", *args], cwd=ROOT,
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if results.exists() and len(parsed(results)) >= rows:
+                break
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def test_a_killed_sweep_resumes_keeping_finished_rows(tmp_path, monkeypatch):
+    out = tmp_path / "sweep"
+    args = ["coverage-vs-tasks", "--tasks-range", "12:24:4", "--methods", "abte,greedy", "--out", str(out)]
+    kill_after_first_rows(args, out / "results.csv")
+    before = (out / "results.csv").read_text().splitlines()
+    cells = EXPERIMENTS["coverage-vs-tasks"].cells(("abte", "greedy"), (1,))
+    assert 2 <= len(before) < 1 + len([c for c in cells if c.tasks <= 24]), "the kill came too late to test"
+
+    monkeypatch.chdir(ROOT)
+    experiment_cli(*args)
+    after = (out / "results.csv").read_text().splitlines()
+    assert set(before) <= set(after)
+    assert [(r["method"], int(r["tasks"])) for r in parsed(out / "results.csv")] == \
+        [(m, t) for m in ("abte", "greedy") for t in (12, 16, 20, 24)]
+
+
+def test_a_failing_cell_keeps_the_rows_finished_before_it(tmp_path):
+    cells = [Cell("abte", t, 3, 1) for t in (12, 16)]
+    with pytest.raises(ValueError, match="cell 16 broke"):
+        run_sweep(cells, failing_at_16, tmp_path / "results.csv")
+    assert list(read_results(tmp_path / "results.csv")) == [cells[0]]
+
+
+def test_rerun_skips_finished_cells(tmp_path):
+    cells = [Cell(m, t, 3, s) for m in ("abte", "greedy") for t in (12, 16) for s in (1, 2)]
+    run_sweep(cells[:3], fake_metrics, tmp_path / "results.csv", workers=2)
+    first = (tmp_path / "results.csv").read_text().splitlines()
+    seen = []
+    run_sweep(cells, fake_metrics, tmp_path / "results.csv", progress=lambda c, done, total: seen.append(c))
+    assert seen == cells[3:]
+    assert set(first) <= set((tmp_path / "results.csv").read_text().splitlines())
+
+
+def test_results_with_other_columns_are_refused(tmp_path):
+    (tmp_path / "results.csv").write_text("method,tasks,groups,seed,coverage_pct\nabte,12,3,1,100\n")
+    with pytest.raises(AbteError) as err:
+        run_sweep([Cell("abte", 12, 3, 1)], fake_metrics, tmp_path / "results.csv")
+    assert str(err.value) == (f"{tmp_path / 'results.csv'}:1:1: results.csv has other columns than this version "
+                              "writes (choose another --out folder)")
+
+
+def test_cli_refuses_to_resume_from_other_inputs(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--out", str(tmp_path)]
+    experiment_cli(*args)
+    experiment_cli(*args, "--order", "priority")  # the scenario's own order: the same inputs
+    result = CliRunner().invoke(main, ["experiment", *args, "--order", "listed"])
+    assert result.exit_code == 2
+    assert result.output.strip() == (f"{tmp_path / 'settings.json'}:1:1: the results here were made with other "
+                                     "inputs (order changed) (choose another --out folder, or delete this one)")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--methods", "abte,gredy"], "unknown method 'gredy' (did you mean greedy?)"),
+    (["--tasks-range", "40:12"], "'40:12' is an empty range"),
+    (["--scenario", "scenarios/tiny.xml", "--tasks-range", "9"], "--tasks 9 asks for more than the 4 tasks listed"),
+])
+def test_bad_experiment_options(args, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    result = CliRunner().invoke(main, ["experiment", "coverage-vs-tasks", "--out", str(tmp_path), *args])
+    assert result.exit_code == 2 and message in result.output
+    assert not (tmp_path / "results.csv").exists()
+
+
+# ------------------------------------------------------------------------------------- ranges and series
+
+@pytest.mark.parametrize("text, expected", [
+    ("12:120:4", tuple(range(12, 121, 4))),
+    ("1:15", tuple(range(1, 16))),
+    ("12,40,60", (12, 40, 60)),
+    ("60,12,12", (12, 60)),
+    ("7", (7,)),
+    ("12:24:5", (12, 17, 22)),
+])
+def test_parse_range(text, expected):
+    assert parse_range(text) == expected
+
+
+@pytest.mark.parametrize("text", ["", "a", "12:x", "40:12", "1:10:0", "1:10:-2", "1:2:3:4", "0,4", "-3", "4,,5"])
+def test_parse_range_rejects(text):
+    with pytest.raises(AbteError, match="range"):
+        parse_range(text)
+
+
+def test_series_means_and_sample_std_over_seeds():
+    exp = EXPERIMENTS["coverage-vs-tasks"]
+    values = {1: 100.0, 2: 80.0, 3: 90.0}
+    rows = {Cell("abte", 12, 3, s): {"coverage_pct": str(v)} for s, v in values.items()}
+    rows[Cell("abte", 16, 3, 1)] = {"coverage_pct": "50.0"}
+    rows[Cell("greedy", 12, 3, 1)] = {"coverage_pct": "40.0"}
+    rows[Cell("abte", 12, 5, 1)] = {"coverage_pct": "0.0"}  # another group count: not on this figure
+    rows[Cell("abte", 13, 3, 1)] = {"coverage_pct": "0.0"}  # not one of its task counts
+    out = series(rows, exp, "coverage_pct")
+    assert list(out) == ["abte", "greedy"]
+    assert out["abte"] == ([12, 16], [90.0, 50.0], [pytest.approx(stdev(values.values())), 0.0])
+    assert out["greedy"] == ([12], [40.0], [0.0])
+
+
+def test_series_on_groups_uses_the_group_axis():
+    exp = EXPERIMENTS["coverage-vs-groups"]
+    rows = {Cell("greedy", 120, g, 1): {"coverage_pct": str(g * 10.0)} for g in (3, 1, 2)}
+    rows[Cell("greedy", 60, 1, 1)] = {"coverage_pct": "99"}
+    assert series(rows, exp, "coverage_pct") == {"greedy": ([1, 2, 3], [10.0, 20.0, 30.0], [0.0, 0.0, 0.0])}
+
+
+# ---------------------------------------------------------------------------------------------- plots
+
+def test_every_figure_plots_png_and_svg(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    output = experiment_cli("all", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4",
+                            "--groups-range", "1,2", "--seeds", "2", "--out", str(tmp_path))
+    names = [n for n in EXPERIMENTS]
+    assert output.split() == [str(tmp_path / f"{n}{s}") for n in names for s in (".png", ".svg")]
+    for name in names:
+        assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+        svg = ElementTree.parse(tmp_path / f"{name}.svg").getroot()
+        assert svg.tag == "{http://www.w3.org/2000/svg}svg"
+        assert name in (tmp_path / f"{name}.svg").read_text()  # the title
+
+
+# ----------------------------------------------------------------------------------- the doc's commands
+
+def doc_commands() -> list[str]:
+    text = (ROOT / "docs" / "experiments.md").read_text()
+    blocks = re.findall(r"```sh\n(.*?)```", text, re.S)
+    return [line.strip() for b in blocks for line in b.splitlines() if line.strip().startswith("abte experiment")]
+
+
+def test_the_doc_shows_commands():
+    assert any("tiny.xml" in c for c in doc_commands()) and any("tiny.xml" not in c for c in doc_commands())
+
+
+@pytest.mark.parametrize("command", [c for c in doc_commands() if "tiny.xml" in c])
+def test_cheap_doc_commands_run(command, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    args = command.split()[2:]
+    args[args.index("--out") + 1] = str(tmp_path)
+    experiment_cli(*args)
+    assert read_results(tmp_path / "results.csv")
+
+
+@pytest.mark.parametrize("command", [c for c in doc_commands() if "tiny.xml" not in c])
+def test_full_doc_commands_are_valid(command, tmp_path, monkeypatch):
+    """The long sweeps, with the cells stubbed out: their options parse and their cells are the figures'."""
+    swept = []
+
+    def stub(cells, evaluate, results, workers=1, scheduler=None, progress=None, settings=None):
+        swept.extend(cells)
+        return {c: {k: "0" for k in METRICS} for c in cells}
+
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(experiment, "run_sweep", stub)
+    args = command.split()[2:]
+    args[args.index("--out") + 1] = str(tmp_path)
+    experiment_cli(*args)
+    assert swept and {c.method for c in swept} <= {"abte", "greedy", "geese"}
