@@ -93,8 +93,9 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
     with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress) as evolver:
         handshake = auction_scenario(scenario, command, palette, options.order, evolver)
     evolved = handshake.evolved
+    final = lambda rid: splice(command, btxml.parse_fragment(evolved[rid].phenotype, palette), palette)
     with clock("splice"):
-        trees = {rid: splice(command, btxml.parse_fragment(e.phenotype, palette), palette) for rid, e in evolved.items()}
+        trees = {rid: final(rid) for rid in evolved}
     reauction = Reauction(scenario, command, palette, lambda rid, tasks: evolve_subtree(
         scenario, grammar, palette, rid, tasks, evolved), options.order)
     with clock("simulation"):
@@ -102,8 +103,7 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
         result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
                           palette=palette, failures=dict(options.failures), reassign=reauction,
                           **runtime_options(options))
-    retrained = {rid for _, again in reauction.results for rid, won in again.received.items() if won}
-    trees |= {rid: splice(command, btxml.parse_fragment(evolved[rid].phenotype, palette), palette) for rid in retrained}
+    trees |= {rid: final(rid) for _, again in reauction.results for rid, won in again.received.items() if won}
     allocation = handshake.allocation
     for _, again in reauction.results:
         allocation = allocation.extended(again.allocation)
