@@ -102,13 +102,14 @@ def trace_csv(trace: tuple[TraceRecord, ...]) -> str:
 
 
 def evolution_csv(result: RunResult) -> str:
+    """Per evolved tree (each robot in team order, or the team's one tree for geese), per generation."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(["robot", *(f.name for f in fields(GenerationStats))])
-    for robot in result.scenario.robots:
-        evolved = result.evolved.get(robot.id)
-        for record in evolved.history if evolved else ():
-            writer.writerow([robot.id, *astuple(record)])
+    team = [r.id for r in result.scenario.robots]
+    for who in sorted(result.evolved, key=lambda k: team.index(k) if k in team else len(team)):
+        for record in result.evolved[who].history:
+            writer.writerow([who, *astuple(record)])
     return out.getvalue()
 
 

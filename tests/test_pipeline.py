@@ -141,3 +141,17 @@ def test_the_evolved_paper_world_runs_the_same_in_btcpp():
     btcpp = simulate(scenario, trees, ours.allocation.plan(), palette=project.palette, runtime="btcpp")
     assert btcpp.metrics == ours.simulation.metrics and btcpp.robots == ours.simulation.robots
     assert ours.simulation.metrics.tasks_accomplished > 0
+
+
+@pytest.mark.parametrize("method", ["greedy", "geese"])
+def test_baselines_write_the_same_outputs(method, tmp_path, palette):
+    out = tmp_path / method
+    run_cli("run", str(TINY), "--out", str(out), "--method", method, "--no-images")
+    for robot in ("R1-1", "R4-1"):
+        load_in_btcpp((out / "robots" / f"{robot}.xml").read_text(), palette)
+    assert SPEC_KEYS <= set(json.loads((out / "metrics.json").read_text()))
+    allocation = json.loads((out / "allocation.json").read_text())
+    executed = [t["id"] for a in allocation["allocation"] for t in a["tasks"]]
+    assert allocation["order"] == "claimed" and len(executed) == len(set(executed))
+    rows = (out / "evolution.csv").read_text().splitlines()
+    assert (len(rows) > 1) == (method == "geese") and all(r.startswith("team,") for r in rows[1:])
