@@ -1,171 +1,23 @@
-"""Scenarios: the world, the robot and task types, the team, the tasks and the GE/fitness parameters.
-
-A scenario file is XML checked in two passes. The shipped XSD (``scenario.xsd``, beside this module)
-fixes structure and value types, so editors can autocomplete a scenario and a typo is caught before
-anything is interpreted; XSD rather than RELAX NG because libxml2's XSD messages name the element and
-attribute at fault. The semantic pass then checks what a schema cannot (positive speeds, tasks off
-obstacles, known names, unique ids, an existing grammar file), each error at ``path:line:col``.
-
-:func:`read_scenario` returns frozen records with the command line's ``--tasks/--groups/--energy``
-overrides already applied, so every later stage sees one consistent scenario.
+"""Reading a scenario file: the schema pass (:mod:`.xsd`), then each semantic check at the place the value
+was written, and the generation of a team or task list the file asks for instead of listing one.
 """
 
 from __future__ import annotations
 
 import random
-import re
-from dataclasses import dataclass, replace
-from functools import cache
-from importlib import resources
+from dataclasses import replace
 from pathlib import Path
 
-from lxml import etree
-
-from .errors import AbteError, Position, did_you_mean
-from .evolution import EvolutionConfig
-from .xmlsafe import Source, read_xml
+from ..errors import AbteError, did_you_mean
+from ..evolution import EvolutionConfig
+from ..xmlsafe import Source, read_xml
+from .records import (AuctionConfig, FitnessConfig, Obstacle, Robot, RobotType, Scenario, SimulationConfig, Task,
+                      TaskType, WorldMap)
+from .xsd import schema, schema_error
 
 # Scenario attribute names (SPEC's) that differ from the GE engine's field names.
 EVOLUTION_NAMES = {"max_depth": "max_tree_depth", "wraps": "max_wraps", "initialisation": "init"}
 
-
-# ---------------------------------------------------------------------------------------------- records
-
-@dataclass(frozen=True)
-class TaskType:
-    name: str
-    priority: int
-    time_limit: float | None  # absolute, on the executing robot's clock; None: no limit
-    energy_rate: float  # mu
-    workload: float  # sigma
-
-
-@dataclass(frozen=True)
-class RobotType:
-    name: str
-    speed: float
-    energy: float  # E0
-    capabilities: tuple[tuple[str, float], ...]  # (task type, C); a type not listed is 0
-
-    def capability(self, task_type: str) -> float:
-        return dict(self.capabilities).get(task_type, 0.0)
-
-
-@dataclass(frozen=True)
-class Robot:
-    id: str
-    type: RobotType
-    x: int
-    y: int
-
-
-@dataclass(frozen=True)
-class Task:
-    id: str
-    type: TaskType
-    x: int
-    y: int
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """An inclusive rectangle of blocked grid points."""
-
-    x_min: int
-    x_max: int
-    y_min: int
-    y_max: int
-
-    def contains(self, x: int, y: int) -> bool:
-        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
-
-    def __str__(self) -> str:
-        return f"x {self.x_min}..{self.x_max}, y {self.y_min}..{self.y_max}"
-
-
-@dataclass(frozen=True)
-class WorldMap:
-    """Integer points ``0..width`` by ``0..height``; obstacles block the points they cover."""
-
-    width: int
-    height: int
-    energy_factor: float
-    start: tuple[int, int]
-    obstacles: tuple[Obstacle, ...] = ()
-
-    def inside(self, x: int, y: int) -> bool:
-        return 0 <= x <= self.width and 0 <= y <= self.height
-
-    def obstacle_at(self, x: int, y: int) -> Obstacle | None:
-        return next((o for o in self.obstacles if o.contains(x, y)), None)
-
-    def free(self, x: int, y: int) -> bool:
-        return self.inside(x, y) and self.obstacle_at(x, y) is None
-
-    def free_cells(self) -> list[tuple[int, int]]:
-        return [(x, y) for y in range(self.height + 1) for x in range(self.width + 1) if self.free(x, y)]
-
-
-@dataclass(frozen=True)
-class AuctionConfig:
-    order: str = "priority"  # priority | listed | global
-    reply_timeout: float = 1.0
-
-
-@dataclass(frozen=True)
-class FitnessConfig:
-    """Eq. 14 weights; ``formula="reference"`` selects the authors' code's formula instead."""
-
-    alpha: float = 0.02
-    beta: float = 0.05
-    gamma: float = 1.0
-    unfinished_penalty: float = 10000.0
-    formula: str = "eq14"
-
-
-@dataclass(frozen=True)
-class SimulationConfig:
-    """When a robot stops: all its work done, energy at or below ``stop_energy`` of E0, after
-    ``max_root_failures`` root failures or ``max_ticks`` root ticks (the authors' code's 50 and 200)."""
-
-    max_ticks: int = 200
-    max_root_failures: int = 50
-    stop_energy: float = 0.10
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    path: str
-    world: WorldMap
-    task_types: tuple[TaskType, ...]
-    robot_types: tuple[RobotType, ...]
-    robots: tuple[Robot, ...]
-    tasks: tuple[Task, ...]
-    auction: AuctionConfig
-    grammar: Path
-    evolution: EvolutionConfig
-    fitness: FitnessConfig = FitnessConfig()
-    simulation: SimulationConfig = SimulationConfig()
-    groups: int | None = None  # the number of generated groups; None for an explicit team
-    task_seed: int | None = None  # the generator's seed; None for an explicit task list
-
-    def robot(self, robot_id: str) -> Robot:
-        return _lookup(self.robots, robot_id, "robot", self.path)
-
-    def task(self, task_id: str) -> Task:
-        return _lookup(self.tasks, task_id, "task", self.path)
-
-
-def _lookup(items, key: str, what: str, path: str):
-    for item in items:
-        if item.id == key:
-            return item
-    raise AbteError(f"no {what} '{key}' in the scenario", Position(path),
-                    did_you_mean(key, [i.id for i in items], lambda s: f"'{s}'"))
-
-
-# ---------------------------------------------------------------------------------------------- reading
 
 def read_scenario(path: str | Path, *, tasks: int | None = None, groups: int | None = None,
                   energy: float | None = None) -> Scenario:
@@ -186,59 +38,6 @@ def check_file(path: str | Path, palette=None) -> list[str]:
                 warnings.append(f"{path}: warning: task type '{t.name}' has no "
                                 + " or ".join(f"<{n}>" for n in missing) + " in the node palette")
     return warnings
-
-
-@cache
-def schema() -> etree.XMLSchema:
-    text = resources.files(__package__).joinpath("scenario.xsd").read_bytes()
-    return etree.XMLSchema(etree.fromstring(text))
-
-
-@cache
-def _schema_attributes() -> dict[str, tuple[str, ...]]:
-    """Element name to its attribute names, read from the schema, for "did you mean" hints."""
-    xs = "{http://www.w3.org/2001/XMLSchema}"
-    root = etree.fromstring(resources.files(__package__).joinpath("scenario.xsd").read_bytes())
-    return {e.get("name"): tuple(a.get("name") for a in e.iter(f"{xs}attribute"))
-            for e in root.iter(f"{xs}element") if e.get("name")}
-
-
-_SCHEMA_MESSAGE = re.compile(r"Element '([^']+)'(?:, attribute '([^']+)')?: (.*?)\.?$")
-
-
-def schema_error(source: Source, entry) -> AbteError:
-    """The first schema violation as ``path:line:col``, in our words where libxml2's are clumsy."""
-    found = source.root.getroottree().xpath(entry.path) if entry.path else []
-    elem = found[0] if found else source.root
-    m = _SCHEMA_MESSAGE.match(entry.message)
-    if not m:
-        return AbteError(entry.message, source.pos(elem))
-    tag, attr, text = m.groups()
-    if attr and "is not allowed" in text:
-        allowed = _schema_attributes().get(tag, ())
-        return AbteError(f"<{tag}> has no attribute '{attr}'", source.pos(elem, attr),
-                         did_you_mean(attr, allowed, lambda s: f"'{s}'")
-                         or ("its attributes are " + ", ".join(allowed) if allowed else None))
-    for pattern, replacement in _REWORDINGS:
-        text = pattern.sub(replacement, text)
-    return AbteError(f"<{tag}>{f' {attr}' if attr else ''}: {text}", source.pos(elem, attr))
-
-
-def _expected(m: re.Match) -> str:
-    what = "missing child element" if m.group(1) else "unexpected element"
-    names = [f"<{n.strip()}>" for n in m.group(2).split(",")]
-    return f"{what}; expected {'one of ' if len(names) > 1 else ''}{', '.join(names)}"
-
-
-_REWORDINGS = (
-    (re.compile(r"(?:This element is not expected|(Missing child element)\(s\))\. "
-                r"Expected is (?:one of )?\( (.*?) \)"), _expected),
-    (re.compile(r"\[facet '\w+'\] "), ""),
-    (re.compile(r"is not a valid value of the atomic type 'xs:decimal'"), "is not a number"),
-    (re.compile(r"is not a valid value of the atomic type 'xs:integer'"), "is not an integer"),
-    (re.compile(r"The value '(.*?)' does not match the fixed value constraint '(.*?)'"), r"must be '\2', got '\1'"),
-    (re.compile(r"The value '(.*?)' is not an element of the set \{(.*?)\}"), r"'\1' is not one of \2"),
-)
 
 
 class _Reader:

@@ -1,6 +1,7 @@
-"""The ``abte`` command line. stdout carries only results; messages go to stderr.
+"""The commands that run a scenario: simulate, auction, evolve, run (the whole pipeline) and experiment.
 
-Exit status: 0 done, 2 bad input (``path:line:col: message``, no traceback), 1 internal error.
+Each reads a scenario, finds the project files it runs with (:mod:`.project`), and hands them to the
+stage that does the work; what is here is option parsing and the tables and progress shown.
 """
 
 from __future__ import annotations
@@ -11,217 +12,10 @@ from pathlib import Path
 
 import click
 
-from . import btxml
-from .errors import AbteError
-from .nodes import BUILTINS, Palette, read_palette
-
-
-PALETTE_FILE = "trees/nodes.xml"
-COMMAND_FILE = "trees/command.xml"
-
-
-class AbteGroup(click.Group):
-    """Turns every :class:`AbteError` into its message on stderr and exit status 2."""
-
-    def invoke(self, ctx: click.Context):
-        try:
-            return super().invoke(ctx)
-        except AbteError as err:
-            click.echo(str(err), err=True)
-            ctx.exit(2)
-
-
-@click.group(cls=AbteGroup)
-@click.version_option(package_name="abte_dsl")
-def main() -> None:
-    """Auction-Based Behavior Tree Evolution: auction, evolve, splice, simulate."""
-
-
-palette_option = click.option(
-    "--palette", "palettes", multiple=True, type=click.Path(dir_okay=False),
-    help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml).")
-
-
-def find_upwards(start: str | Path, relative: str) -> Path | None:
-    """``relative`` (e.g. ``trees/nodes.xml``) in the folder of ``start`` or the nearest parent that has it,
-    the way tools find their project's configuration."""
-    here = Path(start).resolve()
-    for folder in [here if here.is_dir() else here.parent, *here.parents]:
-        if (folder / relative).is_file():
-            return folder / relative
-    return None
-
-
-def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> Palette:
-    """Built-ins, the nearest project palette (``trees/nodes.xml`` above ``near``), then ``--palette`` files."""
-    palette = BUILTINS
-    found = find_upwards(near, PALETTE_FILE) if near is not None and not palettes else None
-    for path in ([found] if found else []) + [Path(p) for p in palettes]:
-        palette = palette | read_palette(path)
-    return palette
-
-
-def file_kind(path: Path) -> str:
-    """What a file holds, judged by its content: ``grammar``, ``scenario`` or ``tree``."""
-    try:
-        head = path.read_bytes()[:4096].lstrip()
-    except OSError as err:
-        raise AbteError(f"cannot read file: {err.strerror}", btxml.Position(str(path))) from None
-    if not head.startswith(b"<"):
-        return "grammar"
-    return "scenario" if b"<scenario" in head else "tree"
-
-
-def check_file(path: Path, palette: Palette) -> list[str]:
-    """Check one file; return its warnings, raise :class:`AbteError` on its first error."""
-    kind = file_kind(path)
-    if kind == "grammar":
-        from . import grammar
-        return grammar.check_file(path, palette)
-    if kind == "scenario":
-        from . import scenario
-        return scenario.check_file(path, palette)
-    btxml.read_tree(path, palette)
-    return []
-
-
-@main.command()
-@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@palette_option
-def check(files: tuple[str, ...], palettes: tuple[str, ...]) -> None:
-    """Validate trees, scenarios and grammars (each judged by its content)."""
-    failed = False
-    for name in files:
-        path = Path(name)
-        try:
-            warnings = check_file(path, load_palette(palettes, path))
-        except AbteError as err:
-            click.echo(str(err), err=True)
-            failed = True
-            continue
-        for warning in warnings:
-            click.echo(warning, err=True)
-        click.echo(f"{name}: ok")
-    if failed:
-        sys.exit(2)
-
-
-@main.command()
-@click.argument("tree", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write here instead of stdout.")
-@palette_option
-def fmt(tree: str, output: str | None, palettes: tuple[str, ...]) -> None:
-    """Print TREE as canonical BT.CPP v4 XML (compact syntax, TreeNodesModel for every custom node)."""
-    palette = load_palette(palettes, tree)
-    doc = btxml.read_tree(tree, palette)
-    if output:
-        btxml.write_tree(doc, output, palette)
-    else:
-        click.echo(btxml.to_xml(doc, palette), nl=False)
-
-
-@main.command()
-@click.argument("tree", type=click.Path(dir_okay=False))
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="OUT.svg, OUT.png or OUT.dot (the suffix picks the format).")
-@click.option("--evolved", default="ExecutionBehaviors", show_default=True,
-              help="The SubTree drawn as the evolved (dashed) part.")
-@palette_option
-def render(tree: str, output: str, evolved: str, palettes: tuple[str, ...]) -> None:
-    """Draw TREE with graphviz in the paper's convention."""
-    from . import render as drawing
-
-    palette = load_palette(palettes, tree)
-    drawing.render(btxml.read_tree(tree, palette), output, palette, evolved)
-
-
-@main.command("splice")
-@click.argument("command", type=click.Path(dir_okay=False))
-@click.argument("subtree", type=click.Path(dir_okay=False))
-@click.option("--slot", default="ExecutionBehaviors", show_default=True, help="The SubTree slot to fill.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write here instead of stdout.")
-@palette_option
-def splice_command(command: str, subtree: str, slot: str, output: str | None, palettes: tuple[str, ...]) -> None:
-    """Splice SUBTREE (a node element or a BT.CPP file) into COMMAND's execution slot."""
-    from .splice import read_subtree, splice
-
-    palette = load_palette(palettes, command)
-    final = splice(btxml.read_tree(command, palette), read_subtree(subtree, palette), palette, slot)
-    if output:
-        btxml.write_tree(final, output, palette)
-    else:
-        click.echo(btxml.to_xml(final, palette), nl=False)
-
-
-# ---------------------------------------------------------------------------------------------- grammars
-
-@main.group("grammar")
-def grammar_group() -> None:
-    """Check execution-layer grammars and sample their phenotypes."""
-
-
-def _limit_options(command):
-    command = click.option("--max-tree-depth", type=click.IntRange(1), default=7, show_default=True,
-                           help="Deepest behavior tree a phenotype may be.")(command)
-    return click.option("--max-derivation-depth", type=click.IntRange(1), default=17, show_default=True,
-                        help="Deepest derivation tree.")(command)
-
-
-@grammar_group.command("check")
-@click.argument("path", type=click.Path(dir_okay=False))
-@click.option("--samples", type=click.IntRange(0), default=100, show_default=True,
-              help="Phenotypes to sample and check after the static checks.")
-@click.option("--seed", type=int, default=0, show_default=True)
-@_limit_options
-@palette_option
-def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_derivation_depth: int,
-                  palettes: tuple[str, ...]) -> None:
-    """Static checks of a grammar, then property checks on sampled phenotypes: each parses back under the
-    grammar, is well-formed BT.CPP XML of palette nodes, and keeps the depth bounds."""
-    import random
-
-    from . import grammar, mapping, recogniser
-
-    palette = load_palette(palettes, path)
-    limits = mapping.Limits(max_derivation_depth, max_tree_depth)
-    g = grammar.read_grammar(path)
-    for warning in grammar.check_grammar(g, palette, max_derivation_depth, max_tree_depth):
-        click.echo(warning, err=True)
-    recog = recogniser.recogniser(g)
-    size = mapping.MAX_GROWN if recog.fast else recogniser.AMBIGUOUS_SAMPLE_NODES
-    genomes = mapping.sample_genomes(g, samples, random.Random(seed), limits, size)
-    recogniser.check_samples(recog, genomes, palette, limits)
-    bounds = f"derivation depth {max_derivation_depth}" + (f", tree depth {max_tree_depth}" if g.is_tree else "")
-    xml = "are BT.CPP XML of palette nodes and " if g.is_tree else ""
-    tree = f", minimum tree depth {g.min_tree_depth[g.start]}" if g.is_tree else ""
-    click.echo(f"{path}: ok ({len(g.rules)} rule{'s' * (len(g.rules) != 1)}, start <{g.start}>, minimum "
-               f"derivation depth {g.min_depth[g.start]}{tree}; {len(genomes)} samples parse back, "
-               f"{xml}keep {bounds})")
-
-
-@grammar_group.command("sample")
-@click.argument("path", type=click.Path(dir_okay=False))
-@click.option("-n", "count", type=click.IntRange(0), default=10, show_default=True, help="How many phenotypes.")
-@click.option("--seed", type=int, default=0, show_default=True)
-@_limit_options
-def grammar_sample(path: str, count: int, seed: int, max_tree_depth: int, max_derivation_depth: int) -> None:
-    """Print random phenotypes of a grammar, one per line."""
-    import random
-
-    from . import grammar, mapping
-
-    limits = mapping.Limits(max_derivation_depth, max_tree_depth)
-    g = grammar.read_grammar(path)
-    grammar.check_grammar(g, None, max_derivation_depth, max_tree_depth)
-    for phenotype in mapping.sample(g, count, random.Random(seed), limits):
-        click.echo(phenotype)
-
-
-def scenario_options(command):
-    """``--tasks/--groups/--energy``: override the scenario (applied by ``read_scenario``)."""
-    command = click.option("--energy", type=float, help="Every robot's initial energy E0.")(command)
-    command = click.option("--groups", type=int, help="Replace the team by G generated groups.")(command)
-    return click.option("--tasks", type=int, help="The first N listed tasks, or N generated ones.")(command)
+from .. import btxml
+from ..errors import AbteError
+from .project import (command_option, find_upwards, load_palette, load_project, palette_option, project_paths,
+                      scenario_options)
 
 
 def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
@@ -234,7 +28,7 @@ def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
     return "btcpp"
 
 
-@main.command("simulate")
+@click.command("simulate")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--trees", "trees_dir", required=True, type=click.Path(file_okay=False),
               help="Folder of per-robot trees, <robot id>.xml; a robot without one idles.")
@@ -265,9 +59,9 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
     import io
     import json
 
-    from . import atomic
-    from .scenario import read_scenario
-    from .simulate import groot_ports, read_allocation, read_trees, simulate
+    from .. import atomic
+    from ..scenario import read_scenario
+    from ..simulate import groot_ports, read_allocation, read_trees, simulate
 
     runtime = simulation_runtime(runtime, groot_port)
     scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
@@ -297,33 +91,8 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
 # ---------------------------------------------------------------------------------------- the pipeline
 
-command_option = click.option("--command", "command_path", type=click.Path(dir_okay=False),
-                              help="The command tree (default: the nearest trees/command.xml).")
 order_option = click.option("--order", type=click.Choice(["priority", "listed", "global"]),
                             help="Auction order (default: the scenario's).")
-
-
-GREEDY_FILE = "trees/greedy.xml"
-
-
-def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
-    """Paths of the palette files, the command tree and the greedy tree a scenario runs with: given, or
-    the nearest ``trees/…`` above it."""
-    palette_files = tuple(palettes) or tuple(str(p) for p in [find_upwards(near, PALETTE_FILE)] if p)
-    command = command_path or find_upwards(near, COMMAND_FILE)
-    if command is None:
-        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(near), "pass --command FILE")
-    greedy = Path(command).parent / "greedy.xml"
-    return palette_files, str(command), str(greedy) if greedy.is_file() else None
-
-
-def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
-    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with."""
-    from .pipeline import read_project
-    from .scenario import read_scenario
-
-    scenario = read_scenario(scenario_path, **overrides)
-    return scenario, read_project(*project_paths(scenario_path, command_path, palettes))
 
 
 def auction_table(allocation) -> "rich.table.Table":
@@ -340,7 +109,7 @@ def auction_table(allocation) -> "rich.table.Table":
     return table
 
 
-@main.command("auction")
+@click.command("auction")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @order_option
 @click.option("--json", "as_json", is_flag=True, help="The allocation as JSON on stdout.")
@@ -353,7 +122,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 
     from rich.console import Console
 
-    from .command import auction_scenario
+    from ..command import auction_scenario
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     allocation = auction_scenario(scenario, project.command, project.palette, order).allocation
@@ -365,7 +134,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
         click.echo("unallocated (nobody can afford them): " + " ".join(t.id for t in allocation.unallocated))
 
 
-@main.command("evolve")
+@click.command("evolve")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--robot", "robot_id", required=True, help="The robot whose execution subtree to evolve.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the subtree here instead of stdout.")
@@ -377,11 +146,11 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 @palette_option
 def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_path, palettes, **overrides) -> None:
     """Allocate by auction, then evolve one robot's execution subtree; fitness on stderr."""
-    from . import atomic
-    from .command import auction_scenario
-    from .evolution import write_stats
-    from .grammar import read_grammar
-    from .pipeline import evolve_robot, with_seed
+    from .. import atomic
+    from ..command import auction_scenario
+    from ..evolution import write_stats
+    from ..grammar import read_grammar
+    from ..pipeline import evolve_robot, with_seed
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     palette = project.palette
@@ -401,7 +170,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
         click.echo(text, nl=False)
 
 
-@main.command("run")
+@click.command("run")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (replaced as a whole when the run succeeds).")
@@ -427,8 +196,8 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no
 
     from rich.console import Console
 
-    from .pipeline import RunOptions, run
-    from .report import metrics_json, write_run
+    from ..pipeline import RunOptions, run
+    from ..report import metrics_json, write_run
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     failures = tuple(parse_failure(text, scenario) for text in fail)
@@ -501,7 +270,7 @@ def summary_table(result, out_dir: str):
 
 def range_option(ctx, param, value):
     """``--tasks-range``/``--groups-range`` parsed at the command line, so a bad range fails before any cell."""
-    from . import experiment
+    from .. import experiment
 
     try:
         return experiment.parse_range(value) if value else None
@@ -510,8 +279,8 @@ def range_option(ctx, param, value):
 
 
 def methods_option(ctx, param, value):
-    from .errors import did_you_mean
-    from .pipeline import METHODS
+    from ..errors import did_you_mean
+    from ..pipeline import METHODS
 
     methods = tuple(dict.fromkeys(m.strip() for m in value.split(",") if m.strip()))
     for m in methods:
@@ -523,7 +292,7 @@ def methods_option(ctx, param, value):
     return methods
 
 
-@main.command("experiment")
+@click.command("experiment")
 @click.argument("name", type=click.Choice(["energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks",
                                            "coverage-vs-groups", "all"]))
 @click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
@@ -551,8 +320,8 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
 
     from rich.console import Console
 
-    from . import experiment
-    from .scenario import read_scenario
+    from .. import experiment
+    from ..scenario import read_scenario
 
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:

@@ -1,0 +1,49 @@
+"""The ``abte`` command line. stdout carries only results; messages go to stderr.
+
+Exit status: 0 done, 2 bad input (``path:line:col: message``, no traceback), 1 internal error.
+
+The commands live with what they work on: :mod:`.files` (check, fmt, render, splice, grammar) takes
+single files, :mod:`.runs` (simulate, auction, evolve, run, experiment) runs scenarios, and
+:mod:`.project` finds the project files both need. This module builds the ``abte`` group from them
+with ``add_command``, so no command module imports it back.
+"""
+
+from __future__ import annotations
+
+import click
+
+from ..errors import AbteError
+from .files import check, check_file, file_kind, fmt, grammar_group, render, splice_command
+from .project import (COMMAND_FILE, GREEDY_FILE, PALETTE_FILE, command_option, find_upwards, load_palette,
+                      load_project, palette_option, project_paths, scenario_options)
+from .runs import auction_command, evolve_command, experiment_command, order_option, run_command, simulate_command
+
+__all__ = [
+    "AbteGroup", "main",
+    "COMMAND_FILE", "GREEDY_FILE", "PALETTE_FILE", "command_option", "find_upwards", "load_palette",
+    "load_project", "order_option", "palette_option", "project_paths", "scenario_options",
+    "check", "check_file", "file_kind", "fmt", "grammar_group", "render", "splice_command",
+    "auction_command", "evolve_command", "experiment_command", "run_command", "simulate_command",
+]
+
+
+class AbteGroup(click.Group):
+    """Turns every :class:`AbteError` into its message on stderr and exit status 2."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except AbteError as err:
+            click.echo(str(err), err=True)
+            ctx.exit(2)
+
+
+@click.group(cls=AbteGroup)
+@click.version_option(package_name="abte_dsl")
+def main() -> None:
+    """Auction-Based Behavior Tree Evolution: auction, evolve, splice, simulate."""
+
+
+for _command in (check, fmt, render, splice_command, grammar_group,
+                 simulate_command, auction_command, evolve_command, run_command, experiment_command):
+    main.add_command(_command)

@@ -1,0 +1,77 @@
+"""The project a command works in: the nearest ``trees/nodes.xml`` and ``trees/command.xml`` above the file
+it is given (or the files named by ``--palette``/``--command``), and the scenario with ``--tasks/--groups/
+--energy`` applied.
+
+Shared by the command modules, so it imports none of them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .. import btxml
+from ..errors import AbteError
+from ..nodes import BUILTINS, Palette, read_palette
+
+
+PALETTE_FILE = "trees/nodes.xml"
+COMMAND_FILE = "trees/command.xml"
+GREEDY_FILE = "trees/greedy.xml"
+
+
+palette_option = click.option(
+    "--palette", "palettes", multiple=True, type=click.Path(dir_okay=False),
+    help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml).")
+
+
+command_option = click.option("--command", "command_path", type=click.Path(dir_okay=False),
+                              help="The command tree (default: the nearest trees/command.xml).")
+
+
+def scenario_options(command):
+    """``--tasks/--groups/--energy``: override the scenario (applied by ``read_scenario``)."""
+    command = click.option("--energy", type=float, help="Every robot's initial energy E0.")(command)
+    command = click.option("--groups", type=int, help="Replace the team by G generated groups.")(command)
+    return click.option("--tasks", type=int, help="The first N listed tasks, or N generated ones.")(command)
+
+
+def find_upwards(start: str | Path, relative: str) -> Path | None:
+    """``relative`` (e.g. ``trees/nodes.xml``) in the folder of ``start`` or the nearest parent that has it,
+    the way tools find their project's configuration."""
+    here = Path(start).resolve()
+    for folder in [here if here.is_dir() else here.parent, *here.parents]:
+        if (folder / relative).is_file():
+            return folder / relative
+    return None
+
+
+def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> Palette:
+    """Built-ins, the nearest project palette (``trees/nodes.xml`` above ``near``), then ``--palette`` files."""
+    palette = BUILTINS
+    found = find_upwards(near, PALETTE_FILE) if near is not None and not palettes else None
+    for path in ([found] if found else []) + [Path(p) for p in palettes]:
+        palette = palette | read_palette(path)
+    return palette
+
+
+def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
+    """Paths of the palette files, the command tree and the greedy tree a scenario runs with: given, or
+    the nearest ``trees/…`` above it."""
+    palette_files = tuple(palettes) or tuple(str(p) for p in [find_upwards(near, PALETTE_FILE)] if p)
+    command = command_path or find_upwards(near, COMMAND_FILE)
+    if command is None:
+        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(near), "pass --command FILE")
+    greedy = Path(command).parent / "greedy.xml"
+    return palette_files, str(command), str(greedy) if greedy.is_file() else None
+
+
+def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
+    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with."""
+    from ..pipeline import read_project
+    from ..scenario import read_scenario
+
+    scenario = read_scenario(scenario_path, **overrides)
+    return scenario, read_project(*project_paths(scenario_path, command_path, palettes))
+

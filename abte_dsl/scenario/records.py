@@ -1,0 +1,148 @@
+"""The frozen records a scenario file is read into: the world map, the robot and task types, the team,
+the tasks and the auction, fitness and simulation settings.
+
+They know nothing of XML, so every later stage (auction, evolution, simulation) depends on these alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import AbteError, Position, did_you_mean
+from ..evolution import EvolutionConfig
+
+
+@dataclass(frozen=True)
+class TaskType:
+    name: str
+    priority: int
+    time_limit: float | None  # absolute, on the executing robot's clock; None: no limit
+    energy_rate: float  # mu
+    workload: float  # sigma
+
+
+@dataclass(frozen=True)
+class RobotType:
+    name: str
+    speed: float
+    energy: float  # E0
+    capabilities: tuple[tuple[str, float], ...]  # (task type, C); a type not listed is 0
+
+    def capability(self, task_type: str) -> float:
+        return dict(self.capabilities).get(task_type, 0.0)
+
+
+@dataclass(frozen=True)
+class Robot:
+    id: str
+    type: RobotType
+    x: int
+    y: int
+
+
+@dataclass(frozen=True)
+class Task:
+    id: str
+    type: TaskType
+    x: int
+    y: int
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An inclusive rectangle of blocked grid points."""
+
+    x_min: int
+    x_max: int
+    y_min: int
+    y_max: int
+
+    def contains(self, x: int, y: int) -> bool:
+        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
+
+    def __str__(self) -> str:
+        return f"x {self.x_min}..{self.x_max}, y {self.y_min}..{self.y_max}"
+
+
+@dataclass(frozen=True)
+class WorldMap:
+    """Integer points ``0..width`` by ``0..height``; obstacles block the points they cover."""
+
+    width: int
+    height: int
+    energy_factor: float
+    start: tuple[int, int]
+    obstacles: tuple[Obstacle, ...] = ()
+
+    def inside(self, x: int, y: int) -> bool:
+        return 0 <= x <= self.width and 0 <= y <= self.height
+
+    def obstacle_at(self, x: int, y: int) -> Obstacle | None:
+        return next((o for o in self.obstacles if o.contains(x, y)), None)
+
+    def free(self, x: int, y: int) -> bool:
+        return self.inside(x, y) and self.obstacle_at(x, y) is None
+
+    def free_cells(self) -> list[tuple[int, int]]:
+        return [(x, y) for y in range(self.height + 1) for x in range(self.width + 1) if self.free(x, y)]
+
+
+@dataclass(frozen=True)
+class AuctionConfig:
+    order: str = "priority"  # priority | listed | global
+    reply_timeout: float = 1.0
+
+
+@dataclass(frozen=True)
+class FitnessConfig:
+    """Eq. 14 weights; ``formula="reference"`` selects the authors' code's formula instead."""
+
+    alpha: float = 0.02
+    beta: float = 0.05
+    gamma: float = 1.0
+    unfinished_penalty: float = 10000.0
+    formula: str = "eq14"
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """When a robot stops: all its work done, energy at or below ``stop_energy`` of E0, after
+    ``max_root_failures`` root failures or ``max_ticks`` root ticks (the authors' code's 50 and 200)."""
+
+    max_ticks: int = 200
+    max_root_failures: int = 50
+    stop_energy: float = 0.10
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    path: str
+    world: WorldMap
+    task_types: tuple[TaskType, ...]
+    robot_types: tuple[RobotType, ...]
+    robots: tuple[Robot, ...]
+    tasks: tuple[Task, ...]
+    auction: AuctionConfig
+    grammar: Path
+    evolution: EvolutionConfig
+    fitness: FitnessConfig = FitnessConfig()
+    simulation: SimulationConfig = SimulationConfig()
+    groups: int | None = None  # the number of generated groups; None for an explicit team
+    task_seed: int | None = None  # the generator's seed; None for an explicit task list
+
+    def robot(self, robot_id: str) -> Robot:
+        return _lookup(self.robots, robot_id, "robot", self.path)
+
+    def task(self, task_id: str) -> Task:
+        return _lookup(self.tasks, task_id, "task", self.path)
+
+
+def _lookup(items, key: str, what: str, path: str):
+    for item in items:
+        if item.id == key:
+            return item
+    raise AbteError(f"no {what} '{key}' in the scenario", Position(path),
+                    did_you_mean(key, [i.id for i in items], lambda s: f"'{s}'"))
+
