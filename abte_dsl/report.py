@@ -29,7 +29,7 @@ from . import btxml, render
 from .evolution import GenerationStats
 from .nodes import Palette
 from .pipeline import RunResult
-from .simulate import TraceRecord
+from .simulate import trace_csv
 from .splice import SLOT
 
 POINT = re.compile(r"\((\d+), (\d+)\)")
@@ -91,14 +91,6 @@ def metrics_json(result: RunResult) -> dict:
             "robots": [asdict(r) for r in sim.robots],
             "unallocated": [t.id for t in result.allocation.unallocated],
             "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())}}
-
-
-def trace_csv(trace: tuple[TraceRecord, ...]) -> str:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow([f.name for f in fields(TraceRecord)])
-    writer.writerows(astuple(r) for r in trace)
-    return out.getvalue()
 
 
 def evolution_csv(result: RunResult) -> str:

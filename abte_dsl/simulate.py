@@ -302,6 +302,19 @@ def metrics(world: World) -> Metrics:
 
 # ---------------------------------------------------------------------------------------------- files
 
+def trace_csv(trace: Sequence[TraceRecord]) -> str:
+    """The trace as CSV: ``time,robot,node,status,event``."""
+    import csv
+    import io
+    from dataclasses import astuple, fields
+
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow([f.name for f in fields(TraceRecord)])
+    writer.writerows(astuple(r) for r in trace)
+    return out.getvalue()
+
+
 def read_trees(folder: str | Path, scenario: Scenario, palette: Palette = BUILTINS,
                tree_id: str | None = None) -> dict[str, Node]:
     """``folder/<robot id>.xml`` for each robot that has one: ``tree_id``, else its execution slot's tree

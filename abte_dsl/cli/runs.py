@@ -35,7 +35,7 @@ def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
 @click.option("--tree-id", help="Run this tree of each file instead of its main tree.")
 @click.option("--allocation", type=click.Path(dir_okay=False),
               help="The allocation (abte auction --json); without it robots claim the nearest idle task.")
-@click.option("--trace", "trace_csv", type=click.Path(dir_okay=False), help="Write the trace as CSV here.")
+@click.option("--trace", "trace_path", type=click.Path(dir_okay=False), help="Write the trace as CSV here.")
 @click.option("--json", "as_json", is_flag=True, help="Metrics and robots as JSON on stdout.")
 @click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
               help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")
@@ -47,21 +47,19 @@ def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
 @scenario_options
 @palette_option
 def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, allocation: str | None,
-                     trace_csv: str | None, as_json: bool, runtime: str | None, groot_port: int | None,
+                     trace_path: str | None, as_json: bool, runtime: str | None, groot_port: int | None,
                      tick_delay: float, tasks: int | None, groups: int | None, energy: float | None,
                      palettes: tuple[str, ...]) -> None:
     """Run the given per-robot trees in the scenario's world and print the metrics.
 
     With --runtime btcpp the trees run in BehaviorTree.CPP with the same leaves; the metrics are the
     same, and the trace holds only the leaves' records (BT.CPP shows Python no control-node ticks)."""
-    import csv
     import dataclasses
-    import io
     import json
 
     from .. import atomic
     from ..scenario import read_scenario
-    from ..simulate import groot_ports, read_allocation, read_trees, simulate
+    from ..simulate import groot_ports, read_allocation, read_trees, simulate, trace_csv
 
     runtime = simulation_runtime(runtime, groot_port)
     scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
@@ -72,14 +70,10 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
         click.echo("no --allocation: each robot claims the nearest idle task", err=True)
     for robot, port in groot_ports(scenario, trees, groot_port).items():
         click.echo(f"Groot2: {robot} on port {port}", err=True)
-    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_csv is not None,
+    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_path is not None,
                       runtime=runtime, groot_port=groot_port, tick_delay=tick_delay)
-    if trace_csv:
-        out = io.StringIO()
-        writer = csv.writer(out, lineterminator="\n")
-        writer.writerow(["time", "robot", "node", "status", "event"])
-        writer.writerows(dataclasses.astuple(r) for r in result.trace)
-        atomic.write_text(trace_csv, out.getvalue())
+    if trace_path:
+        atomic.write_text(trace_path, trace_csv(result.trace))
     if as_json:
         click.echo(json.dumps({"metrics": result.metrics.as_dict(),
                                "robots": [dataclasses.asdict(r) for r in result.robots],
