@@ -54,6 +54,8 @@ class RunOptions:
     order: str | None = None  # overrides the scenario's auction order
     runtime: str = "ours"  # or "btcpp": execute the final trees in the real BT.CPP
     failures: tuple[tuple[str, float], ...] = ()  # fault injection: (robot, time on its clock it fails at)
+    groot_port: int | None = None  # BT.CPP only: publish the running trees to Groot2
+    tick_delay: float = 0.0  # wall-clock pause after each root tick, for a live watcher
 
 
 @dataclass(frozen=True)
@@ -179,7 +181,10 @@ def read_project(palettes: tuple[str, ...], command: str, greedy: str | None = N
 
 
 def runtime_options(options: RunOptions) -> dict:
-    return {} if options.runtime == "ours" else {"runtime": options.runtime}
+    """What the simulation needs to know of the runtime (nothing, for the default)."""
+    if options.runtime == "ours":
+        return {}
+    return {"runtime": options.runtime, "groot_port": options.groot_port, "tick_delay": options.tick_delay}
 
 
 def with_seed(scenario: Scenario, seed: int | None) -> Scenario:

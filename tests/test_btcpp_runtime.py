@@ -327,3 +327,27 @@ def test_interop_doc_commands_run(root, cli_inputs):
         assert result.exit_code == 0, result.output
         expected = [line.replace("1667", str(port)).replace("1669", str(port + 2)) for line in shown]
         assert all(line in result.stderr.splitlines() for line in expected)
+
+
+def test_abte_run_publishes_the_final_trees_to_groot2(root, tmp_path, ask):
+    """``abte run --groot PORT`` runs the evolved trees in BT.CPP and Groot2 can attach while it runs."""
+    from click.testing import CliRunner
+
+    from abte_dsl.cli import main
+
+    port = free_ports(4)
+    args = ["run", str(root / "scenarios" / "tiny.xml"), "--out", str(tmp_path / "o"), "--no-images", "--json",
+            "--groot", str(port), "--tick-delay", "0.3"]
+    with ThreadPoolExecutor(1) as pool:
+        running = pool.submit(CliRunner().invoke, main, args)
+        deadline = time.monotonic() + 30
+        while True:  # the GE runs first; the publisher appears with the simulation
+            try:
+                tags = published_tags(ask(port, FULLTREE)[1])
+                break
+            except Exception:
+                assert time.monotonic() < deadline and not running.done()
+                time.sleep(0.1)
+        result = running.result(timeout=60)
+    assert result.exit_code == 0, result.stderr
+    assert "GetTasks" in tags and "Groot2" not in result.stdout

@@ -173,8 +173,13 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
-@click.option("--runtime", type=click.Choice(["ours", "btcpp"]), default="ours", show_default=True,
-              help="Execute the final trees in our runtime or in the real BT.CPP.")
+@click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
+              help="Execute the final trees in our runtime (default) or in the real BT.CPP.")
+@click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
+              help="Publish each robot's final tree to Groot2 while it runs: team robot k on PORT+2k. "
+                   "Implies --runtime btcpp.")
+@click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
+              help="Pause after each root tick of the simulation, so Groot2 can follow it.")
 @click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME",
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
@@ -183,8 +188,8 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @command_option
 @scenario_options
 @palette_option
-def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no_images, as_json, order, command_path,
-                palettes, **overrides) -> None:
+def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_port, tick_delay, fail, no_images,
+                as_json, order, command_path, palettes, **overrides) -> None:
     """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
     import json
 
@@ -198,7 +203,9 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, fail, no
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
-    options = RunOptions(method=method, seed=seed, workers=workers, order=order, runtime=runtime, failures=failures)
+    options = RunOptions(method=method, seed=seed, workers=workers, order=order,
+                         runtime=simulation_runtime(runtime, groot_port), failures=failures, groot_port=groot_port,
+                         tick_delay=tick_delay)
     err = Console(stderr=True)
     try:
         with progress_bars(err, {"abte": len(scenario.robots), "geese": 1}.get(method, 0)) as progress:
