@@ -18,6 +18,17 @@ from .project import (command_option, find_upwards, load_palette, load_project, 
                       scenario_options)
 
 
+def runtime_options(command):
+    """``--runtime/--groot/--tick-delay``: which runtime ticks the trees in the world, and Groot2."""
+    command = click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
+                           help="Pause after each root tick, so Groot2 can follow the run.")(command)
+    command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
+                           help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
+                                "(and the port after it). Implies --runtime btcpp.")(command)
+    return click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
+                        help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")(command)
+
+
 def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
     """``--runtime``, where ``--groot`` implies ``btcpp``: only BT.CPP can publish to Groot2, so asking for
     it says which runtime is wanted; an explicit ``--runtime ours`` with it is a contradiction."""
@@ -37,13 +48,7 @@ def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
               help="The allocation (abte auction --json); without it robots claim the nearest idle task.")
 @click.option("--trace", "trace_path", type=click.Path(dir_okay=False), help="Write the trace as CSV here.")
 @click.option("--json", "as_json", is_flag=True, help="Metrics and robots as JSON on stdout.")
-@click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
-              help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")
-@click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
-              help="Publish each robot's tree to Groot2: team robot k on PORT+2k (and the port after it). "
-                   "Implies --runtime btcpp.")
-@click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
-              help="Pause after each root tick, so Groot2 can follow the run.")
+@runtime_options
 @scenario_options
 @palette_option
 def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, allocation: str | None,
@@ -173,13 +178,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
-@click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
-              help="Execute the final trees in our runtime (default) or in the real BT.CPP.")
-@click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
-              help="Publish each robot's final tree to Groot2 while it runs: team robot k on PORT+2k. "
-                   "Implies --runtime btcpp.")
-@click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
-              help="Pause after each root tick of the simulation, so Groot2 can follow it.")
+@runtime_options
 @click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME",
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
