@@ -171,12 +171,16 @@ def _manhattan(way: list[tuple[int, int]]) -> tuple[list[int], list[int]]:
 def report_html(result: RunResult, drawings: dict[str, str]) -> str:
     """One self-contained page (inline SVG), readable without a server."""
     esc = html.escape
-    rows = "".join(
-        f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>{len(a.tasks)}</td>"
-        f"<td>{esc(' '.join(t.id for t in a.tasks))}</td>"
-        f"<td>{result.evolved[a.robot].fitness:.1f}</td></tr>" if a.robot in result.evolved else
-        f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>0</td><td></td><td></td></tr>"
-        for a in result.allocation.assignments)
+    state, outcome = dict(result.simulation.tasks), {r.id: r for r in result.simulation.robots}
+
+    def row(a) -> str:
+        done = sum(state.get(t.id) == "accomplished" for t in a.tasks)
+        fitness = f"{result.evolved[a.robot].fitness:.1f}" if a.robot in result.evolved else ""
+        return (f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>{len(a.tasks)}</td>"
+                f"<td>{esc(' '.join(t.id for t in a.tasks))}</td><td>{fitness}</td><td>{done}</td>"
+                f"<td>{esc(outcome[a.robot].stop) if a.robot in outcome else ''}</td></tr>")
+
+    rows = "".join(row(a) for a in result.allocation.assignments)
     metrics = "".join(f"<tr><th>{esc(k)}</th><td>{v:.2f}</td></tr>" if isinstance(v, float) else
                       f"<tr><th>{esc(k)}</th><td>{v}</td></tr>" for k, v in result.simulation.metrics.as_dict().items())
     unallocated = ", ".join(t.id for t in result.allocation.unallocated) or "none"
@@ -184,13 +188,14 @@ def report_html(result: RunResult, drawings: dict[str, str]) -> str:
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ABTE run: {esc(result.scenario.name)}</title>
 <style>body{{font-family:sans-serif;margin:2em;max-width:1200px}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left}}.tree{{overflow-x:auto}}</style></head><body>
+td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left}}.tree{{overflow-x:auto}}
+.tree svg{{max-width:100%;height:auto}}</style></head><body>
 <h1>ABTE run: {esc(result.scenario.name)}</h1>
 <p>{len(result.scenario.robots)} robots, {len(result.scenario.tasks)} tasks, seed {result.scenario.evolution.seed};
 the evolved part of each tree is the dashed cluster ({SLOT}).</p>
 <h2>Metrics</h2><table>{metrics}</table>
 <h2>Allocation</h2><table><tr><th>robot</th><th>type</th><th>tasks</th><th>in execution order</th>
-<th>GE fitness</th></tr>{rows}</table><p>Unallocated: {esc(unallocated)}</p>
+<th>GE fitness</th><th>accomplished in time</th><th>stopped</th></tr>{rows}</table><p>Unallocated: {esc(unallocated)}</p>
 <h2>World</h2><div>{_inline(world_map(result))}</div>
 <h2>Trees</h2>{trees}
 </body></html>
