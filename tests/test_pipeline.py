@@ -155,3 +155,16 @@ def test_baselines_write_the_same_outputs(method, tmp_path, palette):
     assert allocation["order"] == "claimed" and len(executed) == len(set(executed))
     rows = (out / "evolution.csv").read_text().splitlines()
     assert (len(rows) > 1) == (method == "geese") and all(r.startswith("team,") for r in rows[1:])
+
+
+def test_an_interrupted_run_says_so_and_writes_nothing(tmp_path, monkeypatch):
+    # Stands in for Ctrl-C during the write: the drawing step raises KeyboardInterrupt.
+    from abte_dsl import report
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(report, "draw_all", interrupted)
+    out = tmp_path / "o"
+    result = CliRunner().invoke(main, ["run", str(TINY), "--out", str(out)])
+    assert result.exit_code == 130 and "interrupted: nothing was written" in result.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
