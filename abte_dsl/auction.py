@@ -85,9 +85,6 @@ class Allocation:
     def tasks_of(self, robot: str) -> tuple[TaskSpec, ...]:
         return next((a.tasks for a in self.assignments if a.robot == robot), ())
 
-    def winner_of(self, task: str) -> str | None:
-        return next((a.robot for a in self.assignments if any(t.id == task for t in a.tasks)), None)
-
     def plan(self) -> dict[str, tuple[str, ...]]:
         """Task ids per robot, the form the appointment carries."""
         return {a.robot: tuple(t.id for t in a.tasks) for a in self.assignments}

@@ -142,12 +142,6 @@ class TeamFitness(WorldBound):
             self._palette = palette_for(self._world)
         self._rules = phenotype_rules(self._palette)
 
-    @property
-    def palette(self) -> Palette:
-        if self._world is None:
-            self._build()
-        return self._palette
-
     def parse(self, phenotype: str) -> Node:
         return parse_phenotype(phenotype, self.palette, self._rules)
 

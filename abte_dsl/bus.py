@@ -82,10 +82,6 @@ class BusStats:
     duplicated: int
     rejected: dict[str, int]
 
-    @property
-    def rejected_total(self) -> int:
-        return sum(self.rejected.values())
-
 
 class Ticker(Protocol):
     """One robot's control loop as the bus drives it."""

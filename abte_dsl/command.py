@@ -154,8 +154,7 @@ class Reauction:
         from .auction import advance
         from .bus import SimulatedBus
 
-        pending = {rid: tuple(self.specs[world.tasks[t].id] for t in world.agent(rid).queue[world.agent(rid).head:]
-                              if world.agent(rid).pending(t)) for rid in live}
+        pending = {rid: self.remaining(world.agent(rid)) for rid in live}
         states = [advance(current_state(world.agent(rid), self.scenario), pending[rid]) for rid in live]
         config = HandshakeConfig(self.order, self.scenario.auction.reply_timeout, self.scenario.auction.reply_timeout)
         result = run_handshake(SimulatedBus(), states, [self.specs[t] for t in left], live[0], config,
@@ -163,6 +162,9 @@ class Reauction:
         self.results.append((failed, result))
         won = {rid: tuple(t.id for t in tasks) for rid, tasks in result.received.items() if tasks}
         return {rid: (ids, self.evolve(rid, tuple(t.id for t in pending[rid]) + ids)) for rid, ids in won.items()}
+
+    def remaining(self, agent) -> tuple[TaskSpec, ...]:
+        return tuple(self.specs[agent.world.tasks[t].id] for t in agent.remaining())
 
 
 def current_state(agent, scenario) -> RobotState:

@@ -92,6 +92,13 @@ class WorldBound:
         state["_world"], state["_compiled"] = None, {}
         return state
 
+    @property
+    def palette(self) -> Palette:
+        """The palette phenotypes are read with (the world's own when none was given)."""
+        if self._world is None:
+            self._build()
+        return self._palette
+
 
 class Fitness(WorldBound):
     """``Fitness(scenario, robot_id, tasks)(phenotype) -> float``: the fitness of an execution subtree
@@ -120,12 +127,6 @@ class Fitness(WorldBound):
             self._palette = palette_for(self._world)
         self._loader = runtime.Loader(bound, self._palette)
         self._rules = phenotype_rules(self._palette)
-
-    @property
-    def palette(self) -> Palette:
-        if self._world is None:
-            self._build()
-        return self._palette
 
     def __call__(self, phenotype: str) -> float:
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree

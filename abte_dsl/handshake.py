@@ -97,9 +97,6 @@ class Auctioneer:
         self.mailbox.broadcast(TaskAppointment(self.auction_id, self.mailbox.robot, assignments, unallocated))
         return Status.SUCCESS
 
-    def steps(self) -> tuple[Callable[[], Status], ...]:
-        return self.notify, self.receive_information, self.calculate_bid, self.allocate_tasks
-
     def wake_at(self) -> float:
         return self.reply_by if self._receiving else math.inf
 
@@ -161,9 +158,6 @@ class Bidder:
         if unknown:
             log.warning("%s: appointment names unknown tasks %s", self.mailbox.robot, ", ".join(unknown))
         return tuple(known[i] for i in ids if i in known)
-
-    def steps(self) -> tuple[Callable[[], Status], ...]:
-        return self.receive_notification, self.send_information, self.wait_allocation
 
     def wake_at(self) -> float:
         if self.instruction is None:

@@ -236,13 +236,6 @@ def model_element(model: NodeModel) -> etree._Element:
     return elem
 
 
-def palette_element(models: Iterable[NodeModel]) -> etree._Element:
-    elem = etree.Element("TreeNodesModel")
-    for model in models:
-        elem.append(model_element(model))
-    return elem
-
-
 def read_palette(path: str | Path) -> Palette:
     """The built-ins plus the models declared in ``path`` (any BT.CPP file with a ``<TreeNodesModel>``)."""
     from .xmlsafe import read_xml

@@ -203,7 +203,7 @@ def _run(world: World, trees: dict, config: SimulationConfig, records: list[Trac
 def _reassign(world: World, failed: Agent, trees: dict, stops: dict, records, reassign: Reassign,
               reload: Callable) -> list[Agent]:
     """Hand the failed robot's unfinished tasks to live robots; the robots that must run (again)."""
-    left = tuple(world.tasks[t].id for t in failed.queue[failed.head:] if failed.pending(t))
+    left = tuple(world.tasks[t].id for t in failed.remaining())
     live = tuple(a.robot.id for a in world.agents if a.robot.id in trees and stops.get(a.robot.id) not in FAILED)
     if not left or not live:
         return []

@@ -93,11 +93,6 @@ class Node:
         kids[head] = kids[head].replace(rest, new)
         return _replace(self, children=tuple(kids))
 
-    def with_attrs(self, **attrs: str) -> Node:
-        merged = dict(self.attrs)
-        merged.update(attrs)
-        return _replace(self, attrs=canonical_attrs(merged))
-
     def depth(self) -> int:
         """Levels in the tree; a single leaf has depth 1."""
         return 1 + max((c.depth() for c in self.children), default=0)

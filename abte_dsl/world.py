@@ -196,6 +196,10 @@ class Agent:
         owner = self.world.owner[t]
         return self.world.state[t] < _EXECUTED and not self.dropped[t] and (owner < 0 or owner == self.index)
 
+    def remaining(self) -> list[int]:
+        """The allocated tasks still pending for this robot, in its order."""
+        return [t for t in self.queue[self.head:] if self.pending(t)]
+
     def next_allocated(self) -> int:
         """The first pending task of the allocation, or -1. Allocated tasks only ever stop being pending,
         so ``head`` moves forward only and the scan is amortised O(1) per tick."""

@@ -34,7 +34,7 @@ CASES = sorted(p for p in BAD.iterdir() if p.is_file())
 
 def test_the_folder_covers_every_format():
     kinds = {p.name.split("_")[0] for p in CASES}
-    assert {"tree"} <= kinds
+    assert kinds == {"tree", "scenario", "grammar"}
 
 
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.name)

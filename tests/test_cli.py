@@ -9,7 +9,6 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from abte_dsl import btxml
 from abte_dsl.cli import main
 from test_btxml import load_in_btcpp
 

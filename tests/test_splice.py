@@ -13,7 +13,7 @@ from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
 from abte_dsl.splice import find_slot, splice
 from abte_dsl.tree import Node
-from test_btxml import documents, load_in_btcpp, nodes
+from test_btxml import load_in_btcpp, nodes
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND = ROOT / "trees" / "command.xml"

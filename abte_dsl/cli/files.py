@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 
 from .. import btxml
-from ..errors import AbteError
+from ..errors import AbteError, Position
 from ..nodes import Palette
 from .project import load_palette, palette_option
 
@@ -21,7 +21,7 @@ def file_kind(path: Path) -> str:
     try:
         head = path.read_bytes()[:4096].lstrip()
     except OSError as err:
-        raise AbteError(f"cannot read file: {err.strerror}", btxml.Position(str(path))) from None
+        raise AbteError(f"cannot read file: {err.strerror}", Position(str(path))) from None
     if not head.startswith(b"<"):
         return "grammar"
     return "scenario" if b"<scenario" in head else "tree"

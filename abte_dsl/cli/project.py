@@ -11,8 +11,7 @@ from pathlib import Path
 
 import click
 
-from .. import btxml
-from ..errors import AbteError
+from ..errors import AbteError, Position
 from ..nodes import BUILTINS, Palette, read_palette
 
 
@@ -62,7 +61,7 @@ def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]
     palette_files = tuple(palettes) or tuple(str(p) for p in [find_upwards(near, PALETTE_FILE)] if p)
     command = command_path or find_upwards(near, COMMAND_FILE)
     if command is None:
-        raise AbteError(f"no {COMMAND_FILE} above this scenario", btxml.Position(near), "pass --command FILE")
+        raise AbteError(f"no {COMMAND_FILE} above this scenario", Position(near), "pass --command FILE")
     greedy = Path(command).parent / "greedy.xml"
     return palette_files, str(command), str(greedy) if greedy.is_file() else None
 

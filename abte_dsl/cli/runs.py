@@ -13,7 +13,7 @@ from pathlib import Path
 import click
 
 from .. import btxml
-from ..errors import AbteError
+from ..errors import AbteError, Position
 from .project import (command_option, find_upwards, load_palette, load_project, palette_option, project_paths,
                       scenario_options)
 
@@ -94,7 +94,7 @@ order_option = click.option("--order", type=click.Choice(["priority", "listed", 
                             help="Auction order (default: the scenario's).")
 
 
-def auction_table(allocation) -> "rich.table.Table":
+def auction_table(allocation):
     from rich.table import Table
 
     table = Table(title=f"SSI auction ({allocation.order} order)")
@@ -157,7 +157,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
     scenario.robot(robot_id)
     tasks = auction_scenario(scenario, project.command, palette, order).allocation.plan().get(robot_id, ())
     if not tasks:
-        raise AbteError(f"robot {robot_id} won no task", btxml.Position(scenario_path), "nothing to evolve")
+        raise AbteError(f"robot {robot_id} won no task", Position(scenario_path), "nothing to evolve")
     evolved = evolve_robot(scenario, read_grammar(scenario.grammar), robot_id, tasks)
     text = btxml.node_xml(btxml.parse_fragment(evolved.phenotype, palette)) + "\n"
     click.echo(f"{robot_id}: tasks {' '.join(tasks)}; fitness {evolved.fitness:.3f}", err=True)
