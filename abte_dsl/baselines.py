@@ -6,7 +6,7 @@ auction and no evolution. ``geese`` is the method the paper names, in the style 
 evolved by the same GE engine and grammar as ABTE's execution layer, shared by the whole team and scored
 by a simulation of the whole team; tasks are again claimed, never allocated.
 
-What claiming means is :mod:`abte_dsl.world`'s ``World(claiming=True)``: ``GetTasks`` keeps the robot's
+What claiming means is :mod:`abte_dsl.world.rescue`'s ``World(claiming=True)``: ``GetTasks`` keeps the robot's
 current task until it is executed or given up, otherwise claims the idle task nearest on the Manhattan
 route (ties: listed first) that the robot is capable of and can afford, giving up on the way every
 nearer one it cannot afford. A claimed task is no longer idle, so no other robot takes it; a robot that
@@ -26,17 +26,17 @@ from concurrent.futures import Executor
 from dataclasses import dataclass, replace
 
 from . import runtime
-from .btxml import Document, document
+from .bt.nodes import BUILTINS, Palette
+from .bt.tree import Node
+from .bt.xml import Document, document
 from .errors import AbteError
-from .evolution import EvolutionConfig, GenerationStats, Run, evolve
-from .fitness import FORMULAS, WorldBound, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
-from .grammar import Grammar
-from .nodes import BUILTINS, Palette
+from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
+from .ge.grammar import Grammar
 from .runtime import Status
-from .scenario import FitnessConfig, Scenario, SimulationConfig
-from .simulate import SimulationResult, simulate, stop_reason
-from .tree import Node
-from .world import TaskState, World, leaves
+from .world.fitness import FORMULAS, WorldBound, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
+from .world.rescue import TaskState, World, leaves
+from .world.scenario import FitnessConfig, Scenario, SimulationConfig
+from .world.simulate import SimulationResult, simulate, stop_reason
 
 METHODS = ("greedy", "geese")
 COMPILED_CACHE = 256  # phenotypes whose team of compiled trees a TeamFitness keeps (elites, duplicates)
@@ -55,7 +55,7 @@ class BaselineResult:
     history: tuple[GenerationStats, ...] = ()
 
     def documents(self, tree_id: str = "MainTree") -> dict[str, Document]:
-        """Each robot's tree as a BT.CPP file, ready for :func:`~abte_dsl.btxml.write_tree`."""
+        """Each robot's tree as a BT.CPP file, ready for :func:`~abte_dsl.bt.xml.write_tree`."""
         return {rid: t if isinstance(t, Document) else document(t, tree_id) for rid, t in self.trees.items()}
 
 
@@ -69,7 +69,7 @@ def greedy_trees(scenario: Scenario, tree: Document | Node) -> dict[str, Documen
 def run_greedy(scenario: Scenario, tree: Document | Node, *, palette: Palette = BUILTINS,
                config: SimulationConfig | None = None, trace: bool = True, **options) -> BaselineResult:
     """Every robot runs ``tree`` (``trees/greedy.xml``) claiming the nearest idle task; ``options``
-    go to :func:`~abte_dsl.simulate.simulate` (e.g. ``runtime="btcpp"``)."""
+    go to :func:`~abte_dsl.world.simulate.simulate` (e.g. ``runtime="btcpp"``)."""
     trees = greedy_trees(scenario, tree)
     result = simulate(scenario, trees, claiming=True, palette=palette, config=config, trace=trace, **options)
     return BaselineResult("greedy", trees, result)
@@ -115,8 +115,8 @@ class TeamFitness(WorldBound):
 
     This is the GE's inner loop and a team simulation is its whole cost, so the world is built once and
     reset in place, each phenotype is parsed once and compiled once per robot (kept for when it comes
-    again), and the event loop of :func:`~abte_dsl.simulate.simulate` runs here without its per-run
-    setup or trace, with the same stopping rules (:func:`~abte_dsl.simulate.stop_reason`), so a score
+    again), and the event loop of :func:`~abte_dsl.world.simulate.simulate` runs here without its per-run
+    setup or trace, with the same stopping rules (:func:`~abte_dsl.world.simulate.stop_reason`), so a score
     is exactly that of ``simulate(..., claiming=True)``. It pickles without its world, which a worker
     process rebuilds on first use, so process executors can evaluate a generation."""
 
@@ -163,7 +163,7 @@ class TeamFitness(WorldBound):
         return self._score(entry[1], self._run(entry[0]))
 
     def _run(self, trees: tuple[runtime.Tree, ...]) -> int:
-        """:func:`~abte_dsl.simulate.simulate`'s event loop: tick the robot with the smallest clock."""
+        """:func:`~abte_dsl.world.simulate.simulate`'s event loop: tick the robot with the smallest clock."""
         world = self._world
         world.reset()
         agents, sim, failure = world.agents, self.simulation, Status.FAILURE
@@ -217,7 +217,7 @@ def run_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | No
               progress: Callable[[GenerationStats], None] | None = None, palette: Palette | None = None,
               trace: bool = True, **options) -> BaselineResult:
     """Evolve the shared tree, then simulate the team running it with claiming (both under the
-    scenario's stopping rules); ``options`` go to :func:`~abte_dsl.simulate.simulate`."""
+    scenario's stopping rules); ``options`` go to :func:`~abte_dsl.world.simulate.simulate`."""
     tree, result = evolve_geese(scenario, grammar, config, rng=rng, executor=executor, progress=progress,
                                 palette=palette)
     trees: Mapping[str, Node] = {robot.id: tree for robot in scenario.robots}

@@ -157,7 +157,8 @@ def executor(workers: int = 1, scheduler: str | None = None):
 def dask_executor(scheduler: str):
     """Cells as Dask tasks. Keys name the cell (readable in the dashboard) plus a fresh token: a key is
     Dask's cache identity, and two sweeps of the same cell with other inputs must never share a result."""
-    from dask.distributed import Client, as_completed as dask_completed
+    from dask.distributed import Client
+    from dask.distributed import as_completed as dask_completed
 
     client = Client(scheduler)
     futures = []
@@ -303,7 +304,7 @@ class CellJob:
 
     def __call__(self, cell: Cell) -> dict:
         from . import pipeline
-        from .scenario import read_scenario
+        from .world.scenario import read_scenario
 
         project = pipeline.read_project(self.palettes, self.command, self.greedy)
         scenario = read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups, energy=self.energy)
@@ -313,7 +314,7 @@ class CellJob:
     def settings(self) -> dict:
         """What the metrics depend on besides the cell: a digest of each input file's content (so moving
         the project keeps a folder resumable) and the overrides."""
-        from .scenario import read_scenario
+        from .world.scenario import read_scenario
 
         scenario = read_scenario(self.scenario)
         files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,

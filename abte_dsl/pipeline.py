@@ -19,19 +19,19 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
-from . import btxml
-from .btxml import Document
-from .auction import Allocation, Assignment
-from .command import HandshakeResult, Reauction, auction_scenario, task_specs
-from .evolution import GenerationStats, evolve
-from .fitness import Fitness
-from .grammar import Grammar, read_grammar
+from .bt import xml as btxml
+from .bt.nodes import Palette
+from .bt.splice import SLOT, splice
+from .bt.xml import Document
+from .command.auction import Allocation, Assignment
+from .command.layer import HandshakeResult, Reauction, auction_scenario, task_specs
+from .command.protocol import TaskSpec
 from .errors import AbteError
-from .nodes import Palette
-from .protocol import TaskSpec
-from .scenario import Scenario
-from .simulate import SimulationResult, simulate
-from .splice import SLOT, splice
+from .ge.evolution import GenerationStats, evolve
+from .ge.grammar import Grammar, read_grammar
+from .world.fitness import Fitness
+from .world.scenario import Scenario
+from .world.simulate import SimulationResult, simulate
 
 METHODS = ("abte", "greedy", "geese")
 
@@ -172,7 +172,7 @@ def executed(scenario: Scenario, result: SimulationResult) -> Allocation:
 
 def read_project(palettes: tuple[str, ...], command: str, greedy: str | None = None) -> Project:
     """The project's files by path (how a worker process, local or remote, gets them)."""
-    from .nodes import BUILTINS, read_palette
+    from .bt.nodes import BUILTINS, read_palette
 
     palette = BUILTINS
     for path in palettes:

@@ -25,12 +25,13 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
 from pathlib import Path
 
-from . import btxml, render
-from .evolution import GenerationStats
-from .nodes import Palette
+from .bt import render
+from .bt import xml as btxml
+from .bt.nodes import Palette
+from .bt.splice import SLOT
+from .ge.evolution import GenerationStats
 from .pipeline import RunResult
-from .simulate import trace_csv
-from .splice import SLOT
+from .world.simulate import trace_csv
 
 POINT = re.compile(r"\((\d+), (\d+)\)")
 

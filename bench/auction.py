@@ -16,17 +16,16 @@ import cProfile
 import pstats
 import random
 import time
-
-from abte_dsl import cost
-from abte_dsl.auction import auction
-from abte_dsl.bus import SimulatedBus
 from pathlib import Path
 
-from abte_dsl import btxml
-from abte_dsl.command import run_handshake
-from abte_dsl.handshake import HandshakeConfig
-from abte_dsl.nodes import read_palette
-from abte_dsl.protocol import RobotState, TaskSpec
+from abte_dsl.bt import xml as btxml
+from abte_dsl.bt.nodes import read_palette
+from abte_dsl.command import cost
+from abte_dsl.command.auction import auction
+from abte_dsl.command.bus import SimulatedBus
+from abte_dsl.command.handshake import HandshakeConfig
+from abte_dsl.command.layer import run_handshake
+from abte_dsl.command.protocol import RobotState, TaskSpec
 
 TYPES = ("Excavation", "Communication", "Transportation", "Search")
 ROBOTS = (12, 60, 240)

@@ -3,7 +3,7 @@
 Run from the project root: ``python bench/fitness.py``. Three paths are timed in the same run:
 
 * naive:  parse the phenotype with lxml, build a fresh world and leaves, ``runtime.load``, tick by tick
-          with :func:`~abte_dsl.simulate.stop_reason`, score (the map's terrain is shared);
+          with :func:`~abte_dsl.world.simulate.stop_reason`, score (the map's terrain is shared);
 * cold:   ``Fitness.__call__`` on a phenotype it has not seen (compact parser, a ``runtime.Loader``, the
           world reset in place);
 * warm:   ``Fitness.__call__`` on a phenotype seen before (compiled once, reset and run again).
@@ -14,7 +14,7 @@ simulation itself costs per evaluation once a tree is compiled. Targets: warm >=
 slows it less than one long round would.
 
 Then a whole Table-1 GE run (the scenario's ``EvolutionConfig``, its grammar) for one robot on the
-allocation the scenario's auction gives it, once with :class:`~abte_dsl.fitness.Fitness` and once with the
+allocation the scenario's auction gives it, once with :class:`~abte_dsl.world.fitness.Fitness` and once with the
 naive path as the fitness: the same run (same evaluations, same best), two wall times.
 """
 
@@ -24,16 +24,16 @@ import argparse
 import time
 
 from abte_dsl import runtime
-from abte_dsl.auction import auction
-from abte_dsl.btxml import node_xml, parse_fragment, read_tree
-from abte_dsl.command import task_specs, team_states
-from abte_dsl.evolution import evolve
-from abte_dsl.fitness import Fitness
-from abte_dsl.grammar import read_grammar
-from abte_dsl.nodes import read_palette
-from abte_dsl.scenario import read_scenario
-from abte_dsl.simulate import stop_reason
-from abte_dsl.world import World, leaves
+from abte_dsl.bt.nodes import read_palette
+from abte_dsl.bt.xml import node_xml, parse_fragment, read_tree
+from abte_dsl.command.auction import auction
+from abte_dsl.command.layer import task_specs, team_states
+from abte_dsl.ge.evolution import evolve
+from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.world.fitness import Fitness
+from abte_dsl.world.rescue import World, leaves
+from abte_dsl.world.scenario import read_scenario
+from abte_dsl.world.simulate import stop_reason
 
 TARGET = 20_000
 COLD_TARGET_US = 100

@@ -20,9 +20,9 @@ import sys
 import time
 from pathlib import Path
 
-from abte_dsl.evolution import EvolutionConfig, Individual, _Engine, evolve
-from abte_dsl.grammar import read_grammar
-from abte_dsl.mapping import Mapper, derive, sample_genomes
+from abte_dsl.ge.evolution import EvolutionConfig, Individual, _Engine, evolve
+from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.ge.mapping import Mapper, derive, sample_genomes
 
 TAG = re.compile(r"<(/?)(\w+)(/?)>")
 REQUIRED = ("GetTasks", "MoveToTask", "ExecuteExcavation", "ExecuteSearch")

@@ -45,7 +45,8 @@ SAMPLE_S = 0.02
 def staged_run(scenario_path: str, workers: int, out: Path) -> dict[str, float]:
     """What ``abte run`` does, each stage timed: load, the pipeline's stages, and the output writing."""
     start = time.perf_counter()
-    from abte_dsl import render, report
+    from abte_dsl import report
+    from abte_dsl.bt import render
     from abte_dsl.cli import load_project
     from abte_dsl.pipeline import RunOptions, run
 

@@ -19,9 +19,9 @@ import pstats
 import time
 
 from abte_dsl import runtime
-from abte_dsl.btxml import document, to_xml
+from abte_dsl.bt.tree import Node
+from abte_dsl.bt.xml import document, to_xml
 from abte_dsl.runtime import StatefulLeaf, Status
-from abte_dsl.tree import Node
 
 CONTROLS = ("Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback")
 PATTERN = ("SUCCESS", "SUCCESS", "FAILURE", "RUNNING", "SUCCESS")

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
-from abte_dsl.nodes import read_palette
+from abte_dsl.bt.nodes import read_palette
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from abte_dsl import cost
-from abte_dsl.auction import ORDERS, Allocation, advance, auction, offer, reauction
+from abte_dsl.command import cost
+from abte_dsl.command.auction import ORDERS, Allocation, advance, auction, offer, reauction
+from abte_dsl.command.protocol import RobotState, TaskSpec
 from abte_dsl.errors import AbteError
-from abte_dsl.protocol import RobotState, TaskSpec
 
 TYPES = ("Excavation", "Communication", "Transportation", "Search")
 PRIORITY = dict(zip(TYPES, (4, 3, 2, 1)))

@@ -11,16 +11,17 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 import pytest
-
-from abte_dsl import baselines, btxml
-from abte_dsl.baselines import TeamFitness, evolve_geese, quick_budget, run_geese, run_greedy, team_score
-from abte_dsl.evolution import EvolutionConfig
-from abte_dsl.grammar import read_grammar
-from abte_dsl.mapping import sample
-from abte_dsl.scenario import FitnessConfig, read_scenario
-from abte_dsl.simulate import simulate
 from test_btxml import load_in_btcpp
 from test_docs import snippets
+
+from abte_dsl import baselines
+from abte_dsl.baselines import TeamFitness, evolve_geese, quick_budget, run_geese, run_greedy, team_score
+from abte_dsl.bt import xml as btxml
+from abte_dsl.ge.evolution import EvolutionConfig
+from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.ge.mapping import sample
+from abte_dsl.world.scenario import FitnessConfig, read_scenario
+from abte_dsl.world.simulate import simulate
 
 EXECUTED = re.compile(r"\b(?:accomplished|timed_out) (\S+)")
 SMALL_GE = EvolutionConfig(population=20, generations=8, max_tree_depth=7, seed=1)

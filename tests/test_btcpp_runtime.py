@@ -21,15 +21,16 @@ import zmq
 from click.testing import CliRunner
 from lxml import etree
 
-from abte_dsl import btcpp, grammar, mapping
-from abte_dsl.auction import auction
-from abte_dsl.btxml import document, node_xml, parse_fragment, parse_tree, read_tree, write_tree
+from abte_dsl.bt.xml import document, node_xml, parse_fragment, parse_tree, read_tree, write_tree
 from abte_dsl.cli import main
-from abte_dsl.command import task_specs, team_states
+from abte_dsl.command.auction import auction
+from abte_dsl.command.layer import task_specs, team_states
 from abte_dsl.errors import AbteError
-from abte_dsl.scenario import read_scenario
-from abte_dsl.simulate import simulate
-from abte_dsl.world import World, leaves
+from abte_dsl.ge import grammar, mapping
+from abte_dsl.runtime import btcpp
+from abte_dsl.world.rescue import World, leaves
+from abte_dsl.world.scenario import read_scenario
+from abte_dsl.world.simulate import simulate
 
 FULLTREE, STATUS = ord("T"), ord("S")
 PROTOCOL = 2

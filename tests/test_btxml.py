@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import behaviortreepy as btpy
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from abte_dsl import btxml
-from abte_dsl.btxml import Document, parse_fragment, parse_tree, to_xml
+from abte_dsl.bt import xml as btxml
+from abte_dsl.bt.nodes import BUILTINS
+from abte_dsl.bt.tree import Node
+from abte_dsl.bt.xml import Document, parse_fragment, parse_tree, to_xml
 from abte_dsl.errors import AbteError
-from abte_dsl.nodes import BUILTINS
-from abte_dsl.tree import Node
 
 COMPACT = """<?xml version="1.0" encoding="UTF-8"?>
 <root BTCPP_format="4" main_tree_to_execute="Main">

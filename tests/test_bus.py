@@ -11,16 +11,17 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from abte_dsl.auction import advance, auction, reauction
-from abte_dsl.bus import Faults, Rule, SimulatedBus, ThreadedBus
-from abte_dsl import btxml
-from abte_dsl.command import CommandRobot, run_handshake as run_command_tree
-from abte_dsl.handshake import Auctioneer, Bidder, HandshakeConfig
-from abte_dsl.nodes import read_palette
-from abte_dsl.runtime import Status
-from abte_dsl.protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, encode
 from test_auction import paper_tasks, states_st, tasks_st, team
+
+from abte_dsl.bt import xml as btxml
+from abte_dsl.bt.nodes import read_palette
+from abte_dsl.command.auction import advance, auction, reauction
+from abte_dsl.command.bus import Faults, Rule, SimulatedBus, ThreadedBus
+from abte_dsl.command.handshake import Auctioneer, Bidder, HandshakeConfig
+from abte_dsl.command.layer import CommandRobot
+from abte_dsl.command.layer import run_handshake as run_command_tree
+from abte_dsl.command.protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, encode
+from abte_dsl.runtime import Status
 
 # Bus seconds: real on the threaded bus. A run where every robot answers ends as soon as they have, so its
 # deadlines are generous (never reached); a run that must wait out a deadline keeps it short, yet long

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from test_btxml import load_in_btcpp
 
 from abte_dsl.cli import main
-from test_btxml import load_in_btcpp
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED_TREES = sorted((ROOT / "trees").rglob("*.xml"))

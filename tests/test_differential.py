@@ -14,14 +14,15 @@ returns IDLE, which both runtimes reject with an exception, so such a tree ends 
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
-from abte_dsl import btcpp, runtime
-from abte_dsl.btxml import Document, document, parse_tree, to_xml
+from abte_dsl import runtime
+from abte_dsl.bt.nodes import BUILTINS, NodeModel
+from abte_dsl.bt.tree import Node
+from abte_dsl.bt.xml import Document, document, parse_tree, to_xml
 from abte_dsl.errors import AbteError
-from abte_dsl.nodes import BUILTINS, NodeModel
-from abte_dsl.runtime import StatefulLeaf, Status
-from abte_dsl.tree import Node
+from abte_dsl.runtime import StatefulLeaf, Status, btcpp
 
 pytest.importorskip("behaviortreepy")
 
@@ -176,7 +177,9 @@ def test_never_settling_tree_raises_in_both():
 
 # ---------------------------------------------------------------------------------------- the tables hold in BT.CPP
 
-from test_runtime import PALETTE, SEMANTICS, SUBTREES, Script as TableScript, doc as table_doc  # noqa: E402
+from test_runtime import PALETTE, SEMANTICS, SUBTREES  # noqa: E402
+from test_runtime import Script as TableScript
+from test_runtime import doc as table_doc
 from test_runtime import trace as table_trace  # noqa: E402
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from abte_dsl import btxml
+from abte_dsl.bt import xml as btxml
 
 ROOT = Path(__file__).resolve().parent.parent
 

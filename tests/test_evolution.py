@@ -15,10 +15,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.errors import AbteError
-from abte_dsl.evolution import EvolutionConfig, Individual, evolve, stats_csv, stats_json, write_stats
-from abte_dsl.grammar import read_grammar
-from abte_dsl.mapping import Mapper
-from abte_dsl.recogniser import recogniser
+from abte_dsl.ge.evolution import EvolutionConfig, Individual, evolve, stats_csv, stats_json, write_stats
+from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.ge.mapping import Mapper
+from abte_dsl.ge.recogniser import recogniser
 
 ROOT = Path(__file__).resolve().parent.parent
 NUMBER = read_grammar(ROOT / "tests" / "grammars" / "number.bnf")
@@ -118,7 +118,7 @@ def test_random_initialisation_has_invalids_and_sensible_has_none():
     {"init": "pi_grow", "elite": 0, "tournament_size": 4},
 ])
 def test_every_operator_choice_runs_and_keeps_the_bounds(options, palette):
-    from abte_dsl import btxml
+    from abte_dsl.bt import xml as btxml
 
     config = replace(SMALL, **options)
     run = evolve(PAPER, tree_shape, config)

@@ -2,7 +2,7 @@
 
 - ``Fitness`` (compact phenotype parser, a :class:`~abte_dsl.runtime.Loader`, a tree reused across
   evaluations, failing ticks fast-forwarded) against parsing with lxml, a fresh world, ``runtime.load``
-  and the stopping rules of :func:`~abte_dsl.simulate.stop_reason` tick by tick;
+  and the stopping rules of :func:`~abte_dsl.world.simulate.stop_reason` tick by tick;
 - the compact parser against the tag parser, on good and bad phenotypes;
 - a ``Loader`` reused for many trees against ``runtime.load``, for ticks and for error messages;
 - ``Tree.reset`` against loading the tree again;
@@ -14,20 +14,21 @@ from __future__ import annotations
 import random
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from abte_dsl import runtime
-from abte_dsl.btxml import parse_fragment
+from abte_dsl.bt.nodes import BUILTINS, NodeModel
+from abte_dsl.bt.tree import Node
+from abte_dsl.bt.xml import parse_fragment
 from abte_dsl.errors import AbteError
-from abte_dsl.fitness import Fitness, _parse_tags, parse_phenotype, phenotype_rules
-from abte_dsl.grammar import read_grammar
-from abte_dsl.mapping import sample
-from abte_dsl.nodes import BUILTINS, NodeModel
+from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.ge.mapping import sample
 from abte_dsl.runtime import Status
-from abte_dsl.scenario import Obstacle, WorldMap, read_scenario
-from abte_dsl.simulate import stop_reason
-from abte_dsl.tree import Node
-from abte_dsl.world import Terrain, TaskState, World, leaves
+from abte_dsl.world.fitness import Fitness, _parse_tags, parse_phenotype, phenotype_rules
+from abte_dsl.world.rescue import TaskState, Terrain, World, leaves
+from abte_dsl.world.scenario import Obstacle, WorldMap, read_scenario
+from abte_dsl.world.simulate import stop_reason
 
 # ------------------------------------------------------------------------------------------ fitness
 

@@ -8,11 +8,11 @@ import pickle
 
 import pytest
 
-from abte_dsl.btxml import node_xml, parse_fragment, read_tree
+from abte_dsl.bt.xml import node_xml, parse_fragment, read_tree
 from abte_dsl.errors import AbteError
-from abte_dsl.fitness import Fitness, parse_phenotype, shape
-from abte_dsl.scenario import FitnessConfig, read_scenario
-from abte_dsl.simulate import simulate
+from abte_dsl.world.fitness import Fitness, parse_phenotype, shape
+from abte_dsl.world.scenario import FitnessConfig, read_scenario
+from abte_dsl.world.simulate import simulate
 
 TASKS = ["T1", "T2", "T3", "T4"]
 

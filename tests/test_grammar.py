@@ -8,12 +8,12 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from abte_dsl import btxml
+from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
-from abte_dsl.grammar import check_file, check_grammar, parse_grammar, read_grammar
-from abte_dsl.mapping import Mapper
-from abte_dsl.recogniser import recogniser
+from abte_dsl.ge.grammar import check_file, check_grammar, parse_grammar, read_grammar
+from abte_dsl.ge.mapping import Mapper
+from abte_dsl.ge.recogniser import recogniser
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted((ROOT / "grammars").glob("*.bnf"))
@@ -97,7 +97,7 @@ def test_unknown_nodes_are_checked_only_against_a_palette():
     g = parse_grammar('<a> ::= "<Sequence><Moveto/></Sequence>"', "n.bnf")
     check_grammar(g)
     with pytest.raises(AbteError, match=r"n.bnf:1:20: unknown node <Moveto> \(did you mean <MoveToTask>\?\)"):
-        from abte_dsl.nodes import read_palette
+        from abte_dsl.bt.nodes import read_palette
         check_grammar(g, read_palette(ROOT / "trees" / "nodes.xml"))
 
 

@@ -9,11 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from abte_dsl import btxml
-from abte_dsl.grammar import parse_grammar, read_grammar
-from abte_dsl.mapping import Limits, Mapper, derive, encode, grow, map_genome, sample
-from abte_dsl.recogniser import check_phenotype, recogniser
-from abte_dsl.strategies import genomes, phenotypes
+from abte_dsl.bt import xml as btxml
+from abte_dsl.ge.grammar import parse_grammar, read_grammar
+from abte_dsl.ge.mapping import Limits, Mapper, derive, encode, grow, map_genome, sample
+from abte_dsl.ge.recogniser import check_phenotype, recogniser
+from abte_dsl.ge.strategies import genomes, phenotypes
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = read_grammar(ROOT / "grammars" / "disaster_rescue.bnf")

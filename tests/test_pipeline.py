@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
-
-from abte_dsl import btxml
-from abte_dsl.cli import main
 from test_btxml import load_in_btcpp
+
+from abte_dsl.bt import xml as btxml
+from abte_dsl.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "scenarios" / "tiny.xml"
@@ -130,9 +130,9 @@ def test_abte_run_in_the_real_btcpp_gives_the_same_metrics(tmp_path):
 
 def test_the_evolved_paper_world_runs_the_same_in_btcpp():
     from abte_dsl import pipeline
-    from abte_dsl.scenario import read_scenario
-    from abte_dsl.simulate import simulate
-    from abte_dsl.splice import SLOT
+    from abte_dsl.bt.splice import SLOT
+    from abte_dsl.world.scenario import read_scenario
+    from abte_dsl.world.simulate import simulate
 
     project = pipeline.read_project((str(ROOT / "trees" / "nodes.xml"),), str(ROOT / "trees" / "command.xml"))
     scenario = read_scenario(ROOT / "scenarios" / "disaster_rescue.xml", groups=1)

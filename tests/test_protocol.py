@@ -8,8 +8,20 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from abte_dsl.protocol import (CapabilityInstruction, ProtocolError, Reason, Rejection, RobotState, Screen,
-                               TaskAppointment, TaskInstruction, TaskSpec, decode, encode, Expectation)
+from abte_dsl.command.protocol import (
+    CapabilityInstruction,
+    Expectation,
+    ProtocolError,
+    Reason,
+    Rejection,
+    RobotState,
+    Screen,
+    TaskAppointment,
+    TaskInstruction,
+    TaskSpec,
+    decode,
+    encode,
+)
 
 TASK = TaskSpec("T1", "Excavation", 86, 6, 4, 60)
 STATE = RobotState("R1-1", "R1", 100, {"Excavation": 10, "Search": 5}, 50, 50, 20000, 20000)

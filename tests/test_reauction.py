@@ -9,12 +9,13 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from abte_dsl import btxml, pipeline
-from abte_dsl.auction import reauction
+from abte_dsl import pipeline
+from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
-from abte_dsl.command import current_state, task_specs
-from abte_dsl.scenario import read_scenario
-from abte_dsl.world import World
+from abte_dsl.command.auction import reauction
+from abte_dsl.command.layer import current_state, task_specs
+from abte_dsl.world.rescue import World
+from abte_dsl.world.scenario import read_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "scenarios" / "tiny.xml"
@@ -53,7 +54,7 @@ def test_the_reauction_runs_over_the_bus_like_the_direct_rule(project):
         auction_of[rid] = tasks
         return btxml.parse_fragment("<Sequence><GetTasks/></Sequence>", project.palette)
 
-    from abte_dsl.command import Reauction
+    from abte_dsl.command.layer import Reauction
     again = Reauction(scenario, project.command, project.palette, evolve)
     world = World(scenario.world, scenario.robots, scenario.tasks, {"R1-1": ["T1", "T3"], "R4-1": ["T2"]},
                   type_names=[t.name for t in scenario.task_types])

@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from abte_dsl import btxml, render
+from abte_dsl.bt import render
+from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import pytest
 
-from abte_dsl.btxml import parse_tree
+from abte_dsl.bt.nodes import BUILTINS, NodeModel
+from abte_dsl.bt.tree import Node
+from abte_dsl.bt.xml import parse_tree
 from abte_dsl.errors import AbteError
-from abte_dsl.nodes import BUILTINS, NodeModel
 from abte_dsl.runtime import Blackboard, StatefulLeaf, Status, TickError, load
-from abte_dsl.tree import Node
 
 CODES = {"S": Status.SUCCESS, "F": Status.FAILURE, "R": Status.RUNNING, "K": Status.SKIPPED}
 PALETTE = BUILTINS | [NodeModel(n, "Action") for n in "ABCDE"] | [NodeModel("Q", "Condition")]

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from abte_dsl.errors import AbteError
-from abte_dsl.scenario import check_file, read_scenario
+from abte_dsl.world.scenario import check_file, read_scenario
 
 SHIPPED = ["disaster_rescue.xml", "paper_tasks.xml", "limited_energy.xml", "tiny.xml"]
 BAD = sorted((Path(__file__).parent / "bad").glob("scenario_*.xml"))
@@ -152,7 +152,7 @@ def test_schema_messages_are_readable(tmp_path, root, old, new, message):
 
 
 def test_evolution_settings_become_the_engines_config(tmp_path):
-    from abte_dsl.evolution import EvolutionConfig
+    from abte_dsl.ge.evolution import EvolutionConfig
     SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
     s = read_scenario(SCENARIOS / "disaster_rescue.xml")
     assert s.evolution == EvolutionConfig(population=100, generations=100, max_tree_depth=7, crossover="variable_onepoint",

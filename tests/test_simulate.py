@@ -8,12 +8,13 @@ import random
 import re
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from abte_dsl import cost
-from abte_dsl.btxml import parse_fragment, read_tree
-from abte_dsl.scenario import SimulationConfig, generate_tasks, read_scenario
-from abte_dsl.simulate import simulate
+from abte_dsl.bt.xml import parse_fragment, read_tree
+from abte_dsl.command import cost
+from abte_dsl.world.scenario import SimulationConfig, generate_tasks, read_scenario
+from abte_dsl.world.simulate import simulate
 
 
 @pytest.fixture(scope="module")

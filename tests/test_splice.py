@@ -7,13 +7,13 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings
+from test_btxml import load_in_btcpp, nodes
 
-from abte_dsl import btxml
+from abte_dsl.bt import xml as btxml
+from abte_dsl.bt.splice import find_slot, splice
+from abte_dsl.bt.tree import Node
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
-from abte_dsl.splice import find_slot, splice
-from abte_dsl.tree import Node
-from test_btxml import load_in_btcpp, nodes
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND = ROOT / "trees" / "command.xml"

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import pytest
 
-from abte_dsl.tree import Node
+from abte_dsl.bt.tree import Node
 
 LEAF = Node("GetTasks")
 TREE = Node("Sequence", {"name": "root"}, [

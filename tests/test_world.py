@@ -6,12 +6,22 @@ from __future__ import annotations
 import random
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from abte_dsl import cost
+from abte_dsl.command import cost
 from abte_dsl.runtime import Status
-from abte_dsl.scenario import Obstacle, Robot, RobotType, Task, TaskType, WorldMap, generate_tasks, read_scenario
-from abte_dsl.world import TaskState, Terrain, World, leaves
+from abte_dsl.world.rescue import TaskState, Terrain, World, leaves
+from abte_dsl.world.scenario import (
+    Obstacle,
+    Robot,
+    RobotType,
+    Task,
+    TaskType,
+    WorldMap,
+    generate_tasks,
+    read_scenario,
+)
 
 TYPES = tuple(TaskType(name, p, 60.0 if p > 1 else None, 100.0, 100.0)
               for name, p in (("Excavation", 4), ("Communication", 3), ("Transportation", 2), ("Search", 1)))

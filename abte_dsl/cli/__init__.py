@@ -5,7 +5,8 @@ Exit status: 0 done, 2 bad input (``path:line:col: message``, no traceback), 1 i
 The commands live with what they work on: :mod:`.files` (check, fmt, render, splice, grammar) takes
 single files, :mod:`.runs` (simulate, auction, evolve, run, experiment) runs scenarios, and
 :mod:`.project` finds the project files both need. This module builds the ``abte`` group from them
-with ``add_command``, so no command module imports it back.
+with ``add_command``, so no command module imports it back. The command line is the top stage: it may
+import every other one.
 """
 
 from __future__ import annotations
@@ -14,8 +15,18 @@ import click
 
 from ..errors import AbteError
 from .files import check, check_file, file_kind, fmt, grammar_group, render, splice_command
-from .project import (COMMAND_FILE, GREEDY_FILE, PALETTE_FILE, command_option, find_upwards, load_palette,
-                      load_project, palette_option, project_paths, scenario_options)
+from .project import (
+    COMMAND_FILE,
+    GREEDY_FILE,
+    PALETTE_FILE,
+    command_option,
+    find_upwards,
+    load_palette,
+    load_project,
+    palette_option,
+    project_paths,
+    scenario_options,
+)
 from .runs import auction_command, evolve_command, experiment_command, order_option, run_command, simulate_command
 
 __all__ = [

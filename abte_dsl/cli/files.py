@@ -10,9 +10,9 @@ from pathlib import Path
 
 import click
 
-from .. import btxml
+from ..bt import xml as btxml
+from ..bt.nodes import Palette
 from ..errors import AbteError, Position
-from ..nodes import Palette
 from .project import load_palette, palette_option
 
 
@@ -31,10 +31,10 @@ def check_file(path: Path, palette: Palette) -> list[str]:
     """Check one file; return its warnings, raise :class:`AbteError` on its first error."""
     kind = file_kind(path)
     if kind == "grammar":
-        from .. import grammar
+        from ..ge import grammar
         return grammar.check_file(path, palette)
     if kind == "scenario":
-        from .. import scenario
+        from ..world import scenario
         return scenario.check_file(path, palette)
     btxml.read_tree(path, palette)
     return []
@@ -84,7 +84,7 @@ def fmt(tree: str, output: str | None, palettes: tuple[str, ...]) -> None:
 @palette_option
 def render(tree: str, output: str, evolved: str, palettes: tuple[str, ...]) -> None:
     """Draw TREE with graphviz in the paper's convention."""
-    from .. import render as drawing
+    from ..bt import render as drawing
 
     palette = load_palette(palettes, tree)
     drawing.render(btxml.read_tree(tree, palette), output, palette, evolved)
@@ -98,7 +98,7 @@ def render(tree: str, output: str, evolved: str, palettes: tuple[str, ...]) -> N
 @palette_option
 def splice_command(command: str, subtree: str, slot: str, output: str | None, palettes: tuple[str, ...]) -> None:
     """Splice SUBTREE (a node element or a BT.CPP file) into COMMAND's execution slot."""
-    from ..splice import read_subtree, splice
+    from ..bt.splice import read_subtree, splice
 
     palette = load_palette(palettes, command)
     final = splice(btxml.read_tree(command, palette), read_subtree(subtree, palette), palette, slot)
@@ -135,7 +135,7 @@ def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_d
     grammar, is well-formed BT.CPP XML of palette nodes, and keeps the depth bounds."""
     import random
 
-    from .. import grammar, mapping, recogniser
+    from ..ge import grammar, mapping, recogniser
 
     palette = load_palette(palettes, path)
     limits = mapping.Limits(max_derivation_depth, max_tree_depth)
@@ -163,7 +163,7 @@ def grammar_sample(path: str, count: int, seed: int, max_tree_depth: int, max_de
     """Print random phenotypes of a grammar, one per line."""
     import random
 
-    from .. import grammar, mapping
+    from ..ge import grammar, mapping
 
     limits = mapping.Limits(max_derivation_depth, max_tree_depth)
     g = grammar.read_grammar(path)

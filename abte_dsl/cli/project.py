@@ -11,9 +11,8 @@ from pathlib import Path
 
 import click
 
+from ..bt.nodes import BUILTINS, Palette, read_palette
 from ..errors import AbteError, Position
-from ..nodes import BUILTINS, Palette, read_palette
-
 
 PALETTE_FILE = "trees/nodes.xml"
 COMMAND_FILE = "trees/command.xml"
@@ -69,7 +68,7 @@ def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]
 def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
     """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with."""
     from ..pipeline import read_project
-    from ..scenario import read_scenario
+    from ..world.scenario import read_scenario
 
     scenario = read_scenario(scenario_path, **overrides)
     return scenario, read_project(*project_paths(scenario_path, command_path, palettes))

@@ -12,10 +12,17 @@ from pathlib import Path
 
 import click
 
-from .. import btxml
+from ..bt import xml as btxml
 from ..errors import AbteError, Position
-from .project import (command_option, find_upwards, load_palette, load_project, palette_option, project_paths,
-                      scenario_options)
+from .project import (
+    command_option,
+    find_upwards,
+    load_palette,
+    load_project,
+    palette_option,
+    project_paths,
+    scenario_options,
+)
 
 
 def runtime_options(command):
@@ -63,8 +70,8 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
     import json
 
     from .. import atomic
-    from ..scenario import read_scenario
-    from ..simulate import groot_ports, read_allocation, read_trees, simulate, trace_csv
+    from ..world.scenario import read_scenario
+    from ..world.simulate import groot_ports, read_allocation, read_trees, simulate, trace_csv
 
     runtime = simulation_runtime(runtime, groot_port)
     scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
@@ -121,7 +128,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 
     from rich.console import Console
 
-    from ..command import auction_scenario
+    from ..command.layer import auction_scenario
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
     allocation = auction_scenario(scenario, project.command, project.palette, order).allocation
@@ -146,9 +153,9 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_path, palettes, **overrides) -> None:
     """Allocate by auction, then evolve one robot's execution subtree; fitness on stderr."""
     from .. import atomic
-    from ..command import auction_scenario
-    from ..evolution import write_stats
-    from ..grammar import read_grammar
+    from ..command.layer import auction_scenario
+    from ..ge.evolution import write_stats
+    from ..ge.grammar import read_grammar
     from ..pipeline import evolve_robot, with_seed
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
@@ -321,7 +328,7 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     from rich.console import Console
 
     from .. import experiment
-    from ..scenario import read_scenario
+    from ..world.scenario import read_scenario
 
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:

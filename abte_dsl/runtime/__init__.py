@@ -1,7 +1,7 @@
 """Tick a behavior tree in pure Python with BehaviorTree.CPP 4.8's semantics, node for node.
 
 The GE fitness loop ticks small trees hundreds of thousands of times, so :func:`load` compiles a
-:class:`~abte_dsl.tree.Node` tree once into plain slotted objects, one per node, whose ``tick`` is BT.CPP's
+:class:`~abte_dsl.bt.tree.Node` tree once into plain slotted objects, one per node, whose ``tick`` is BT.CPP's
 ``executeTick``: no per-tick allocation, no lookup by name, statuses as small ints. Each class mirrors the
 C++ source it names, including the parts that are easy to get wrong:
 
@@ -17,11 +17,23 @@ C++ source it names, including the parts that are easy to get wrong:
 * the root is reset to IDLE (status only) when it completes (``Tree::tickRoot``).
 
 Nodes that need scripting, clocks or typed queues are refused at load, never run as a silent success.
+:mod:`.btcpp` runs the same trees in the real BehaviorTree.CPP. This stage may import :mod:`abte_dsl.bt`
+and the ground (:mod:`abte_dsl.errors`).
 """
 
 from .blackboard import Blackboard
-from .compiler import (CONSTANTS, CONTROLS, DECORATORS, MAX_SETTLE, SCRIPT_ATTRIBUTES, SUPPORTED, Loader, OnTick,
-                       Tree, load)
+from .compiler import (
+                       CONSTANTS,
+                       CONTROLS,
+                       DECORATORS,
+                       MAX_SETTLE,
+                       SCRIPT_ATTRIBUTES,
+                       SUPPORTED,
+                       Loader,
+                       OnTick,
+                       Tree,
+                       load,
+)
 from .leaves import Leaf, StatefulLeaf, check_leaves
 from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError
 

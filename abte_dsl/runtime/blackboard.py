@@ -7,9 +7,9 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from ..bt.nodes import NodeModel
+from ..bt.tree import Node
 from ..errors import AbteError
-from ..nodes import NodeModel
-from ..tree import Node
 from .status import TickError
 
 

@@ -1,4 +1,4 @@
-""":func:`load` compiles a :class:`~abte_dsl.tree.Node` tree once into the node classes, refusing what
+""":func:`load` compiles a :class:`~abte_dsl.bt.tree.Node` tree once into the node classes, refusing what
 this runtime cannot run, and returns the :class:`Tree` that ticks them.
 
 A :class:`Loader` compiles many trees against one leaves mapping and palette, as the GE's fitness does
@@ -14,17 +14,25 @@ from dataclasses import dataclass, field
 from functools import partial
 from math import inf
 
-from ..btxml import Document, check_children
+from ..bt.nodes import BUILTINS, NodeModel, Palette
+from ..bt.tree import Node, Path
+from ..bt.xml import Document, check_children
 from ..errors import AbteError, did_you_mean
-from ..nodes import BUILTINS, NodeModel, Palette
-from ..tree import Node, Path
 from .blackboard import Blackboard, _blackboard_key, _port, _to_bool
-from .controls import (_Fallback, _IfThenElse, _Parallel, _ParallelAll, _ReactiveFallback, _ReactiveSequence,
-                       _Sequence, _SequenceWithMemory, _WhileDoElse)
+from .controls import (
+    _Fallback,
+    _IfThenElse,
+    _Parallel,
+    _ParallelAll,
+    _ReactiveFallback,
+    _ReactiveSequence,
+    _Sequence,
+    _SequenceWithMemory,
+    _WhileDoElse,
+)
 from .decorators import _Force, _Inverter, _KeepRunningUntilFailure, _Repeat, _Retry, _RunOnce, _SubTree
 from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
 from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Node, _Wake
-
 
 # How many wake-up re-ticks one tick_once may take. BT.CPP has no limit and hangs on trees such as
 # <Repeat num_cycles="-1"> over a leaf that always succeeds; we stop with an error instead.

@@ -4,7 +4,7 @@ variants, Parallel, ParallelAll, IfThenElse and WhileDoElse.
 
 from __future__ import annotations
 
-from ..tree import Node
+from ..bt.tree import Node
 from .blackboard import _Port
 from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, TickError, _halt_child, _Node, _Wake
 

@@ -7,9 +7,9 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from ..bt.nodes import BUILTINS
+from ..bt.tree import Node
 from ..errors import AbteError
-from ..nodes import BUILTINS
-from ..tree import Node
 from .status import _LEAF_RESULT, IDLE, RUNNING, SKIPPED, Status, TickError, _Node
 
 

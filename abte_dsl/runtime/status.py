@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import enum
 
+from ..bt.tree import Node
 from ..errors import AbteError
-from ..tree import Node
 
 
 class Status(enum.IntEnum):

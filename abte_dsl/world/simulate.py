@@ -17,7 +17,7 @@ Event loop::
         else: tick its tree once, push (its new clock, i)
 
 Two runtimes run the trees: ours (:mod:`abte_dsl.runtime`, the default, the one the GE's fitness uses)
-and the real BehaviorTree.CPP (:mod:`abte_dsl.btcpp`), with the same world leaves registered from Python.
+and the real BehaviorTree.CPP (:mod:`abte_dsl.runtime.btcpp`), with the same world leaves registered from Python.
 Both follow BT.CPP's tick semantics, so they give the same metrics, outcomes and task states; the choice
 is made once before the loop, so the default pays nothing for the other. BT.CPP reports no per-node
 ticks to Python, so under it the trace holds only the records of the world's leaves, written where each
@@ -32,8 +32,8 @@ tick, in wall-clock seconds, so a watcher can follow a run that would otherwise 
 from __future__ import annotations
 
 import heapq
-import math
 import json
+import math
 import statistics
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -41,14 +41,14 @@ from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from . import btcpp, runtime
-from .btxml import Document
-from .errors import AbteError, Position, did_you_mean
-from .nodes import BUILTINS, Palette
-from .runtime import Status
+from .. import runtime
+from ..bt.nodes import BUILTINS, Palette
+from ..bt.tree import Node
+from ..bt.xml import Document
+from ..errors import AbteError, Position, did_you_mean
+from ..runtime import Status, btcpp
+from .rescue import Agent, TaskState, World, leaves
 from .scenario import Scenario, SimulationConfig
-from .tree import Node
-from .world import Agent, TaskState, World, leaves
 
 
 @dataclass(frozen=True)
@@ -319,8 +319,8 @@ def read_trees(folder: str | Path, scenario: Scenario, palette: Palette = BUILTI
                tree_id: str | None = None) -> dict[str, Node]:
     """``folder/<robot id>.xml`` for each robot that has one: ``tree_id``, else its execution slot's tree
     when it has one (the files ``abte run`` writes), else its main tree."""
-    from .btxml import read_tree
-    from .splice import SLOT
+    from ..bt.splice import SLOT
+    from ..bt.xml import read_tree
 
     folder = Path(folder)
     if not folder.is_dir():

@@ -14,11 +14,12 @@ from pathlib import Path
 
 import graphviz
 
-from . import atomic
-from .btxml import Document
-from .errors import AbteError, Position
+from .. import atomic
+from ..errors import AbteError, Position
 from .nodes import BUILTINS, Palette
-from .tree import Node, Path as TreePath
+from .tree import Node
+from .tree import Path as TreePath
+from .xml import Document
 
 SYMBOLS = {
     "Sequence": "→", "SequenceWithMemory": "→*", "ReactiveSequence": "R→", "AsyncSequence": "→~",

@@ -2,8 +2,8 @@
 
 Each robot has its own clock; an action takes simulated time by advancing that clock, and completes in
 the tick that starts it (leaves return SUCCESS or FAILURE, never RUNNING). The discrete-event loop of
-:mod:`abte_dsl.simulate` always ticks the robot whose clock is smallest, so robots still interleave in
-time order. Costs are those of :mod:`abte_dsl.cost` (paper Eq. 1-4).
+:mod:`abte_dsl.world.simulate` always ticks the robot whose clock is smallest, so robots still interleave in
+time order. Costs are those of :mod:`abte_dsl.command.cost` (paper Eq. 1-4).
 
 Movement. ``MoveToTask`` walks the Manhattan route, x first then y, and stops on the last free point
 before an obstacle (then ``IsBlocked`` holds). ``AvoidObstacle`` takes the shortest obstacle-free
@@ -23,8 +23,8 @@ from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from enum import IntEnum
 
-from . import cost
-from .runtime import Status
+from ..command import cost
+from ..runtime import Status
 from .scenario import Robot, Task, WorldMap
 
 SUCCESS, FAILURE = Status.SUCCESS, Status.FAILURE

@@ -9,8 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import AbteError, Position, did_you_mean
-from ..evolution import EvolutionConfig
+from ...errors import AbteError, Position, did_you_mean
+from ...ge.evolution import EvolutionConfig
 
 
 @dataclass(frozen=True)

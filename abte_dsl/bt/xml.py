@@ -15,8 +15,8 @@ from pathlib import Path
 
 from lxml import etree
 
-from . import atomic
-from .errors import AbteError, did_you_mean
+from .. import atomic
+from ..errors import AbteError, did_you_mean
 from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, models_from_element
 from .tree import Node
 from .xmlsafe import Source, parse_xml, read_xml

@@ -2,7 +2,7 @@
 
 This is the oracle the Python runtime is tested against, and the ``--runtime btcpp`` choice for trees
 that need what only BT.CPP runs (scripts, clocks, queues). The same ``leaves`` mapping binds both, and the
-tree goes in as our canonical XML (:func:`~abte_dsl.btxml.to_xml`), so both runtimes see one file.
+tree goes in as our canonical XML (:func:`~abte_dsl.bt.xml.to_xml`), so both runtimes see one file.
 
 Binding follows the palette: a Condition becomes ``register_simple_condition``, a plain callable Action
 ``register_simple_action``, a :class:`~abte_dsl.runtime.StatefulLeaf` ``register_simple_stateful_action``.
@@ -26,11 +26,11 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
-from .btxml import Document, document, to_xml
-from .errors import AbteError
-from .nodes import BUILTINS, Palette
-from .runtime import Leaf, StatefulLeaf, Status, TickError, check_leaves
-from .tree import Node
+from ..bt.nodes import BUILTINS, Palette
+from ..bt.tree import Node
+from ..bt.xml import Document, document, to_xml
+from ..errors import AbteError
+from . import Leaf, StatefulLeaf, Status, TickError, check_leaves
 
 
 def _bindings():

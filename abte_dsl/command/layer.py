@@ -3,7 +3,7 @@
 ``trees/command.xml`` holds the auctioneer part (CallService -> Notify -> ReceiveInformation ->
 CalculateBid -> AllocateTasks) and the bidder part (ReceiveNotification -> SendInformation ->
 WaitAllocation -> EvolveBehaviors -> the ExecutionBehaviors slot) under one Parallel. Binding those leaves
-to a robot's :class:`~abte_dsl.handshake.Auctioneer` and :class:`~abte_dsl.handshake.Bidder` and ticking the
+to a robot's :class:`~abte_dsl.command.handshake.Auctioneer` and :class:`~abte_dsl.command.handshake.Bidder` and ticking the
 tree with our runtime is the whole auction: nothing computes the allocation around the trees.
 
 EvolveBehaviors hands the robot's tasks to an ``evolver`` (``evolver(robot_id, tasks) -> Future``) and
@@ -18,14 +18,14 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass
 
-from . import runtime
-from .btxml import Document
+from .. import runtime
+from ..bt.nodes import BUILTINS, Palette
+from ..bt.xml import Document
+from ..runtime import StatefulLeaf, Status
+from .auction import Allocation
 from .bus import Bus, BusStats, Mailbox
 from .handshake import Auctioneer, Bidder, HandshakeConfig
-from .auction import Allocation
-from .nodes import BUILTINS, Palette
 from .protocol import RobotState, TaskSpec
-from .runtime import StatefulLeaf, Status
 
 Evolver = Callable[[str, tuple[TaskSpec, ...]], Future]
 
@@ -142,7 +142,7 @@ class Reauction:
     """The command layer again, mid-execution: a failed robot's unfinished tasks are auctioned among the
     live robots by ticking their command trees (auction ids ``A2``, ``A3``, ...), each bidding from where
     its own remaining tasks leave it; every winner evolves a new execution tree for its remaining and new
-    tasks. A :data:`~abte_dsl.simulate.Reassign` for :func:`~abte_dsl.simulate.simulate`."""
+    tasks. A :data:`~abte_dsl.world.simulate.Reassign` for :func:`~abte_dsl.world.simulate.simulate`."""
 
     def __init__(self, scenario, command: Document, palette: Palette, evolve: Callable, order: str | None = None):
         self.scenario, self.command, self.palette, self.evolve = scenario, command, palette, evolve

@@ -10,11 +10,12 @@ stable ids that rendering and golden files rely on.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field, replace as _replace
+from dataclasses import dataclass, field
+from dataclasses import replace as _replace
 
 import networkx as nx
 
-from .errors import NOWHERE, Position
+from ..errors import NOWHERE, Position
 
 Path = tuple[int, ...]
 Match = str | Callable[["Node"], bool]

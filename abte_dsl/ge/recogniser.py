@@ -1,4 +1,4 @@
-"""A Lark Earley recogniser built from a :class:`~abte_dsl.grammar.Grammar`: the mapping's inverse.
+"""A Lark Earley recogniser built from a :class:`~abte_dsl.ge.grammar.Grammar`: the mapping's inverse.
 
 GE only ever *generates* sentences, so nothing in the evolver notices when the mapper emits text the
 grammar does not describe. Parsing every phenotype back with an independent parser closes that loop in
@@ -14,10 +14,10 @@ from dataclasses import dataclass, replace
 from lark import Lark, Tree
 from lark.exceptions import LarkError
 
-from .errors import AbteError
+from ..bt.nodes import Palette
+from ..errors import AbteError
 from .grammar import Grammar
 from .mapping import Limits, Mapper, derive
-from .nodes import Palette
 
 AMBIGUOUS_SAMPLE_NODES = 150  # sample size for grammars only Earley parses: it is cubic on ambiguous ones
 
@@ -91,7 +91,7 @@ def check_phenotype(recog: Recogniser, text: str, palette: Palette | None, limit
     """What is wrong with a phenotype, or ``None``: it parses back under the grammar and, for a tree grammar,
     is BT.CPP XML of palette nodes within the tree-depth bound. (The derivation depth is a property of the
     genome, not of the text: an ambiguous grammar derives one text in several ways.)"""
-    from . import btxml
+    from ..bt import xml as btxml
 
     if not recog.accepts(text):
         return "the grammar's own parser rejects it"

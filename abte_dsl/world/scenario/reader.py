@@ -8,11 +8,21 @@ import random
 from dataclasses import replace
 from pathlib import Path
 
-from ..errors import AbteError, did_you_mean
-from ..evolution import EvolutionConfig
-from ..xmlsafe import Source, read_xml
-from .records import (AuctionConfig, FitnessConfig, Obstacle, Robot, RobotType, Scenario, SimulationConfig, Task,
-                      TaskType, WorldMap)
+from ...bt.xmlsafe import Source, read_xml
+from ...errors import AbteError, did_you_mean
+from ...ge.evolution import EvolutionConfig
+from .records import (
+    AuctionConfig,
+    FitnessConfig,
+    Obstacle,
+    Robot,
+    RobotType,
+    Scenario,
+    SimulationConfig,
+    Task,
+    TaskType,
+    WorldMap,
+)
 from .xsd import schema, schema_error
 
 # Scenario attribute names (SPEC's) that differ from the GE engine's field names.

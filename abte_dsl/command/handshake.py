@@ -12,7 +12,7 @@ Every step returns a runtime :class:`~abte_dsl.runtime.Status`. A blocking step 
 ReceiveInformation, WaitAllocation) never blocks: it returns RUNNING until its packet is in the mailbox or
 its deadline passes, and ``wake_at()`` tells the tick loop when waiting stops being useful, so the loop
 sleeps on the mailbox (threaded bus) or jumps the clock (simulated bus) instead of spinning. The command
-tree's leaves are these methods themselves (see :mod:`abte_dsl.command`).
+tree's leaves are these methods themselves (see :mod:`abte_dsl.command.layer`).
 
 The auctioneer sorts the replies into team order before the auction, so the arrival order -- which threads
 make random -- never changes the allocation: both buses give the same result.
@@ -25,10 +25,10 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from ..runtime import Status
 from .auction import Allocation, auction
 from .bus import Mailbox
 from .protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, TaskSpec
-from .runtime import Status
 
 log = logging.getLogger(__name__)
 

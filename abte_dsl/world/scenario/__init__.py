@@ -14,8 +14,18 @@ checks in :mod:`.reader`; every name is imported from here.
 """
 
 from .reader import EVOLUTION_NAMES, check_file, generate_tasks, generate_team, read_scenario
-from .records import (AuctionConfig, FitnessConfig, Obstacle, Robot, RobotType, Scenario, SimulationConfig, Task,
-                      TaskType, WorldMap)
+from .records import (
+                      AuctionConfig,
+                      FitnessConfig,
+                      Obstacle,
+                      Robot,
+                      RobotType,
+                      Scenario,
+                      SimulationConfig,
+                      Task,
+                      TaskType,
+                      WorldMap,
+)
 from .xsd import schema, schema_error
 
 __all__ = [

@@ -25,8 +25,8 @@ from pathlib import Path
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
-from .errors import AbteError, Position, did_you_mean
-from .nodes import Palette
+from ..bt.nodes import Palette
+from ..errors import AbteError, Position, did_you_mean
 
 INFINITE = math.inf
 MAX_TREE_DEPTH = 7          # Table 1: the behavior tree's depth (Node.depth() of the phenotype)
@@ -163,7 +163,7 @@ def alternative_levels(alt: tuple[Symbol, ...], table: dict[str, float]) -> tupl
 
 @functools.cache
 def _bnf_parser() -> Lark:
-    return Lark(files("abte_dsl").joinpath("bnf.lark").read_text(encoding="utf-8"), parser="lalr")
+    return Lark(files(__package__).joinpath("bnf.lark").read_text(encoding="utf-8"), parser="lalr")
 
 
 def read_grammar(path: str | Path) -> Grammar:

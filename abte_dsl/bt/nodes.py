@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from .errors import NOWHERE, AbteError, Position, did_you_mean
+from ..errors import NOWHERE, AbteError, Position, did_you_mean
 
 KINDS = ("Action", "Condition", "Control", "Decorator", "SubTree")
 DIRECTIONS = {"input_port": "input", "output_port": "output", "inout_port": "inout"}

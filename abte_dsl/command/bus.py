@@ -13,7 +13,7 @@ A robot's control loop is a :class:`Ticker`: ``tick()`` does what can be done no
 robot is finished, ``wake_at()`` names the next deadline it cares about. ``Bus.run`` drives tickers the way
 a behavior tree is ticked: a blocking node returns RUNNING and the loop sleeps until something can change.
 
-Packets are screened when they arrive (see :class:`abte_dsl.protocol.Screen`); a refused packet is logged
+Packets are screened when they arrive (see :class:`abte_dsl.command.protocol.Screen`); a refused packet is logged
 and counted by reason in :meth:`Bus.stats`, never raised.
 """
 

@@ -23,7 +23,7 @@ from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from .errors import AbteError
+from ..errors import AbteError
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar
 from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow
 
@@ -344,7 +344,7 @@ def stats_json(history: Sequence[GenerationStats]) -> str:
 
 def write_stats(history: Sequence[GenerationStats], path: str | Path) -> None:
     """Per-generation records as CSV (``.csv``) or JSON (anything else), written atomically."""
-    from .atomic import write_text
+    from ..atomic import write_text
 
     path = Path(path)
     write_text(path, stats_csv(history) if path.suffix.lower() == ".csv" else stats_json(history) + "\n")

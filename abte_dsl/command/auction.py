@@ -2,7 +2,7 @@
 
 Each robot bids from its *virtual* state: where it would stand and how much energy it would have left after
 the tasks it has already won, so a robot that wins a far or costly task bids less on the next one. The bid
-and the 5 % reserve rule are :mod:`abte_dsl.cost`'s (Eq. 1-4). The highest bid wins; a tie goes to the robot
+and the 5 % reserve rule are :mod:`abte_dsl.command.cost`'s (Eq. 1-4). The highest bid wins; a tie goes to the robot
 first in the team, so ``states`` must come in team order (explicit robots in file order, generated teams
 group by group). Three orders decide which task is sold next:
 
@@ -27,8 +27,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from ..errors import AbteError
 from . import cost
-from .errors import AbteError
 from .protocol import RobotState, TaskSpec
 
 ORDERS = ("priority", "listed", "global")

@@ -16,7 +16,7 @@ finishes more tasks always wins; among trees that finish the same tasks, D, T an
 
 This is the GE's inner loop. :class:`Fitness` builds its one-robot world once and resets it in place for
 each phenotype; the phenotype is parsed and compiled once, then ticked with the stopping rules of
-:mod:`abte_dsl.simulate` inlined (one robot needs no event queue). It pickles without its world, which
+:mod:`abte_dsl.world.simulate` inlined (one robot needs no event queue). It pickles without its world, which
 a worker process rebuilds on first use.
 """
 
@@ -27,13 +27,13 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from . import runtime
-from .btxml import parse_fragment
-from .nodes import BUILTINS, NodeModel, Palette
-from .runtime import Status
+from .. import runtime
+from ..bt.nodes import BUILTINS, NodeModel, Palette
+from ..bt.tree import Node
+from ..bt.xml import parse_fragment
+from ..runtime import Status
+from .rescue import TaskState, World, leaves
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
-from .tree import Node
-from .world import TaskState, World, leaves
 
 CONDITIONS = ("IsBlocked", "ReachLocation")
 FORMULAS = ("eq14", "reference")
@@ -66,7 +66,7 @@ def reference(distance: float, time: float, depth: int, size: int, unfinished: f
 
 
 def shape(node: Node) -> tuple[int, int, int]:
-    """Width, depth and size (as :class:`~abte_dsl.tree.Node` defines them) in one pass over the levels."""
+    """Width, depth and size (as :class:`~abte_dsl.bt.tree.Node` defines them) in one pass over the levels."""
     level, width, depth, size = [node], 0, 0, 0
     while level:
         width, depth, size = max(width, len(level)), depth + 1, size + len(level)
@@ -161,7 +161,7 @@ class Fitness(WorldBound):
         return entry
 
     def _run(self, tree: runtime.Tree) -> int:
-        """The stopping rules of :func:`abte_dsl.simulate.stop_reason`, inlined for one robot.
+        """The stopping rules of :func:`abte_dsl.world.simulate.stop_reason`, inlined for one robot.
 
         An evolved tree often fails the same way tick after tick. The world's leaves return only SUCCESS
         or FAILURE, so a memoryless tree (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as
@@ -235,7 +235,7 @@ class PhenotypeRules(dict):
 
     ``tokens`` serves the fastest of them: a phenotype exactly as the grammar writes it splits at ``>``
     into ``<Tag``, ``</Tag`` and ``<Tag/``, and each maps to what it opens (``(tag, least, most)``), closes
-    (the tag) or is (one shared, immutable leaf :class:`~abte_dsl.tree.Node`)."""
+    (the tag) or is (one shared, immutable leaf :class:`~abte_dsl.bt.tree.Node`)."""
 
     def __init__(self, rules: dict[str, tuple[int, float]]):
         super().__init__(rules)
@@ -249,7 +249,7 @@ class PhenotypeRules(dict):
 
 def parse_phenotype(text: str, palette: Palette, rules: dict[str, tuple[int, float]] | None = None) -> Node:
     """A phenotype as the grammar writes it (compact tags, no attributes) without lxml; anything else,
-    and anything wrong, goes through :func:`~abte_dsl.btxml.parse_fragment` for its checks and messages."""
+    and anything wrong, goes through :func:`~abte_dsl.bt.xml.parse_fragment` for its checks and messages."""
     tokens = getattr(rules, "tokens", None)
     node = None if tokens is None else _parse_compact(text, tokens)
     return node if node is not None else _parse_tags(text, palette, rules)

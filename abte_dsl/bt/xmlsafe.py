@@ -15,7 +15,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from .errors import AbteError, Position
+from ..errors import AbteError, Position
 
 MAX_BYTES = 16 * 1024 * 1024
 MAX_DEPTH = 256  # libxml2's own limit without XML_PARSE_HUGE

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import btxml
-from .btxml import Document
-from .errors import AbteError, Position
+from ..errors import AbteError, Position
+from . import xml as btxml
 from .nodes import BUILTINS, Palette
 from .tree import Node
+from .xml import Document
 
 SLOT = "ExecutionBehaviors"
 

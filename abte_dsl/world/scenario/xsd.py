@@ -10,8 +10,8 @@ from importlib import resources
 
 from lxml import etree
 
-from ..errors import AbteError, did_you_mean
-from ..xmlsafe import Source
+from ...bt.xmlsafe import Source
+from ...errors import AbteError, did_you_mean
 
 
 @cache

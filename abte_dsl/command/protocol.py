@@ -23,7 +23,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 
-from .errors import AbteError
+from ..errors import AbteError
 
 VERSION = 1
 MAX_PACKET_BYTES = 8 * 1024 * 1024
