@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,20 @@ ROOT = Path(__file__).resolve().parent.parent
 
 settings.register_profile("suite", deadline=None, derandomize=True, database=None)
 settings.load_profile("suite")
+
+# Programs a test may need beyond Python, with the package that brings each (CI installs them all).
+PROGRAMS = {"dot": "graphviz"}
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "requires(program): skip unless the program is on PATH (e.g. 'dot')")
+
+
+def pytest_runtest_setup(item):
+    for mark in item.iter_markers("requires"):
+        program = mark.args[0]
+        if shutil.which(program) is None:
+            pytest.skip(f"needs `{program}`, which is not installed (apt-get install {PROGRAMS[program]})")
 
 
 @pytest.fixture(scope="session")

@@ -43,9 +43,6 @@ def test_every_output_exists_and_is_valid(serial, palette):
         assert {"Command", "ExecutionBehaviors"} <= set(doc.all_trees()) and "<TreeNodesModel>" in xml
         factory, tree = load_in_btcpp(xml, palette)
         tree.tick_once()
-        assert ET.parse(serial / "robots" / f"{robot}.svg").getroot().tag.endswith("svg")
-        png = (serial / "robots" / f"{robot}.png").read_bytes()
-        assert png[:4] == b"\x89PNG" and int.from_bytes(png[16:20], "big") > 100
     metrics = json.loads((serial / "metrics.json").read_text())
     assert SPEC_KEYS <= set(metrics) and metrics["tasks_total"] == 4
     allocation = json.loads((serial / "allocation.json").read_text())
@@ -54,8 +51,17 @@ def test_every_output_exists_and_is_valid(serial, palette):
     assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event\n")
     assert (serial / "evolution.csv").read_text().startswith("robot,generation,best,")
     report = (serial / "report.html").read_text()
-    assert report.count("<svg") >= 3 and "Allocation" in report
+    assert "<svg" in report and "Allocation" in report  # the map; trees are drawn where graphviz is
     assert not list(serial.parent.glob(".*partial*"))
+
+
+@pytest.mark.requires("dot")
+def test_every_robot_is_drawn(serial):
+    for robot in ["R1-1", "R4-1"]:
+        assert ET.parse(serial / "robots" / f"{robot}.svg").getroot().tag.endswith("svg")
+        png = (serial / "robots" / f"{robot}.png").read_bytes()
+        assert png[:4] == b"\x89PNG" and int.from_bytes(png[16:20], "big") > 100
+    assert (serial / "report.html").read_text().count("<svg") >= 3  # the map and both trees
 
 
 def test_same_seed_same_bytes_with_two_workers(serial, tmp_path):

@@ -41,6 +41,7 @@ def test_paper_convention_shapes(palette):
     assert 'n0_1_0_1 [label=Inverter' in dot
 
 
+@pytest.mark.requires("dot")
 def test_svg_and_png_are_real_drawings(tmp_path, palette):
     doc = btxml.parse_tree(SPLICED, palette=palette)
     svg = render.render(doc, tmp_path / "t.svg", palette)
@@ -58,10 +59,14 @@ def test_without_dot_only_dot_files_work(tmp_path, palette, monkeypatch):
         render.render(doc, tmp_path / "t.svg", palette)
 
 
+@pytest.mark.requires("dot")
 def test_render_command(tmp_path):
     out = tmp_path / "fixed.svg"
     result = CliRunner().invoke(main, ["render", str(ROOT / "trees" / "examples" / "fixed_execution.xml"), "-o", str(out)])
     assert result.exit_code == 0, result.stderr
     assert out.stat().st_size > 1000
+
+
+def test_render_command_refuses_other_formats():
     bad = CliRunner().invoke(main, ["render", str(ROOT / "trees" / "examples" / "fixed_execution.xml"), "-o", "x.gif"])
     assert bad.exit_code == 2 and "use .svg, .png or .dot" in bad.stderr
