@@ -24,6 +24,7 @@ import random
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
 from dataclasses import dataclass, replace
+from enum import StrEnum
 
 from . import runtime
 from .bt.nodes import BUILTINS, Palette
@@ -34,11 +35,21 @@ from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
 from .ge.grammar import Grammar
 from .runtime import Status
 from .world.fitness import FORMULAS, WorldBound, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
+from .world.options import SimulationOptions
 from .world.rescue import TaskState, World, leaves
 from .world.scenario import FitnessConfig, Scenario, SimulationConfig
 from .world.simulate import SimulationResult, simulate, stop_reason
 
-METHODS = ("greedy", "geese")
+
+
+class Method(StrEnum):
+    """ABTE and the two methods it is compared with; every one gives the same outputs."""
+
+    ABTE = "abte"
+    GREEDY = "greedy"
+    GEESE = "geese"
+
+
 COMPILED_CACHE = 256  # phenotypes whose team of compiled trees a TeamFitness keeps (elites, duplicates)
 # A budget for sweeps of many cells: Table 1's 100 x 100 evaluates up to 10,000 team simulations per cell.
 QUICK_BUDGET = {"population": 30, "generations": 20}
@@ -67,12 +78,13 @@ def greedy_trees(scenario: Scenario, tree: Document | Node) -> dict[str, Documen
 
 
 def run_greedy(scenario: Scenario, tree: Document | Node, *, palette: Palette = BUILTINS,
-               config: SimulationConfig | None = None, trace: bool = True, **options) -> BaselineResult:
+               config: SimulationConfig | None = None, options: SimulationOptions = SimulationOptions()
+               ) -> BaselineResult:
     """Every robot runs ``tree`` (``trees/greedy.xml``) claiming the nearest idle task; ``options``
-    go to :func:`~abte_dsl.world.simulate.simulate` (e.g. ``runtime="btcpp"``)."""
+    say how :func:`~abte_dsl.world.simulate.simulate` runs it (e.g. in BT.CPP)."""
     trees = greedy_trees(scenario, tree)
-    result = simulate(scenario, trees, claiming=True, palette=palette, config=config, trace=trace, **options)
-    return BaselineResult("greedy", trees, result)
+    result = simulate(scenario, trees, palette=palette, config=config, options=options)
+    return BaselineResult(Method.GREEDY, trees, result)
 
 
 # ------------------------------------------------------------------------------------------------- geese
@@ -117,7 +129,7 @@ class TeamFitness(WorldBound):
     reset in place, each phenotype is parsed once and compiled once per robot (kept for when it comes
     again), and the event loop of :func:`~abte_dsl.world.simulate.simulate` runs here without its per-run
     setup or trace, with the same stopping rules (:func:`~abte_dsl.world.simulate.stop_reason`), so a score
-    is exactly that of ``simulate(..., claiming=True)``. It pickles without its world, which a worker
+    is exactly that of ``simulate`` without an allocation. It pickles without its world, which a worker
     process rebuilds on first use, so process executors can evaluate a generation."""
 
     def __init__(self, scenario: Scenario, *, config: FitnessConfig | None = None,
@@ -215,11 +227,11 @@ def evolve_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig |
 def run_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | None = None, *,
               rng: random.Random | None = None, executor: Executor | None = None,
               progress: Callable[[GenerationStats], None] | None = None, palette: Palette | None = None,
-              trace: bool = True, **options) -> BaselineResult:
+              options: SimulationOptions = SimulationOptions()) -> BaselineResult:
     """Evolve the shared tree, then simulate the team running it with claiming (both under the
-    scenario's stopping rules); ``options`` go to :func:`~abte_dsl.world.simulate.simulate`."""
+    scenario's stopping rules); ``options`` say how :func:`~abte_dsl.world.simulate.simulate` runs it."""
     tree, result = evolve_geese(scenario, grammar, config, rng=rng, executor=executor, progress=progress,
                                 palette=palette)
     trees: Mapping[str, Node] = {robot.id: tree for robot in scenario.robots}
-    sim = simulate(scenario, trees, claiming=True, palette=palette or BUILTINS, trace=trace, **options)
-    return BaselineResult("geese", dict(trees), sim, result.history)
+    sim = simulate(scenario, trees, palette=palette or BUILTINS, options=options)
+    return BaselineResult(Method.GEESE, dict(trees), sim, result.history)

@@ -45,3 +45,11 @@ def did_you_mean(word: str, choices, spell=str) -> str | None:
 
     close = get_close_matches(word, sorted(choices), n=1, cutoff=0.6)
     return f"did you mean {spell(close[0])}?" if close else None
+
+
+def check_choice(value: str, choices, what: str, spell=lambda s: f"'{s}'") -> None:
+    """Refuse a ``value`` that is not one of ``choices`` (an enum or a tuple of names):
+    ``unknown <what> 'value' (did you mean …?)``, or the choices when nothing is close."""
+    if value not in tuple(choices):
+        raise AbteError(f"unknown {what} '{value}'",
+                        hint=did_you_mean(value, choices, spell) or "one of " + ", ".join(choices))

@@ -26,10 +26,11 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from . import atomic
+from .baselines import Method
 from .errors import AbteError, Position
+from .world.simulate import Metrics
 
-METRICS = ("energy_mean_pct", "energy_std_pct", "dissipation_pct", "coverage_pct",
-           "tasks_accomplished", "tasks_timed_out", "tasks_total", "distance", "makespan")
+METRICS = tuple(f.name for f in fields(Metrics))
 LABELS = {"energy_mean_pct": "energy consumed, mean over robots (%)",
           "energy_std_pct": "energy consumed, std over robots (%)",
           "dissipation_pct": "resource dissipation (% of E0 per task)",
@@ -40,7 +41,7 @@ GROUP_COUNTS = tuple(range(1, 16))
 
 @dataclass(frozen=True, order=True)
 class Cell:
-    method: str
+    method: str  # a Method's value (as read back from results.csv)
     tasks: int
     groups: int
     seed: int
@@ -56,8 +57,13 @@ class Experiment:
     metrics: tuple[str, ...]
     tasks: tuple[int, ...]
     groups: tuple[int, ...]
-    paper: tuple[tuple[str, float, float], ...] = ()  # (method, x, y) stated in the paper's text
+    paper: tuple[tuple[Method, float, float], ...] = ()  # (method, x, y) stated in the paper's text
     ideal: float | None = None
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.metrics) - set(METRICS))
+        if unknown:
+            raise ValueError(f"experiment {self.name} plots {unknown}, which are not metrics of a simulation")
 
     def cells(self, methods: Iterable[str], seeds: Iterable[int]) -> list[Cell]:
         return sorted(Cell(m, t, g, s) for m in methods for t in self.tasks for g in self.groups for s in seeds)
@@ -67,9 +73,10 @@ EXPERIMENTS = {e.name: e for e in (
     Experiment("energy-vs-tasks", "tasks", ("energy_mean_pct", "energy_std_pct"), TASK_COUNTS, (3,)),
     Experiment("dissipation-vs-tasks", "tasks", ("dissipation_pct",), TASK_COUNTS, (3,), ideal=5.0),
     Experiment("coverage-vs-tasks", "tasks", ("coverage_pct",), TASK_COUNTS, (3,),
-               paper=(("abte", 60, 100), ("abte", 120, 50), ("greedy", 28, 100), ("greedy", 120, 24.4))),
+               paper=((Method.ABTE, 60, 100), (Method.ABTE, 120, 50), (Method.GREEDY, 28, 100),
+                      (Method.GREEDY, 120, 24.4))),
     Experiment("coverage-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
-               paper=(("abte", 7, 100), ("greedy", 12, 100))),
+               paper=((Method.ABTE, 7, 100), (Method.GREEDY, 12, 100))),
 )}
 
 COLUMNS = (*(f.name for f in fields(Cell)), *METRICS, "wall_s")

@@ -19,21 +19,22 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 
+from . import baselines
+from .baselines import Method
 from .bt import xml as btxml
 from .bt.nodes import Palette
 from .bt.splice import SLOT, splice
 from .bt.xml import Document
-from .command.auction import Allocation, Assignment
+from .command.auction import Allocation, Assignment, Order
 from .command.layer import HandshakeResult, Reauction, auction_scenario, task_specs
 from .command.protocol import TaskSpec
-from .errors import AbteError
+from .errors import AbteError, check_choice
 from .ge.evolution import GenerationStats, evolve
 from .ge.grammar import Grammar, read_grammar
 from .world.fitness import Fitness
+from .world.options import SimulationOptions
 from .world.scenario import Scenario
 from .world.simulate import SimulationResult, simulate
-
-METHODS = ("abte", "greedy", "geese")
 
 
 @dataclass(frozen=True)
@@ -48,14 +49,20 @@ class Project:
 
 @dataclass(frozen=True)
 class RunOptions:
-    method: str = "abte"
+    """How to run: the method, the overrides of the scenario's seed and auction order, the processes
+    evolving robots, and how the final trees are simulated (runtime, faults, Groot2: one record that
+    goes to :func:`~abte_dsl.world.simulate.simulate` as it is)."""
+
+    method: Method = Method.ABTE
     seed: int | None = None  # overrides the scenario's evolution seed
     workers: int = 1
-    order: str | None = None  # overrides the scenario's auction order
-    runtime: str = "ours"  # or "btcpp": execute the final trees in the real BT.CPP
-    failures: tuple[tuple[str, float], ...] = ()  # fault injection: (robot, time on its clock it fails at)
-    groot_port: int | None = None  # BT.CPP only: publish the running trees to Groot2
-    tick_delay: float = 0.0  # wall-clock pause after each root tick, for a live watcher
+    order: Order | None = None  # overrides the scenario's auction order
+    simulation: SimulationOptions = SimulationOptions()
+
+    def __post_init__(self) -> None:
+        check_choice(self.method, Method, "method")
+        if self.order is not None:
+            check_choice(self.order, Order, "auction order")
 
 
 @dataclass(frozen=True)
@@ -71,7 +78,7 @@ class Evolved:
 @dataclass(frozen=True)
 class RunResult:
     scenario: Scenario
-    method: str
+    method: Method
     allocation: Allocation
     evolved: dict[str, Evolved]  # robot id (or "team" for geese) -> its GE result
     trees: dict[str, Document]  # robot id -> its final BT.CPP file
@@ -84,7 +91,7 @@ def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions()
         progress: Callable[[str, str], None] | None = None) -> RunResult:
     """One run of ``options.method``; ``progress(stage, detail)`` hears each step."""
     scenario = with_seed(scenario, options.seed)
-    method = {"abte": run_abte, "greedy": run_greedy, "geese": run_geese}[options.method]
+    method = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese}[options.method]
     return method(scenario, project, options, progress)
 
 
@@ -103,13 +110,12 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
     with clock("simulation"):
         notify(progress, "simulation", f"{len(trees)} robots")
         result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
-                          palette=palette, failures=dict(options.failures), reassign=reauction,
-                          **runtime_options(options))
+                          palette=palette, options=options.simulation, reassign=reauction)
     trees |= {rid: final(rid) for _, again in reauction.results for rid, won in again.received.items() if won}
     allocation = handshake.allocation
     for _, again in reauction.results:
         allocation = allocation.extended(again.allocation)
-    return RunResult(scenario, "abte", allocation, evolved, trees, result, clock.laps, handshake)
+    return RunResult(scenario, Method.ABTE, allocation, evolved, trees, result, clock.laps, handshake)
 
 
 def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot: str, tasks: tuple[str, ...],
@@ -124,35 +130,32 @@ def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot
 
 def run_greedy(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
     """Every robot runs ``trees/greedy.xml``, claiming the nearest idle task."""
-    from . import baselines
-
     clock = Stopwatch()
     if project.greedy is None:
         raise AbteError("the greedy method needs its tree", hint="keep trees/greedy.xml beside trees/command.xml")
     with clock("simulation"):
         notify(progress, "simulation", f"{len(scenario.robots)} robots")
-        result = baselines.run_greedy(scenario, project.greedy, palette=project.palette, **runtime_options(options))
+        result = baselines.run_greedy(scenario, project.greedy, palette=project.palette, options=options.simulation)
     trees = {r.id: project.greedy for r in scenario.robots}
-    return RunResult(scenario, "greedy", executed(scenario, result.simulation), {}, trees, result.simulation, clock.laps)
+    return RunResult(scenario, Method.GREEDY, executed(scenario, result.simulation), {}, trees, result.simulation,
+                     clock.laps)
 
 
 def run_geese(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
     """One tree for the whole team, evolved on the team's simulated result, with nearest-task claiming."""
-    from . import baselines
-
     clock, palette = Stopwatch(), project.palette
     grammar = read_grammar(scenario.grammar)
     rng = random.Random(f"{scenario.evolution.seed}:team")
     with clock("evolution + simulation"):
         result = baselines.run_geese(scenario, grammar, scenario.evolution, rng=rng, palette=palette,
-                                     **runtime_options(options))
+                                     options=options.simulation)
     notify(progress, "evolved", "team")
     tree = next(iter(result.trees.values()))
     doc = tree if isinstance(tree, Document) else btxml.document(tree, "TeamBehaviors")
     last = result.history[-1] if result.history else None  # elitism: the last generation holds the best
     evolved = {"team": Evolved("team", last.best_phenotype, last.best, result.history)} if last else {}
     trees = {r.id: doc for r in scenario.robots}
-    return RunResult(scenario, "geese", executed(scenario, result.simulation), evolved, trees, result.simulation,
+    return RunResult(scenario, Method.GEESE, executed(scenario, result.simulation), evolved, trees, result.simulation,
                      clock.laps)
 
 
@@ -178,13 +181,6 @@ def read_project(palettes: tuple[str, ...], command: str, greedy: str | None = N
     for path in palettes:
         palette = palette | read_palette(path)
     return Project(palette, btxml.read_tree(command, palette), btxml.read_tree(greedy, palette) if greedy else None)
-
-
-def runtime_options(options: RunOptions) -> dict:
-    """What the simulation needs to know of the runtime (nothing, for the default)."""
-    if options.runtime == "ours":
-        return {}
-    return {"runtime": options.runtime, "groot_port": options.groot_port, "tick_delay": options.tick_delay}
 
 
 def with_seed(scenario: Scenario, seed: int | None) -> Scenario:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.command import cost
-from abte_dsl.command.auction import ORDERS, Allocation, advance, auction, offer, reauction
+from abte_dsl.command.auction import Allocation, Order, advance, auction, offer, reauction
 from abte_dsl.command.protocol import RobotState, TaskSpec
 from abte_dsl.errors import AbteError
 
@@ -120,13 +120,13 @@ REFERENCES = {"priority": ref_priority, "listed": ref_listed, "global": ref_glob
 # ------------------------------------------------------------------------------------------ properties
 
 @settings(max_examples=150, deadline=None)
-@given(states_st, tasks_st, st.sampled_from(ORDERS))
+@given(states_st, tasks_st, st.sampled_from(Order))
 def test_matches_the_naive_rule(states, tasks, order):
     assert auction(states, tasks, order).plan() == {r: tuple(ts) for r, ts in REFERENCES[order](states, tasks).items()}
 
 
 @settings(max_examples=150, deadline=None)
-@given(states_st, tasks_st, st.sampled_from(ORDERS))
+@given(states_st, tasks_st, st.sampled_from(Order))
 def test_every_task_goes_to_at_most_one_robot(states, tasks, order):
     result = auction(states, tasks, order)
     sold = [t.id for a in result.assignments for t in a.tasks]
@@ -135,7 +135,7 @@ def test_every_task_goes_to_at_most_one_robot(states, tasks, order):
 
 
 @settings(max_examples=150, deadline=None)
-@given(states_st, tasks_st, st.sampled_from(ORDERS))
+@given(states_st, tasks_st, st.sampled_from(Order))
 def test_no_robot_is_allocated_past_its_reserve(states, tasks, order):
     result = auction(states, tasks, order)
     for s in states:

@@ -20,8 +20,11 @@ from abte_dsl.bt import xml as btxml
 from abte_dsl.ge.evolution import EvolutionConfig
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import sample
+from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.scenario import FitnessConfig, read_scenario
 from abte_dsl.world.simulate import simulate
+
+QUIET = SimulationOptions(trace=False)
 
 EXECUTED = re.compile(r"\b(?:accomplished|timed_out) (\S+)")
 SMALL_GE = EvolutionConfig(population=20, generations=8, max_tree_depth=7, seed=1)
@@ -96,7 +99,7 @@ def test_greedy_on_tiny_shares_out_every_task(root, palette, greedy):
 @pytest.mark.parametrize("tasks, low, high", [(12, 100, 100), (32, 90, 99.9), (60, 40, 60), (120, 20, 30)])
 def test_greedy_coverage_follows_the_papers_baseline(root, palette, greedy, tasks, low, high):
     scenario = read_scenario(root / "scenarios" / "paper_tasks.xml", tasks=tasks)
-    coverage = run_greedy(scenario, greedy, palette=palette, trace=False).simulation.metrics.coverage_pct
+    coverage = run_greedy(scenario, greedy, palette=palette, options=QUIET).simulation.metrics.coverage_pct
     print(f"greedy coverage at {tasks} tasks: {coverage:.1f} %")
     assert low <= coverage <= high
 
@@ -119,7 +122,7 @@ def test_team_fitness_is_the_teams_simulation(root, name):
     for phenotype in sample(read_grammar(scenario.grammar), 12, random.Random(2), scenario.evolution.limits):
         got = fitness.evaluate_phenotype(phenotype)
         tree = fitness.parse(phenotype)
-        sim = simulate(scenario, {r.id: tree for r in scenario.robots}, claiming=True, trace=False)
+        sim = simulate(scenario, {r.id: tree for r in scenario.robots}, options=QUIET)
         m = sim.metrics
         assert (got.accomplished, got.finished, got.unfinished) == (
             m.tasks_accomplished, m.tasks_accomplished + m.tasks_timed_out, m.tasks_total - got.finished)
@@ -131,7 +134,7 @@ def test_team_fitness_of_the_greedy_tree_matches_run_greedy(root, palette, greed
     scenario = read_scenario(root / "scenarios" / "paper_tasks.xml", tasks=40)
     phenotype = btxml.node_xml(greedy.main_tree).replace("\n", "").replace(" ", "")
     got = TeamFitness(scenario, palette=palette).evaluate_phenotype(phenotype)
-    m = run_greedy(scenario, greedy, palette=palette, trace=False).simulation.metrics
+    m = run_greedy(scenario, greedy, palette=palette, options=QUIET).simulation.metrics
     assert (got.accomplished, got.distance, got.makespan) == (m.tasks_accomplished, m.distance, m.makespan)
 
 

@@ -28,9 +28,12 @@ from abte_dsl.command.layer import task_specs, team_states
 from abte_dsl.errors import AbteError
 from abte_dsl.ge import grammar, mapping
 from abte_dsl.runtime import btcpp
+from abte_dsl.world.options import Runtime, SimulationOptions
 from abte_dsl.world.rescue import World, leaves
 from abte_dsl.world.scenario import read_scenario
 from abte_dsl.world.simulate import simulate
+
+BTCPP = SimulationOptions(Runtime.BTCPP)
 
 FULLTREE, STATUS = ord("T"), ord("S")
 PROTOCOL = 2
@@ -73,8 +76,8 @@ def assert_same_run(ours, theirs, palette) -> None:
 def test_btcpp_runs_the_fixed_tree_as_ours_does(scenario, fixed, palette, claiming):
     plan = None if claiming else auctioned(scenario)
     trees = {r.id: fixed for r in scenario.robots}
-    ours = simulate(scenario, trees, plan, claiming=claiming, palette=palette)
-    theirs = simulate(scenario, trees, plan, claiming=claiming, palette=palette, runtime="btcpp")
+    ours = simulate(scenario, trees, plan, palette=palette)
+    theirs = simulate(scenario, trees, plan, palette=palette, options=BTCPP)
     assert_same_run(ours, theirs, palette)
     assert ours.metrics.tasks_accomplished > 0 and len(theirs.trace) > len(scenario.robots)
 
@@ -94,7 +97,7 @@ def test_btcpp_agrees_under_other_controls_and_decorators(tiny, fixed, palette, 
     trees = {r.id: tree for r in tiny.robots}
     plan = auctioned(tiny)
     assert_same_run(simulate(tiny, trees, plan, palette=palette),
-                    simulate(tiny, trees, plan, palette=palette, runtime="btcpp"), palette)
+                    simulate(tiny, trees, plan, palette=palette, options=BTCPP), palette)
 
 
 def test_btcpp_runs_a_document_with_subtrees(tiny, fixed, palette):
@@ -105,7 +108,7 @@ def test_btcpp_runs_a_document_with_subtrees(tiny, fixed, palette):
     trees = {r.id: doc for r in tiny.robots}
     plan = auctioned(tiny)
     assert_same_run(simulate(tiny, trees, plan, palette=palette),
-                    simulate(tiny, trees, plan, palette=palette, runtime="btcpp"), palette)
+                    simulate(tiny, trees, plan, palette=palette, options=BTCPP), palette)
 
 
 def test_btcpp_agrees_on_sampled_phenotypes(root, palette):
@@ -117,14 +120,14 @@ def test_btcpp_agrees_on_sampled_phenotypes(root, palette):
     for start in range(0, len(phenotypes), len(scenario.robots)):
         trees = {r.id: parse_fragment(p, palette) for r, p in zip(scenario.robots, phenotypes[start:])}
         ours = simulate(scenario, trees, plan, palette=palette)
-        assert_same_run(ours, simulate(scenario, trees, plan, palette=palette, runtime="btcpp"), palette)
+        assert_same_run(ours, simulate(scenario, trees, plan, palette=palette, options=BTCPP), palette)
 
 
 def test_untraced_btcpp_run_gives_the_same_metrics(tiny, fixed, palette):
     trees = {r.id: fixed for r in tiny.robots}
-    theirs = simulate(tiny, trees, claiming=True, palette=palette, runtime="btcpp", trace=False)
+    theirs = simulate(tiny, trees, palette=palette, options=SimulationOptions(Runtime.BTCPP, trace=False))
     assert theirs.trace == ()
-    assert theirs.metrics == simulate(tiny, trees, claiming=True, palette=palette, trace=False).metrics
+    assert theirs.metrics == simulate(tiny, trees, palette=palette, options=SimulationOptions(trace=False)).metrics
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -134,7 +137,7 @@ def test_untraced_btcpp_run_gives_the_same_metrics(tiny, fixed, palette):
 ])
 def test_bad_runtime_choices(tiny, fixed, palette, kwargs, message):
     with pytest.raises(AbteError) as err:
-        simulate(tiny, {r.id: fixed for r in tiny.robots}, claiming=True, palette=palette, **kwargs)
+        simulate(tiny, {r.id: fixed for r in tiny.robots}, palette=palette, options=SimulationOptions(**kwargs))
     assert message in str(err.value)
 
 
@@ -234,14 +237,14 @@ def test_simulation_publishes_every_robot_while_it_runs(tiny, fixed, palette, as
     trees = {r.id: fixed for r in tiny.robots}
     port = free_ports(4)
     with ThreadPoolExecutor(1) as pool:
-        running = pool.submit(simulate, tiny, trees, claiming=True, palette=palette, runtime="btcpp",
-                              groot_port=port, tick_delay=0.3)
+        running = pool.submit(simulate, tiny, trees, palette=palette,
+                              options=SimulationOptions(Runtime.BTCPP, groot_port=port, tick_delay=0.3))
         for k in range(len(tiny.robots)):
             assert published_tags(ask(port + 2 * k, FULLTREE)[1]) == [n.tag for n in fixed.walk()]
         assert ticked_soon(ask, port)
         result = running.result(timeout=20)
-    assert result.metrics == simulate(tiny, trees, claiming=True, palette=palette).metrics
-    again = simulate(tiny, trees, claiming=True, palette=palette, runtime="btcpp", groot_port=port)
+    assert result.metrics == simulate(tiny, trees, palette=palette).metrics
+    again = simulate(tiny, trees, palette=palette, options=SimulationOptions(Runtime.BTCPP, groot_port=port))
     assert again.metrics == result.metrics
 
 

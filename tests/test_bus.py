@@ -15,7 +15,7 @@ from test_auction import paper_tasks, states_st, tasks_st, team
 
 from abte_dsl.bt import xml as btxml
 from abte_dsl.bt.nodes import read_palette
-from abte_dsl.command.auction import advance, auction, reauction
+from abte_dsl.command.auction import Order, advance, auction, reauction
 from abte_dsl.command.bus import Faults, Rule, SimulatedBus, ThreadedBus
 from abte_dsl.command.handshake import Auctioneer, Bidder, HandshakeConfig
 from abte_dsl.command.layer import CommandRobot
@@ -211,7 +211,7 @@ def test_reauction_over_the_bus_among_the_live_robots(kind):
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(states_st, tasks_st, st.sampled_from(("priority", "listed", "global")))
+@given(states_st, tasks_st, st.sampled_from(Order))
 def test_threaded_and_simulated_buses_give_the_same_allocation(states, tasks, order):
     outcomes = []
     for make in (SimulatedBus, ThreadedBus):

@@ -137,6 +137,7 @@ def test_abte_run_in_the_real_btcpp_gives_the_same_metrics(tmp_path):
 def test_the_evolved_paper_world_runs_the_same_in_btcpp():
     from abte_dsl import pipeline
     from abte_dsl.bt.splice import SLOT
+    from abte_dsl.world.options import Runtime, SimulationOptions
     from abte_dsl.world.scenario import read_scenario
     from abte_dsl.world.simulate import simulate
 
@@ -144,7 +145,8 @@ def test_the_evolved_paper_world_runs_the_same_in_btcpp():
     scenario = read_scenario(ROOT / "scenarios" / "disaster_rescue.xml", groups=1)
     ours = pipeline.run(scenario, project, pipeline.RunOptions(workers=2))
     trees = {rid: doc.tree(SLOT) for rid, doc in ours.trees.items()}
-    btcpp = simulate(scenario, trees, ours.allocation.plan(), palette=project.palette, runtime="btcpp")
+    btcpp = simulate(scenario, trees, ours.allocation.plan(), palette=project.palette,
+                      options=SimulationOptions(Runtime.BTCPP))
     assert btcpp.metrics == ours.simulation.metrics and btcpp.robots == ours.simulation.robots
     assert ours.simulation.metrics.tasks_accomplished > 0
 

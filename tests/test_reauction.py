@@ -14,6 +14,7 @@ from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 from abte_dsl.command.auction import reauction
 from abte_dsl.command.layer import current_state, task_specs
+from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.rescue import World
 from abte_dsl.world.scenario import read_scenario
 
@@ -31,7 +32,7 @@ def project():
 def runs(project):
     scenario = read_scenario(TINY)
     healthy = pipeline.run(scenario, project)
-    failing = pipeline.run(scenario, project, pipeline.RunOptions(failures=(("R1-1", 0.5),)))
+    failing = pipeline.run(scenario, project, pipeline.RunOptions(simulation=SimulationOptions(failures=(("R1-1", 0.5),))))
     return scenario, healthy, failing
 
 

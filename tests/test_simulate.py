@@ -13,8 +13,11 @@ from hypothesis import strategies as st
 
 from abte_dsl.bt.xml import parse_fragment, read_tree
 from abte_dsl.command import cost
+from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.scenario import SimulationConfig, generate_tasks, read_scenario
 from abte_dsl.world.simulate import simulate
+
+QUIET = SimulationOptions(trace=False)
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +51,7 @@ def test_fixed_tree_reproduces_the_cost_model_by_hand(paper, fixed, palette):
 def test_fixed_tree_completes_every_affordable_task(paper, fixed, palette):
     """60 tasks dealt round-robin to 12 robots: enough energy for all, so every one is executed."""
     allocation = {r.id: [t.id for t in paper.tasks[i:60:12]] for i, r in enumerate(paper.robots)}
-    result = simulate(paper, {r.id: fixed for r in paper.robots}, allocation, palette=palette, trace=False)
+    result = simulate(paper, {r.id: fixed for r in paper.robots}, allocation, palette=palette, options=QUIET)
     states = dict(result.tasks)
     assert all(states[t] in ("accomplished", "timed_out") for ts in allocation.values() for t in ts)
     assert all(r.stop == "done" for r in result.robots)
@@ -73,11 +76,11 @@ def test_when_energy_runs_short_the_rest_is_unaffordable(paper, fixed, palette):
 
 def test_stopping_rules(paper, palette):
     always_fails = parse_fragment("<Sequence><GetTasks/><IsBlocked/></Sequence>", palette)
-    result = simulate(paper, {"R1-1": always_fails}, {"R1-1": ["T1"]}, palette=palette, trace=False,
+    result = simulate(paper, {"R1-1": always_fails}, {"R1-1": ["T1"]}, palette=palette, options=QUIET,
                       config=SimulationConfig(max_ticks=200, max_root_failures=50))
     assert (result.robots[0].stop, result.robots[0].ticks, result.robots[0].root_failures) == ("failures", 50, 50)
     idles = parse_fragment("<Sequence><CheckState/></Sequence>", palette)
-    result = simulate(paper, {"R1-1": idles}, {"R1-1": ["T1"]}, palette=palette, trace=False)
+    result = simulate(paper, {"R1-1": idles}, {"R1-1": ["T1"]}, palette=palette, options=QUIET)
     assert (result.robots[0].stop, result.robots[0].ticks) == ("ticks", 200)
     assert result.robots[1].stop == "idle"
 
@@ -116,7 +119,7 @@ def test_the_trace_records_nodes_and_events(root, palette, fixed):
 
 def test_claiming_baseline_shares_out_the_tasks(root, palette, fixed):
     tiny = read_scenario(root / "scenarios" / "tiny.xml")
-    result = simulate(tiny, {"R1-1": fixed, "R4-1": fixed}, claiming=True, palette=palette)
+    result = simulate(tiny, {"R1-1": fixed, "R4-1": fixed}, palette=palette)
     assert result.metrics.tasks_accomplished + result.metrics.tasks_timed_out == 4
     assert {r.stop for r in result.robots} == {"done"}
 
@@ -131,7 +134,7 @@ def test_same_seed_same_trace(root, palette, fixed, seed, claiming):
         s = dataclasses.replace(s, tasks=generate_tasks(s.task_types, 16, s.world.free_cells(), random.Random(seed)))
         allocation = {r.id: [t.id for t in s.tasks[i::4]] for i, r in enumerate(s.robots)}
         return simulate(s, {r.id: fixed for r in s.robots}, None if claiming else allocation,
-                        claiming=claiming, palette=palette)
+                        palette=palette)
 
     first, second = run(), run()
     assert first == second

@@ -19,6 +19,11 @@ COMMAND_FILE = "trees/command.xml"
 GREEDY_FILE = "trees/greedy.xml"
 
 
+def choice(names) -> click.Choice:
+    """A click choice of an enum's values (click would match an enum's member names)."""
+    return click.Choice([str(name) for name in names])
+
+
 palette_option = click.option(
     "--palette", "palettes", multiple=True, type=click.Path(dir_okay=False),
     help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml).")

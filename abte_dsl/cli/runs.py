@@ -12,9 +12,14 @@ from pathlib import Path
 
 import click
 
+from .. import experiment
+from ..baselines import Method
 from ..bt import xml as btxml
-from ..errors import AbteError, Position
+from ..command.auction import Order
+from ..errors import AbteError, Position, check_choice
+from ..world.options import Runtime, SimulationOptions
 from .project import (
+    choice,
     command_option,
     find_upwards,
     load_palette,
@@ -32,18 +37,19 @@ def runtime_options(command):
     command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
                            help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
                                 "(and the port after it). Implies --runtime btcpp.")(command)
-    return click.option("--runtime", type=click.Choice(["ours", "btcpp"]),
+    return click.option("--runtime", type=choice(Runtime),
                         help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")(command)
 
 
-def simulation_runtime(runtime: str | None, groot_port: int | None) -> str:
-    """``--runtime``, where ``--groot`` implies ``btcpp``: only BT.CPP can publish to Groot2, so asking for
-    it says which runtime is wanted; an explicit ``--runtime ours`` with it is a contradiction."""
-    if groot_port is None:
-        return runtime or "ours"
-    if runtime not in (None, "btcpp"):
-        raise click.UsageError("--groot publishes from BT.CPP: use --runtime btcpp, or leave out --groot")
-    return "btcpp"
+def simulation_options(runtime: str | None, groot_port: int | None, tick_delay: float,
+                       **more) -> SimulationOptions:
+    """``--runtime/--groot/--tick-delay`` as one record, where ``--groot`` implies ``btcpp``: only BT.CPP
+    can publish to Groot2, so asking for it says which runtime is wanted; an explicit ``--runtime ours``
+    with it is a contradiction."""
+    if groot_port is not None and runtime not in (None, Runtime.BTCPP):
+        raise click.UsageError(f"--groot publishes from BT.CPP: use --runtime {Runtime.BTCPP}, or leave out --groot")
+    chosen = Runtime(runtime) if runtime else Runtime.OURS if groot_port is None else Runtime.BTCPP
+    return SimulationOptions(runtime=chosen, groot_port=groot_port, tick_delay=tick_delay, **more)
 
 
 @click.command("simulate")
@@ -73,7 +79,7 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
     from ..world.scenario import read_scenario
     from ..world.simulate import groot_ports, read_allocation, read_trees, simulate, trace_csv
 
-    runtime = simulation_runtime(runtime, groot_port)
+    options = simulation_options(runtime, groot_port, tick_delay, trace=trace_path is not None)
     scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy)
     palette = load_palette(palettes, scenario_path)
     trees = read_trees(trees_dir, scenario, palette, tree_id)
@@ -82,8 +88,7 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
         click.echo("no --allocation: each robot claims the nearest idle task", err=True)
     for robot, port in groot_ports(scenario, trees, groot_port).items():
         click.echo(f"Groot2: {robot} on port {port}", err=True)
-    result = simulate(scenario, trees, plan, claiming=plan is None, palette=palette, trace=trace_path is not None,
-                      runtime=runtime, groot_port=groot_port, tick_delay=tick_delay)
+    result = simulate(scenario, trees, plan, palette=palette, options=options)
     if trace_path:
         atomic.write_text(trace_path, trace_csv(result.trace))
     if as_json:
@@ -97,7 +102,7 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
 # ---------------------------------------------------------------------------------------- the pipeline
 
-order_option = click.option("--order", type=click.Choice(["priority", "listed", "global"]),
+order_option = click.option("--order", type=choice(Order),
                             help="Auction order (default: the scenario's).")
 
 
@@ -180,7 +185,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (replaced as a whole when the run succeeds).")
-@click.option("--method", type=click.Choice(["abte", "greedy", "geese"]), default="abte", show_default=True,
+@click.option("--method", type=choice(Method), default=Method.ABTE.value, show_default=True,
               help="ABTE, or a baseline: greedy (nearest task, fixed tree) or geese (one evolved tree for the team).")
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
@@ -209,12 +214,11 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
-    options = RunOptions(method=method, seed=seed, workers=workers, order=order,
-                         runtime=simulation_runtime(runtime, groot_port), failures=failures, groot_port=groot_port,
-                         tick_delay=tick_delay)
+    options = RunOptions(Method(method), seed, workers, order and Order(order),
+                         simulation_options(runtime, groot_port, tick_delay, failures=failures))
     err = Console(stderr=True)
     try:
-        with progress_bars(err, {"abte": len(scenario.robots), "geese": 1}.get(method, 0)) as progress:
+        with progress_bars(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
             result = run(scenario, project, options, progress)
         write_run(result, out_dir, project.command, project.palette, images=not no_images)
     except KeyboardInterrupt:
@@ -277,8 +281,6 @@ def summary_table(result, out_dir: str):
 
 def range_option(ctx, param, value):
     """``--tasks-range``/``--groups-range`` parsed at the command line, so a bad range fails before any cell."""
-    from .. import experiment
-
     try:
         return experiment.parse_range(value) if value else None
     except AbteError as err:
@@ -286,27 +288,24 @@ def range_option(ctx, param, value):
 
 
 def methods_option(ctx, param, value):
-    from ..errors import did_you_mean
-    from ..pipeline import METHODS
-
     methods = tuple(dict.fromkeys(m.strip() for m in value.split(",") if m.strip()))
     for m in methods:
-        if m not in METHODS:
-            hint = did_you_mean(m, METHODS) or f"choose from {', '.join(METHODS)}"
-            raise click.BadParameter(f"unknown method '{m}' ({hint})")
+        try:
+            check_choice(m, Method, "method", str)
+        except AbteError as err:
+            raise click.BadParameter(f"{err.message} ({err.hint})") from None
     if not methods:
         raise click.BadParameter("no method given")
     return methods
 
 
 @click.command("experiment")
-@click.argument("name", type=click.Choice(["energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks",
-                                           "coverage-vs-groups", "all"]))
+@click.argument("name", type=click.Choice([*experiment.EXPERIMENTS, "all"]))
 @click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
               help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
 @click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
               help="Scenario (default: the nearest scenarios/paper_tasks.xml).")
-@click.option("--methods", default="abte,greedy", show_default=True, callback=methods_option,
+@click.option("--methods", default=f"{Method.ABTE},{Method.GREEDY}", show_default=True, callback=methods_option,
               help="Comma-separated methods.")
 @click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
@@ -327,7 +326,6 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
 
     from rich.console import Console
 
-    from .. import experiment
     from ..world.scenario import read_scenario
 
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
@@ -337,7 +335,7 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
                              absolute(greedy) if greedy else None, order, energy)
-    names = [n for n in experiment.EXPERIMENTS if n != "all"] if name == "all" else [name]
+    names = list(experiment.EXPERIMENTS) if name == "all" else [name]
     chosen = [experiment.EXPERIMENTS[n] for n in names]
     if tasks_range:  # the groups sweep runs at the largest count (Fig. 9: 120, the end of Fig. 8's range)
         chosen = [replace(e, tasks=tasks_range if e.x == "tasks" else (max(tasks_range),)) for e in chosen]

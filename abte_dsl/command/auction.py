@@ -25,13 +25,22 @@ from __future__ import annotations
 import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import NamedTuple
 
-from ..errors import AbteError
+from ..errors import AbteError, check_choice
 from . import cost
 from .protocol import RobotState, TaskSpec
 
-ORDERS = ("priority", "listed", "global")
+
+
+class Order(StrEnum):
+    """The order in which the auction offers tasks (see above)."""
+
+    PRIORITY = "priority"
+    LISTED = "listed"
+    GLOBAL = "global"
+
 
 
 class Bid(NamedTuple):
@@ -177,14 +186,13 @@ def advance(state: RobotState, tasks: Iterable[TaskSpec]) -> RobotState:
 
 # ------------------------------------------------------------------------------------------- auction
 
-def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = "priority") -> Allocation:
+def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = Order.PRIORITY) -> Allocation:
     """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order."""
-    if order not in ORDERS:
-        raise AbteError(f"unknown auction order {order!r}", hint=f"one of {', '.join(ORDERS)}")
+    check_choice(order, Order, "auction order", str)
     _check_unique("robot", (s.id for s in states))
     _check_unique("task", (t.id for t in tasks))
     team = [_Virtual(s) for s in states]
-    if order == "global":
+    if order == Order.GLOBAL:
         rounds = _sell_globally(team, list(tasks))
     else:
         rounds = _sell_in_sequence(team, auction_sequence(tasks, order))
@@ -195,11 +203,11 @@ def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str 
 
 def auction_sequence(tasks: Sequence[TaskSpec], order: str) -> list[TaskSpec]:
     """The order in which ``priority``/``listed`` offer tasks (``sorted`` is stable: ties stay as listed)."""
-    return sorted(tasks, key=lambda t: -t.priority) if order == "priority" else list(tasks)
+    return sorted(tasks, key=lambda t: -t.priority) if order == Order.PRIORITY else list(tasks)
 
 
 def reauction(tasks: Sequence[TaskSpec], states: Sequence[RobotState],
-              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = "priority") -> Allocation:
+              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = Order.PRIORITY) -> Allocation:
     """Re-auction a dead robot's unfinished ``tasks`` among the live robots in ``states``.
 
     A live robot bids from where it will be once its own ``pending`` tasks are done, so the new tasks go

@@ -26,7 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from ..runtime import Status
-from .auction import Allocation, auction
+from .auction import Allocation, Order, auction
 from .bus import Mailbox
 from .protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, TaskSpec
 
@@ -39,7 +39,7 @@ TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.k
 class HandshakeConfig:
     """Auction order and the two waits, in bus seconds: replies after Notify, then the appointment."""
 
-    order: str = "priority"
+    order: str = Order.PRIORITY
     reply_timeout: float = 1.0
     appoint_timeout: float = 1.0
 

@@ -47,6 +47,7 @@ from ..bt.tree import Node
 from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
 from ..runtime import Status, btcpp
+from .options import SimulationOptions
 from .rescue import Agent, TaskState, World, leaves
 from .scenario import Scenario, SimulationConfig
 
@@ -110,7 +111,6 @@ def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfi
     return None
 
 
-RUNTIMES = ("ours", "btcpp")
 FAILED = ("failed", "energy")  # stops that leave allocated work to re-auction
 
 # (world, the failed robot, its unfinished task ids, the live robots) -> per live robot: the task ids it
@@ -119,17 +119,16 @@ Reassign = Callable[[World, str, tuple[str, ...], tuple[str, ...]], Mapping[str,
 
 
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
-             allocation: Mapping[str, Sequence[str]] | None = None, *, claiming: bool = False,
-             palette: Palette = BUILTINS, config: SimulationConfig | None = None, trace: bool = True,
-             runtime: str = "ours", groot_port: int | None = None, tick_delay: float = 0.0,
-             failures: Mapping[str, float] | None = None, reassign: Reassign | None = None) -> SimulationResult:
+             allocation: Mapping[str, Sequence[str]] | None = None, *, palette: Palette = BUILTINS,
+             config: SimulationConfig | None = None, options: SimulationOptions = SimulationOptions(),
+             reassign: Reassign | None = None) -> SimulationResult:
     """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
-    execution order), or with nearest-task claiming; ``trace=False`` records no per-node trace.
-    ``runtime`` is ``"ours"`` or ``"btcpp"``; ``groot_port`` (BT.CPP only) publishes each tree to Groot2;
-    ``tick_delay`` is a wall-clock pause after each root tick (see the module docstring). ``failures``
-    injects faults: robot id to the time on its clock at which it fails; ``reassign`` re-auctions a failed
-    robot's unfinished tasks among the live ones."""
-    _check_runtime(runtime, groot_port)
+    execution order), or, without one, with nearest-task claiming. ``config`` overrides the scenario's
+    stopping rules; ``options`` say how to run (runtime, trace, faults, Groot2, pacing: see
+    :class:`~abte_dsl.world.options.SimulationOptions`); ``reassign`` re-auctions a failed robot's
+    unfinished tasks among the live ones."""
+    claiming, trace, runtime, tick_delay = allocation is None, options.trace, options.runtime, options.tick_delay
+    groot_port, failures = options.groot_port, dict(options.failures)
     config = config or scenario.simulation
     world = World(scenario.world, scenario.robots, scenario.tasks, allocation, claiming=claiming,
                   type_names=[t.name for t in scenario.task_types])
@@ -148,14 +147,6 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
     return SimulationResult(metrics(world), outcomes,
                             tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)),
                             tuple(records or ()))
-
-
-def _check_runtime(runtime: str, groot_port: int | None) -> None:
-    if runtime not in RUNTIMES:
-        raise AbteError(f"unknown runtime '{runtime}'",
-                        hint=did_you_mean(runtime, RUNTIMES, lambda s: f"'{s}'") or "one of " + ", ".join(RUNTIMES))
-    if groot_port is not None and runtime != "btcpp":
-        raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint="use runtime 'btcpp'")
 
 
 def groot_ports(scenario: Scenario, trees: Mapping[str, object], port: int | None) -> dict[str, int]:

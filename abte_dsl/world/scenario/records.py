@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ...command.auction import Order
 from ...errors import AbteError, Position, did_you_mean
 from ...ge.evolution import EvolutionConfig
 
@@ -90,7 +91,7 @@ class WorldMap:
 
 @dataclass(frozen=True)
 class AuctionConfig:
-    order: str = "priority"  # priority | listed | global
+    order: str = Order.PRIORITY
     reply_timeout: float = 1.0
 
 

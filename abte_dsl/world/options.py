@@ -1,0 +1,45 @@
+"""How a simulation runs, as opposed to what it runs: the runtime that ticks the trees, the trace, injected
+faults, Groot2 and pacing.
+
+What a simulation runs — the scenario, each robot's tree, the allocation (or none, and robots claim the
+nearest idle task), the palette that reads the trees, a re-auction for failed robots — are the arguments
+of :func:`~abte_dsl.world.simulate.simulate`; how it runs is one :class:`SimulationOptions` record, which
+travels unchanged from the command line through the pipeline and the baselines. The record checks itself
+when made, so a bad choice fails before any tree is loaded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+
+from ..errors import AbteError, check_choice
+
+
+class Runtime(StrEnum):
+    """What ticks the trees in the world: our pure-Python engine (:mod:`abte_dsl.runtime`, the one the
+    GE's fitness uses) or the real BehaviorTree.CPP (:mod:`abte_dsl.runtime.btcpp`)."""
+
+    OURS = "ours"
+    BTCPP = "btcpp"
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """``trace=False`` records no per-node trace (faster); ``failures`` injects faults, (robot id, time on
+    its clock at which it fails) pairs; ``groot_port`` (BT.CPP only) publishes team robot ``k``'s tree to
+    Groot2 on ``groot_port + 2k``; ``tick_delay`` pauses after each root tick, in wall-clock seconds, so a
+    watcher can follow a run that would otherwise end in milliseconds."""
+
+    runtime: Runtime = Runtime.OURS
+    trace: bool = True
+    failures: tuple[tuple[str, float], ...] = ()
+    groot_port: int | None = None
+    tick_delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_choice(self.runtime, Runtime, "runtime")
+        if self.groot_port is not None and self.runtime != Runtime.BTCPP:
+            raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint=f"use runtime '{Runtime.BTCPP}'")
+        if self.tick_delay < 0:
+            raise AbteError(f"tick delay {self.tick_delay} is negative", hint="pause 0 seconds or more")
