@@ -24,6 +24,7 @@ from .baselines import Method
 from .bt import xml as btxml
 from .bt.nodes import Palette
 from .bt.splice import SLOT, splice
+from .bt.tree import Node
 from .bt.xml import Document
 from .command.auction import Allocation, Assignment, Order
 from .command.layer import HandshakeResult, Reauction, auction_scenario, task_specs
@@ -74,6 +75,10 @@ class Evolved:
     fitness: float
     history: tuple[GenerationStats, ...]
 
+    def subtree(self, palette: Palette) -> Node:
+        """The phenotype as a tree, ready for :func:`~abte_dsl.bt.splice.splice`."""
+        return btxml.parse_fragment(self.phenotype, palette)
+
 
 @dataclass(frozen=True)
 class RunResult:
@@ -102,7 +107,7 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
     with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress) as evolver:
         handshake = auction_scenario(scenario, command, palette, options.order, evolver)
     evolved = handshake.evolved
-    final = lambda rid: splice(command, btxml.parse_fragment(evolved[rid].phenotype, palette), palette)
+    final = lambda rid: splice(command, evolved[rid].subtree(palette), palette)
     with clock("splice"):
         trees = {rid: final(rid) for rid in evolved}
     reauction = Reauction(scenario, command, palette, lambda rid, tasks: evolve_subtree(
@@ -125,7 +130,7 @@ def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot
     Its fitness runs the robot from the scenario's start, not from where it stands: the tree's shape is
     what is evolved, and the world run afterwards takes it from where the robot really is."""
     evolved[robot] = evolve_robot(scenario, grammar, robot, tasks)
-    return btxml.parse_fragment(evolved[robot].phenotype, palette)
+    return evolved[robot].subtree(palette)
 
 
 def run_greedy(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:

@@ -38,3 +38,13 @@ def root() -> Path:
 @pytest.fixture(scope="session")
 def palette():
     return read_palette(ROOT / "trees" / "nodes.xml")
+
+
+@pytest.fixture
+def project(tmp_path, monkeypatch):
+    """A temporary folder laid out like the project root (links to its data folders), made the current
+    one: paths in the docs' examples mean what they mean at the root, and what they write lands here."""
+    for name in ("grammars", "scenarios", "tests", "trees"):
+        (tmp_path / name).symlink_to(ROOT / name, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path

@@ -1,7 +1,7 @@
 """docs/cli.md is true: every ``$ abte ...`` line of its ``sh`` blocks runs, and shows what the doc shows.
 
-A block's commands run in order through click's runner, in a folder laid out like the project root (links
-to its ``grammars/``, ``scenarios/``, ``tests/`` and ``trees/``), so paths mean what they mean at the root
+A block's commands run in order through click's runner, in a folder laid out like the project root (the
+``project`` fixture: links to its ``grammars/``, ``scenarios/``, ``tests/`` and ``trees/``), so paths mean what they mean at the root
 and what the examples write (``out/...``) lands in a temporary folder. The lines under a command are its
 terminal output, stdout and stderr as the runner interleaves them: a line ``...`` stands for any number
 of lines, ``...`` inside a line for any text. ``# exit N`` after a command is its exit status (default 0).
@@ -24,7 +24,6 @@ from abte_dsl.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "cli.md"
-LINKED = ("grammars", "scenarios", "tests", "trees")
 EXIT = re.compile(r"#\s*exit\s+(\d+)\s*$")
 TERMINAL = {"COLUMNS": "80", "FORCE_COLOR": None, "TTY_COMPATIBLE": None, "TTY_INTERACTIVE": None}
 
@@ -83,14 +82,6 @@ def argv(command: str) -> list[str]:
     """The arguments after ``abte``, with ``*`` patterns expanded as the shell does."""
     words = shlex.split(command, comments=True)[1:]
     return [w for word in words for w in (sorted(glob.glob(word)) or [word] if "*" in word else [word])]
-
-
-@pytest.fixture
-def project(tmp_path, monkeypatch):
-    for name in LINKED:
-        (tmp_path / name).symlink_to(ROOT / name, target_is_directory=True)
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 def test_the_doc_has_runnable_examples():

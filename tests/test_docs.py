@@ -32,3 +32,144 @@ def test_interop_python_example_runs(monkeypatch):
     (example,) = snippets("interop.md", "python")
     monkeypatch.chdir(ROOT)
     exec(compile(example, "docs/interop.md", "exec"), {})
+
+
+# ------------------------------------------------------------------------------------------- docs/api.md
+
+API = ROOT / "docs" / "api.md"
+
+
+def test_api_script_writes_what_abte_run_writes(project):
+    from click.testing import CliRunner
+
+    from abte_dsl.cli import main
+
+    script = snippets("api.md", "python")[0]
+    exec(compile(script, "docs/api.md", "exec"), {})
+    cli = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--seed", "3", "--out", "out/cli"])
+    assert cli.exit_code == 0, cli.output
+    assert folder(project / "out" / "api") == folder(project / "out" / "cli")
+
+
+def folder(path: Path) -> dict[str, object]:
+    """Every file of a run folder by its relative path: its bytes, or for evolution.csv its rows without
+    the wall-clock ``seconds`` column."""
+    import csv
+
+    found = {}
+    for file in sorted(p for p in path.rglob("*") if p.is_file()):
+        if file.name == "evolution.csv":
+            rows = list(csv.reader(file.open()))
+            drop = rows[0].index("seconds")
+            found[file.name] = [row[:drop] + row[drop + 1:] for row in rows]
+        else:
+            found[str(file.relative_to(path))] = file.read_bytes()
+    return found
+
+
+def test_api_examples_run_as_shown(project):
+    import doctest
+
+    test = doctest.DocTestParser().get_doctest(API.read_text(encoding="utf-8"), {}, "docs/api.md", str(API), 0)
+    report: list[str] = []
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    runner.run(test, out=report.append)
+    assert runner.failures == 0 and len(test.examples) > 20, "".join(report)
+
+
+def test_every_public_name_is_documented():
+    import abte_dsl
+
+    text = API.read_text(encoding="utf-8")
+    assert [name for name in abte_dsl.__all__ if f"`{name}" not in text and f"abte.{name}(" not in text] == []
+
+
+def test_public_names_are_their_modules_objects():
+    import importlib
+
+    import abte_dsl
+
+    assert sorted(abte_dsl.__all__) == sorted(set(abte_dsl.__all__)) and "read_scenario" in dir(abte_dsl)
+    for module, names in abte_dsl._MODULES.items():
+        for name in names:
+            assert getattr(abte_dsl, name) is getattr(importlib.import_module(module), name), name
+    try:
+        abte_dsl.read_scenery
+    except AttributeError as err:
+        assert "no attribute 'read_scenery'" in str(err)
+    else:
+        raise AssertionError("an unknown name must raise AttributeError")
+
+
+def test_import_abte_dsl_imports_nothing_else():
+    import subprocess
+    import sys
+
+    code = "import abte_dsl, sys; print(sorted(m for m in sys.modules if m.startswith(('abte_dsl', 'lxml'))))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['abte_dsl']"
+
+
+# ------------------------------------------------------------------------------------------- vocabulary
+
+def table_rows(text: str) -> dict[str, list[str]]:
+    """Markdown table rows by their first cell (backticks stripped): the other cells."""
+    rows = {}
+    for line in text.splitlines():
+        if line.startswith("| `"):
+            cells = [c.strip() for c in line.strip("|").split(" | ")]
+            rows[cells[0].strip("`")] = cells[1:]
+    return rows
+
+
+def ticked(cell: str) -> list[str]:
+    """The backticked words of a table cell."""
+    return re.findall(r"`([^`]+)`", cell)
+
+
+def vocabulary() -> dict[str, tuple[str, ...]]:
+    from abte_dsl.baselines import Method
+    from abte_dsl.command.auction import Order
+    from abte_dsl.experiment import EXPERIMENTS
+    from abte_dsl.world.options import Runtime
+
+    return {"Method": tuple(Method), "Order": tuple(Order), "Runtime": tuple(Runtime), "EXPERIMENTS": tuple(EXPERIMENTS)}
+
+
+def test_api_vocabulary_table_lists_exactly_the_enums():
+    rows = table_rows(API.read_text(encoding="utf-8"))
+    assert {name: tuple(ticked(rows[name][0])) for name in vocabulary()} == vocabulary()
+
+
+def test_cli_doc_and_readme_list_exactly_the_choices():
+    words = vocabulary()
+    cli = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    for option, name in (("--method", "Method"), ("--order", "Order"), ("--runtime", "Runtime")):
+        shown = set(re.findall(rf"^\| `{option} ([a-z|\\]+)`", cli, re.M))
+        assert shown == {"\\|".join(words[name])}, option
+    assert re.search(r"`--methods LIST` \| `[^`]*` \| comma-separated methods \((.*?)\)", cli)[1] == ", ".join(
+        f"`{m}`" for m in words["Method"])
+    figures = re.search(r"reproduces one of the paper's sweeps — (.*?), or `all`", cli, re.S)[1]
+    assert tuple(re.findall(r"`([a-z-]+)`", figures)) == words["EXPERIMENTS"]
+    experiments = table_rows((ROOT / "docs" / "experiments.md").read_text(encoding="utf-8"))
+    assert tuple(n for n, cells in experiments.items() if cells[0].startswith("Fig.")) == words["EXPERIMENTS"]
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for option, name in (("--method", "Method"), ("--order", "Order"), ("--runtime", "Runtime")):
+        assert set(re.findall(rf"\[{option} ([a-z]+(?:/[a-z]+)+)\]", readme)) == {"/".join(words[name])}, option
+
+
+def test_the_cli_choices_and_the_scenario_schema_are_the_enums():
+    import click
+    from lxml import etree
+
+    from abte_dsl.cli import main
+
+    words = vocabulary()
+    choices = {p.name: tuple(p.type.choices) for c in main.commands.values() for p in c.params
+               if isinstance(p.type, click.Choice)}
+    assert choices == {"method": words["Method"], "order": words["Order"], "runtime": words["Runtime"],
+                       "name": (*words["EXPERIMENTS"], "all")}
+    xsd = etree.parse(str(ROOT / "abte_dsl" / "world" / "scenario" / "scenario.xsd"))
+    ns = {"xs": "http://www.w3.org/2001/XMLSchema"}
+    orders = xsd.xpath("//xs:attribute[@name='order']//xs:enumeration/@value", namespaces=ns)
+    assert tuple(orders) == words["Order"]

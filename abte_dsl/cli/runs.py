@@ -171,7 +171,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
     if not tasks:
         raise AbteError(f"robot {robot_id} won no task", Position(scenario_path), "nothing to evolve")
     evolved = evolve_robot(scenario, read_grammar(scenario.grammar), robot_id, tasks)
-    text = btxml.node_xml(btxml.parse_fragment(evolved.phenotype, palette)) + "\n"
+    text = btxml.node_xml(evolved.subtree(palette)) + "\n"
     click.echo(f"{robot_id}: tasks {' '.join(tasks)}; fitness {evolved.fitness:.3f}", err=True)
     if stats:
         write_stats(evolved.history, stats)
