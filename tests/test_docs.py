@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -117,7 +118,7 @@ def table_rows(text: str) -> dict[str, list[str]]:
     rows = {}
     for line in text.splitlines():
         if line.startswith("| `"):
-            cells = [c.strip() for c in line.strip("|").split(" | ")]
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
             rows[cells[0].strip("`")] = cells[1:]
     return rows
 
@@ -173,3 +174,27 @@ def test_the_cli_choices_and_the_scenario_schema_are_the_enums():
     ns = {"xs": "http://www.w3.org/2001/XMLSchema"}
     orders = xsd.xpath("//xs:attribute[@name='order']//xs:enumeration/@value", namespaces=ns)
     assert tuple(orders) == words["Order"]
+
+
+def test_pipeline_stages_name_what_their_packages_hold():
+    """Every type and function docs/pipeline.md's stage table names is defined in that stage."""
+    import importlib
+    import pkgutil
+
+    missing = []
+    for stage, cells in table_rows((ROOT / "docs" / "pipeline.md").read_text(encoding="utf-8")).items():
+        packages = [importlib.import_module(name) for name in ticked(f"`{stage}`")]
+        modules = [*packages, *(importlib.import_module(info.name) for package in packages
+                                if hasattr(package, "__path__") and package.__name__ != "abte_dsl"
+                                for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."))]
+        missing += [f"{stage}: {name}" for name in ticked(cells[1]) + ticked(cells[2])
+                    if not any(hasattr(module, name) for module in modules)]
+    assert missing == []
+
+
+def test_readme_python_example_runs(project):
+    """The README's run from Python, on the tiny world instead of the paper's (the same code, seconds)."""
+    (example,) = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(encoding="utf-8"), re.S)
+    assert "scenarios/disaster_rescue.xml" in example
+    exec(compile(example.replace("disaster_rescue", "tiny"), "README.md", "exec"), {})
+    assert json.loads((project / "out" / "metrics.json").read_text())["scenario"] == "tiny"
