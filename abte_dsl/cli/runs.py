@@ -41,15 +41,17 @@ def runtime_options(command):
                         help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")(command)
 
 
-def simulation_options(runtime: str | None, groot_port: int | None, tick_delay: float,
-                       **more) -> SimulationOptions:
+def simulation_options(runtime: str | None, groot_port: int | None, tick_delay: float, trace: bool = True,
+                       failures: tuple[tuple[str, float], ...] = ()) -> SimulationOptions:
     """``--runtime/--groot/--tick-delay`` as one record, where ``--groot`` implies ``btcpp``: only BT.CPP
     can publish to Groot2, so asking for it says which runtime is wanted; an explicit ``--runtime ours``
     with it is a contradiction."""
     if groot_port is not None and runtime not in (None, Runtime.BTCPP):
         raise click.UsageError(f"--groot publishes from BT.CPP: use --runtime {Runtime.BTCPP}, or leave out --groot")
-    chosen = Runtime(runtime) if runtime else Runtime.OURS if groot_port is None else Runtime.BTCPP
-    return SimulationOptions(runtime=chosen, groot_port=groot_port, tick_delay=tick_delay, **more)
+    if runtime is None:
+        runtime = Runtime.OURS if groot_port is None else Runtime.BTCPP
+    return SimulationOptions(runtime=Runtime(runtime), trace=trace, failures=failures, groot_port=groot_port,
+                             tick_delay=tick_delay)
 
 
 @click.command("simulate")
@@ -214,8 +216,8 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
-    options = RunOptions(Method(method), seed, workers, order and Order(order),
-                         simulation_options(runtime, groot_port, tick_delay, failures=failures))
+    options = RunOptions(method=Method(method), seed=seed, workers=workers, order=Order(order) if order else None,
+                         simulation=simulation_options(runtime, groot_port, tick_delay, failures=failures))
     err = Console(stderr=True)
     try:
         with progress_bars(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
