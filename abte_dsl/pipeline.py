@@ -61,9 +61,12 @@ class RunOptions:
     simulation: SimulationOptions = SimulationOptions()
 
     def __post_init__(self) -> None:
+        """A method or order given by its name is stored as its enum member."""
         check_choice(self.method, Method, "method")
+        object.__setattr__(self, "method", Method(self.method))
         if self.order is not None:
-            check_choice(self.order, Order, "auction order")
+            check_choice(self.order, Order, "auction order", str)
+            object.__setattr__(self, "order", Order(self.order))
 
 
 @dataclass(frozen=True)

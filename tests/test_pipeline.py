@@ -176,3 +176,51 @@ def test_an_interrupted_run_says_so_and_writes_nothing(tmp_path, monkeypatch):
     result = CliRunner().invoke(main, ["run", str(TINY), "--out", str(out)])
     assert result.exit_code == 130 and "interrupted: nothing was written" in result.stderr
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------------------------------ the options
+
+@pytest.fixture(scope="module")
+def tiny_project():
+    from abte_dsl import pipeline
+    from abte_dsl.world.scenario import read_scenario
+
+    trees = ROOT / "trees"
+    project = pipeline.read_project((str(trees / "nodes.xml"),), str(trees / "command.xml"), str(trees / "greedy.xml"))
+    return read_scenario(TINY), project
+
+
+@pytest.mark.parametrize("method", ["abte", "greedy", "geese"])
+def test_the_simulation_options_reach_every_method(tiny_project, method):
+    """One record goes from RunOptions to simulate as it is: no trace asked, none recorded."""
+    from abte_dsl.pipeline import RunOptions, run
+    from abte_dsl.world.options import SimulationOptions
+
+    scenario, project = tiny_project
+    quiet = run(scenario, project, RunOptions(method, simulation=SimulationOptions(trace=False)))
+    traced = run(scenario, project, RunOptions(method))
+    assert quiet.method == method and quiet.simulation.trace == () and traced.simulation.trace
+    assert quiet.simulation.metrics == traced.simulation.metrics
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda o: o.RunOptions(method="abtee"), "unknown method 'abtee' (did you mean 'abte'?)"),
+    (lambda o: o.RunOptions(order="random"), "unknown auction order 'random' (one of priority, listed, global)"),
+    (lambda o: o.SimulationOptions(runtime="btcp"), "unknown runtime 'btcp' (did you mean 'btcpp'?)"),
+    (lambda o: o.SimulationOptions(groot_port=1667), "publishing to Groot2 needs the BT.CPP runtime"),
+    (lambda o: o.SimulationOptions(tick_delay=-1), "tick delay -1 is negative (pause 0 seconds or more)"),
+])
+def test_bad_options_are_refused_when_made(make, message):
+    import abte_dsl
+    from abte_dsl.errors import AbteError
+
+    with pytest.raises(AbteError) as err:
+        make(abte_dsl)
+    assert message in str(err.value)
+
+
+def test_options_take_the_vocabulary_as_plain_strings():
+    from abte_dsl import Method, Order, RunOptions, Runtime, SimulationOptions
+
+    assert RunOptions("greedy", order="listed") == RunOptions(Method.GREEDY, order=Order.LISTED)
+    assert RunOptions("geese").method is Method.GEESE and SimulationOptions("btcpp").runtime is Runtime.BTCPP

@@ -50,7 +50,7 @@ def simulation_options(runtime: str | None, groot_port: int | None, tick_delay: 
         raise click.UsageError(f"--groot publishes from BT.CPP: use --runtime {Runtime.BTCPP}, or leave out --groot")
     if runtime is None:
         runtime = Runtime.OURS if groot_port is None else Runtime.BTCPP
-    return SimulationOptions(runtime=Runtime(runtime), trace=trace, failures=failures, groot_port=groot_port,
+    return SimulationOptions(runtime=runtime, trace=trace, failures=failures, groot_port=groot_port,
                              tick_delay=tick_delay)
 
 
@@ -216,7 +216,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
-    options = RunOptions(method=Method(method), seed=seed, workers=workers, order=Order(order) if order else None,
+    options = RunOptions(method=method, seed=seed, workers=workers, order=order,
                          simulation=simulation_options(runtime, groot_port, tick_delay, failures=failures))
     err = Console(stderr=True)
     try:

@@ -29,7 +29,8 @@ class SimulationOptions:
     """``trace=False`` records no per-node trace (faster); ``failures`` injects faults, (robot id, time on
     its clock at which it fails) pairs; ``groot_port`` (BT.CPP only) publishes team robot ``k``'s tree to
     Groot2 on ``groot_port + 2k``; ``tick_delay`` pauses after each root tick, in wall-clock seconds, so a
-    watcher can follow a run that would otherwise end in milliseconds."""
+    watcher can follow a run that would otherwise end in milliseconds. A runtime given by its name is
+    stored as its :class:`Runtime`."""
 
     runtime: Runtime = Runtime.OURS
     trace: bool = True
@@ -39,6 +40,7 @@ class SimulationOptions:
 
     def __post_init__(self) -> None:
         check_choice(self.runtime, Runtime, "runtime")
+        object.__setattr__(self, "runtime", Runtime(self.runtime))  # "btcpp" from a file or a caller
         if self.groot_port is not None and self.runtime != Runtime.BTCPP:
             raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint=f"use runtime '{Runtime.BTCPP}'")
         if self.tick_delay < 0:
