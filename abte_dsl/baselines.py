@@ -41,7 +41,6 @@ from .world.scenario import FitnessConfig, Scenario, SimulationConfig
 from .world.simulate import SimulationResult, simulate, stop_reason
 
 
-
 class Method(StrEnum):
     """ABTE and the two methods it is compared with; every one gives the same outputs."""
 

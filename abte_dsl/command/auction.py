@@ -33,14 +33,12 @@ from . import cost
 from .protocol import RobotState, TaskSpec
 
 
-
 class Order(StrEnum):
     """The order in which the auction offers tasks (see above)."""
 
     PRIORITY = "priority"
     LISTED = "listed"
     GLOBAL = "global"
-
 
 
 class Bid(NamedTuple):
