@@ -198,3 +198,15 @@ def test_readme_python_example_runs(project):
     assert "scenarios/disaster_rescue.xml" in example
     exec(compile(example.replace("disaster_rescue", "tiny"), "README.md", "exec"), {})
     assert json.loads((project / "out" / "metrics.json").read_text())["scenario"] == "tiny"
+
+
+def test_api_option_tables_list_the_records_fields():
+    from dataclasses import fields
+
+    from abte_dsl.pipeline import RunOptions
+    from abte_dsl.world.options import SimulationOptions
+
+    rows = table_rows(API.read_text(encoding="utf-8"))
+    for record in (RunOptions, SimulationOptions):
+        shown = re.findall(r"(?:^|\), )`([a-z_]+)` \(", rows[record.__name__][0])
+        assert shown == [f.name for f in fields(record)], record.__name__
