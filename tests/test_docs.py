@@ -152,8 +152,10 @@ def test_cli_doc_and_readme_list_exactly_the_choices():
         f"`{m}`" for m in words["Method"])
     figures = re.search(r"reproduces one of the paper's sweeps — (.*?), or `all`", cli, re.S)[1]
     assert tuple(re.findall(r"`([a-z-]+)`", figures)) == words["EXPERIMENTS"]
-    experiments = table_rows((ROOT / "docs" / "experiments.md").read_text(encoding="utf-8"))
-    assert tuple(n for n, cells in experiments.items() if cells[0].startswith("Fig.")) == words["EXPERIMENTS"]
+    text = (ROOT / "docs" / "experiments.md").read_text(encoding="utf-8")
+    assert tuple(n for n, cells in table_rows(text).items() if cells[0].startswith("Fig.")) == words["EXPERIMENTS"]
+    assert re.search(r"\(any of (`[a-z]+`(?:, `[a-z]+`)*)\)", text)[1] == ", ".join(f"`{m}`" for m in words["Method"])
+    assert re.search(r"`--order`\s+\(`([a-z`/]+)`\)", text)[1] == "`/`".join(words["Order"])
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     for option, name in (("--method", "Method"), ("--order", "Order"), ("--runtime", "Runtime")):
         assert set(re.findall(rf"\[{option} ([a-z]+(?:/[a-z]+)+)\]", readme)) == {"/".join(words[name])}, option
