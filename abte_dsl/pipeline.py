@@ -67,6 +67,8 @@ class RunOptions:
         if self.order is not None:
             check_choice(self.order, Order, "auction order", str)
             object.__setattr__(self, "order", Order(self.order))
+        if self.workers < 1:
+            raise AbteError(f"{self.workers} workers", hint="evolve robots in 1 process or more")
 
 
 @dataclass(frozen=True)
