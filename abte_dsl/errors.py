@@ -47,9 +47,10 @@ def did_you_mean(word: str, choices, spell=str) -> str | None:
     return f"did you mean {spell(close[0])}?" if close else None
 
 
-def check_choice(value: str, choices, what: str, spell=lambda s: f"'{s}'") -> None:
-    """Refuse a ``value`` that is not one of ``choices`` (an enum or a tuple of names):
-    ``unknown <what> 'value' (did you mean …?)``, or the choices when nothing is close."""
+def check_choice(value: str, choices, what: str, spell=lambda s: f"'{s}'"):
+    """``value`` if it is one of ``choices`` (an enum's member for a string enum, else the name), or
+    ``unknown <what> 'value' (did you mean …?)``, with the choices when nothing is close."""
     if value not in tuple(choices):
         raise AbteError(f"unknown {what} '{value}'",
                         hint=did_you_mean(value, choices, spell) or "one of " + ", ".join(choices))
+    return choices(value) if isinstance(choices, type) else value

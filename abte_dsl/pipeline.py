@@ -62,11 +62,9 @@ class RunOptions:
 
     def __post_init__(self) -> None:
         """A method or order given by its name is stored as its enum member."""
-        check_choice(self.method, Method, "method")
-        object.__setattr__(self, "method", Method(self.method))
+        object.__setattr__(self, "method", check_choice(self.method, Method, "method"))
         if self.order is not None:
-            check_choice(self.order, Order, "auction order", str)
-            object.__setattr__(self, "order", Order(self.order))
+            object.__setattr__(self, "order", check_choice(self.order, Order, "auction order", str))
         if self.workers < 1:
             raise AbteError(f"{self.workers} workers", hint="evolve robots in 1 process or more")
 

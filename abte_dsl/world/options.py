@@ -39,8 +39,7 @@ class SimulationOptions:
     tick_delay: float = 0.0
 
     def __post_init__(self) -> None:
-        check_choice(self.runtime, Runtime, "runtime")
-        object.__setattr__(self, "runtime", Runtime(self.runtime))  # "btcpp" from a file or a caller
+        object.__setattr__(self, "runtime", check_choice(self.runtime, Runtime, "runtime"))
         if self.groot_port is not None and self.runtime != Runtime.BTCPP:
             raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint=f"use runtime '{Runtime.BTCPP}'")
         if self.tick_delay < 0:
