@@ -17,6 +17,7 @@ from lxml import etree
 
 from .. import atomic
 from ..errors import AbteError, did_you_mean
+from .convert import converter, to_integer
 from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, models_from_element
 from .tree import Node
 from .xmlsafe import Source, parse_xml, read_xml
@@ -35,6 +36,7 @@ class Document:
     models: tuple[NodeModel, ...] = ()
     includes: tuple[tuple[str, Document], ...] = ()
     path: str = field(default="<string>", compare=False)
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "models", tuple(sorted(self.models, key=lambda m: (KINDS.index(m.kind), m.id))))
@@ -48,7 +50,14 @@ class Document:
         return found
 
     def tree(self, tree_id: str | None = None) -> Node:
-        return self.all_trees()[tree_id or self.main]
+        trees = self.all_trees()
+        chosen = tree_id or self.main
+        if chosen not in trees:
+            hint = "trees here: " + ", ".join(trees)
+            if not chosen:
+                raise AbteError(f"{self.path} is a library of trees with no main_tree_to_execute", hint=hint)
+            raise AbteError(f"no tree '{chosen}' in {self.path}", hint=did_you_mean(chosen, trees) or hint)
+        return trees[chosen]
 
     @property
     def main_tree(self) -> Node:
@@ -59,7 +68,7 @@ class Document:
         result = base
         for _, doc in self.includes:
             result = doc.palette(result)
-        return result | self.models
+        return result | (m for m in self.models if m.kind != "SubTree")  # a SubTree model types a tree's ports
 
     def with_tree(self, tree_id: str, root: Node) -> Document:
         trees = tuple(t if t.get("ID") != tree_id else replace(t, children=(root,)) for t in self.trees)
@@ -111,34 +120,42 @@ class _Reader:
         if root.tag != "root":
             raise AbteError(f"<{root.tag}> is not a BT.CPP document", source.pos(root),
                             "the top element must be <root BTCPP_format=\"4\">")
-        self._check_format(root, source)
+        warnings = self._check_format(root, source)
         elems = [e for e in root if isinstance(e.tag, str)]
         for e in elems:
             if e.tag not in ROOT_CHILDREN:
                 raise AbteError(f"<{e.tag}> cannot stand directly under <root>", source.pos(e),
                                 did_you_mean(e.tag, ROOT_CHILDREN, lambda s: f"<{s}>")
                                 or "use <BehaviorTree>, <TreeNodesModel> or <include>")
+        sections = [e for e in elems if e.tag == "TreeNodesModel"]
+        if len(sections) > 1:
+            raise AbteError("a second <TreeNodesModel>", source.pos(sections[1]),
+                            "BT.CPP reads only one; merge their models into the first")
         includes = tuple(self._include(e, source, base, chain) for e in elems if e.tag == "include")
-        models = [m for e in elems if e.tag == "TreeNodesModel" for m in models_from_element(e, source)]
+        models = [m for e in sections for m in models_from_element(e, source)]
         doc = Document((), "", tuple(models), includes, source.path)
         palette = doc.palette(self.base_palette)
-        trees = tuple(self._behavior_tree(e, source, palette) for e in elems if e.tag == "BehaviorTree")
-        doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc))
+        named = len(elems) > 1  # BT.CPP names a lone <BehaviorTree> itself, only when it is <root>'s one child
+        trees = tuple(self._behavior_tree(e, source, palette, named) for e in elems if e.tag == "BehaviorTree")
+        warnings += tuple(w for _, inc in includes for w in inc.warnings)
+        doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc), warnings=warnings)
         self._check_document(doc, palette, source)
         return doc
 
-    def _check_format(self, root, source: Source) -> None:
-        fmt = root.get("BTCPP_format")
-        if fmt is None:
-            raise AbteError("<root> has no BTCPP_format", source.pos(root),
-                            'add BTCPP_format="4"; files without it are BT.CPP v3')
-        if fmt != "4":
-            raise AbteError(f'BTCPP_format="{fmt}" is not supported', source.pos(root, "BTCPP_format"),
-                            'only BT.CPP v4 files (BTCPP_format="4") are read')
+    def _check_format(self, root, source: Source) -> tuple[str, ...]:
+        """BT.CPP 4 loads any ``BTCPP_format`` and warns when it is missing; so do we."""
         for key in root.keys():
             if key not in ("BTCPP_format", "main_tree_to_execute") and not key.startswith("_"):
                 raise AbteError(f"unknown attribute '{key}' on <root>", source.pos(root, key),
                                 "<root> takes BTCPP_format and main_tree_to_execute")
+        fmt = root.get("BTCPP_format")
+        if fmt is None:
+            return (f"{source.pos(root)}: warning: <root> has no BTCPP_format (BT.CPP 4 loads it as a v4 file; "
+                    'add BTCPP_format="4")',)
+        if fmt != "4":
+            return (f'{source.pos(root, "BTCPP_format")}: warning: BTCPP_format="{fmt}" is read as BT.CPP v4 '
+                    '(as BT.CPP 4 does)',)
+        return ()
 
     def _include(self, elem, source: Source, base: Path, chain: tuple[Path, ...]) -> tuple[str, Document]:
         pos = source.pos(elem)
@@ -158,11 +175,14 @@ class _Reader:
         included = self.document(read_xml(target), target.parent, chain + (target,))
         return rel, included
 
-    def _behavior_tree(self, elem, source: Source, palette: Palette) -> Node:
+    def _behavior_tree(self, elem, source: Source, palette: Palette, named: bool) -> Node:
         pos = source.pos(elem)
         tree_id = elem.get("ID")
-        if not tree_id:
-            raise AbteError("<BehaviorTree> has no ID", pos)
+        if tree_id is None and not named:
+            tree_id = "BehaviorTree_0"  # BT.CPP's own name for it
+        elif not tree_id:
+            raise AbteError("<BehaviorTree> has no ID", pos,
+                            "BT.CPP names a <BehaviorTree> only when it is the one element under <root>")
         check_name(tree_id, "tree ID", source.pos(elem, "ID"))
         if tree_id in palette and tree_id != "SubTree":
             raise AbteError(f"tree ID '{tree_id}' is also a node ID", source.pos(elem, "ID"),
@@ -174,7 +194,8 @@ class _Reader:
         if len(kids) != 1:
             raise AbteError(f"<BehaviorTree ID=\"{tree_id}\"> has {len(kids)} children", pos,
                             "a BehaviorTree has exactly one child; wrap several in a <Sequence>")
-        return Node("BehaviorTree", dict(elem.attrib), (self.node(kids[0], source, palette),), pos)
+        attrs = dict(elem.attrib) | {"ID": tree_id}
+        return Node("BehaviorTree", attrs, (self.node(kids[0], source, palette),), pos)
 
     def node(self, elem, source: Source, palette: Palette) -> Node:
         """Convert one element (explicit syntax becomes compact) and check it against the palette."""
@@ -209,6 +230,8 @@ class _Reader:
                     f"its ports are {declared}" if declared else f"<{model.id}> has no ports") 
                 hint += "; editor metadata goes in _-prefixed attributes"
                 raise AbteError(f"port '{key}' is not declared for <{model.id}>", source.pos(elem, key), hint)
+            if model.builtin:
+                _check_literal(model, key, attrs[key], source.pos(elem, key))
 
     def _main(self, root, source: Source, trees: tuple[Node, ...], doc: Document) -> str:
         main = root.get("main_tree_to_execute")
@@ -219,10 +242,8 @@ class _Reader:
                                 source.pos(root, "main_tree_to_execute"),
                                 did_you_mean(main, known) or "trees here: " + ", ".join(known))
             return main
-        if len(trees) > 1:
-            raise AbteError("several <BehaviorTree>s but no main_tree_to_execute", source.pos(root),
-                            f'add main_tree_to_execute="{trees[0].get("ID")}"')
-        return trees[0].get("ID") if trees else ""
+        # several trees and no main: a library of subtrees, whose caller names the tree (as in BT.CPP)
+        return trees[0].get("ID") if len(trees) == 1 else ""
 
     def _check_document(self, doc: Document, palette: Palette, source: Source) -> None:
         seen: dict[str, Node] = {}
@@ -239,6 +260,19 @@ class _Reader:
     def check_node_tree(self, root: Node, palette: Palette) -> None:
         for node in root.walk():
             check_children(node, palette[node.tag])
+
+
+def _check_literal(model: NodeModel, key: str, value: str, pos) -> None:
+    """A literal of a typed built-in port converts, as BT.CPP tries at load (``{key}`` is read per tick)."""
+    port = model.port(key)
+    convert = converter(port.type) if port.type != "NodeStatus" else None  # BT.CPP checks that one per tick
+    if convert is None or (len(value) >= 3 and value[0] == "{" and value[-1] == "}"):
+        return
+    try:
+        convert(value)
+    except ValueError as exc:
+        raise AbteError(f'<{model.id}> {key}="{value}" is not a valid {port.type}', pos,
+                        f"BT.CPP refuses it at load: {exc}") from None
 
 
 def check_children(node: Node, model: NodeModel) -> None:
@@ -261,7 +295,7 @@ def _check_parallel(node: Node) -> None:
     for port, default in (("success_count", -1), ("failure_count", 1)):
         raw = node.get(port, str(default))
         try:
-            value = int(raw)
+            value = to_integer(raw)
         except ValueError:
             continue  # a blackboard reference such as {count}: checked when ticked
         threshold = value if value >= 0 else n + value + 1

@@ -36,8 +36,7 @@ def check_file(path: Path, palette: Palette) -> list[str]:
     if kind == "scenario":
         from ..world import scenario
         return scenario.check_file(path, palette)
-    btxml.read_tree(path, palette)
-    return []
+    return list(btxml.read_tree(path, palette).warnings)
 
 
 @click.command()

@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from ..bt.convert import converter
 from ..bt.nodes import NodeModel
 from ..bt.tree import Node
 from ..errors import AbteError
@@ -100,15 +101,11 @@ class _Port:
             raise TickError(f"blackboard key '{self.key}': {exc}", self.where.pos) from None
 
 
-def _to_bool(value) -> bool:
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in ("true", "1"):
-        return True
-    if text in ("false", "0"):
-        return False
-    raise ValueError(f"'{value}' is not a bool")
+def _typed(convert):
+    """A port's conversion of a board value: text is converted, other values pass as they are."""
+    if convert is None:
+        return str
+    return lambda value: convert(value) if isinstance(value, str) else value
 
 
 def _blackboard_key(text: str) -> str | None:
@@ -117,10 +114,13 @@ def _blackboard_key(text: str) -> str | None:
     return text[1:-1] if len(text) >= 3 and text[0] == "{" and text[-1] == "}" else None
 
 
-def _port(node: Node, model: NodeModel, name: str, board: Blackboard, convert=int, kind: str = "int") -> _Port:
+def _port(node: Node, model: NodeModel, name: str, board: Blackboard) -> _Port:
+    """The port ``name`` of a built-in, converted as its declared type (BT.CPP's ``convertFromString``)."""
+    declared = model.port(name)
+    kind = declared.type if declared is not None else "std::string"
+    convert = _typed(converter(kind))
     raw = node.get(name)
     if raw is None:
-        declared = model.port(name)
         raw = declared.default if declared is not None else None
     if raw is None:
         raise AbteError(f"<{node.tag}> needs the port '{name}'", node.pos, f'add {name}="..."')

@@ -18,7 +18,8 @@ from ..bt.nodes import BUILTINS, NodeModel, Palette
 from ..bt.tree import Node, Path
 from ..bt.xml import Document, check_children
 from ..errors import AbteError, did_you_mean
-from .blackboard import Blackboard, _blackboard_key, _port, _to_bool
+from ..bt.convert import to_bool
+from .blackboard import Blackboard, _blackboard_key, _port
 from .controls import (
     _Fallback,
     _IfThenElse,
@@ -117,7 +118,7 @@ def _decorators(node: Node, child, board: Blackboard, b: _Build):
     if tag == "RetryUntilSuccessful":
         return _Retry(node, child, _port(node, model, "num_attempts", board), b.wake)
     if tag == "RunOnce":
-        return _RunOnce(node, child, _port(node, model, "then_skip", board, _to_bool, "bool"))
+        return _RunOnce(node, child, _port(node, model, "then_skip", board))
     if tag in ("ForceSuccess", "ForceFailure"):
         return _Force(node, child, SUCCESS if tag == "ForceSuccess" else FAILURE)
     return _SIMPLE_DECORATORS[tag](node, child)
@@ -238,7 +239,7 @@ def _subtree(node: Node, path: Path, parent: Blackboard, b: _Build):
             literals[key] = value
         else:
             remap[key] = key if target == "=" else target
-    auto = _to_bool(node.get("_autoremap", "false"))
+    auto = to_bool(node.get("_autoremap", "false"))
     board = Blackboard(parent, remap, auto, literals)
     return _compile(b.trees[tree_id], path + (0,), board, b)
 
@@ -363,11 +364,7 @@ def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = B
     check_leaves(leaves)
     if isinstance(tree, Document):
         trees = tree.all_trees()
-        chosen = tree_id or tree.main
-        if chosen not in trees:
-            raise AbteError(f"no tree '{chosen}' in {tree.path}", hint=did_you_mean(chosen, trees)
-                            or "trees here: " + ", ".join(trees))
-        root, palette = trees[chosen], tree.palette(palette)
+        root, palette = tree.tree(tree_id), tree.palette(palette)
     else:
         trees, root = {}, tree
     return _tree(root, _Build(leaves, palette, trees, on_tick))
