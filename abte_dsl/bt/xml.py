@@ -17,12 +17,16 @@ from lxml import etree
 
 from .. import atomic
 from ..errors import AbteError, did_you_mean
+from . import script
 from .convert import converter, to_integer
 from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, models_from_element
 from .tree import Node
 from .xmlsafe import Source, parse_xml, read_xml
 
 ROOT_CHILDREN = ("BehaviorTree", "TreeNodesModel", "include")
+# BT.CPP's pre- and post-condition attributes, in the order it tries them, and the script ports of built-ins
+CONDITIONS = ("_failureIf", "_successIf", "_skipIf", "_while", "_onSuccess", "_onFailure", "_post", "_onHalted")
+SCRIPT_PORTS = {("Script", "code"), ("ScriptCondition", "code"), ("Precondition", "if")}
 GROOT_METADATA = ("editable",)
 
 
@@ -219,6 +223,9 @@ class _Reader:
         return Node(tag, attrs, children, pos)
 
     def _check_ports(self, model: NodeModel, attrs: dict, elem, source: Source) -> None:
+        for key in attrs:
+            if key in CONDITIONS:
+                script.check(attrs[key], key, source.pos(elem, key))
         if model.kind == "SubTree":
             return  # every attribute of a SubTree is a port remapping
         for key in attrs:
@@ -232,6 +239,8 @@ class _Reader:
                 raise AbteError(f"port '{key}' is not declared for <{model.id}>", source.pos(elem, key), hint)
             if model.builtin:
                 _check_literal(model, key, attrs[key], source.pos(elem, key))
+            if model.builtin and (model.id, key) in SCRIPT_PORTS:
+                _check_script_port(model, key, attrs[key], source.pos(elem, key))
 
     def _main(self, root, source: Source, trees: tuple[Node, ...], doc: Document) -> str:
         main = root.get("main_tree_to_execute")
@@ -260,6 +269,16 @@ class _Reader:
     def check_node_tree(self, root: Node, palette: Palette) -> None:
         for node in root.walk():
             check_children(node, palette[node.tag])
+
+
+def _check_script_port(model: NodeModel, key: str, value: str, pos) -> None:
+    """BT.CPP parses a script port when it builds the node: a ``{key}`` has no value yet then, and an
+    empty script is the one text it skips (it equals the node's initial script)."""
+    if value.strip(" ")[:1] == "{" and value.strip(" ")[-1:] == "}":
+        raise AbteError(f'<{model.id}> {key}="{value}" is read from the blackboard before it can be set', pos,
+                        f"BT.CPP refuses it at load (missing port [{key}]); write the script itself")
+    if value:
+        script.check(value, f"<{model.id}> {key}", pos)
 
 
 def _check_literal(model: NodeModel, key: str, value: str, pos) -> None:

@@ -14,12 +14,26 @@ from ..errors import AbteError
 from .status import TickError
 
 
+class _Empty:
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return "EMPTY"
+
+
+EMPTY = _Empty()  # an entry that exists without a value: BT.CPP creates one for every {key} port at load
+
+
 class Blackboard:
     """A tree's key-value store. A SubTree's board is its own; it sees a parent's key through a port
     remapping (``key="{parent_key}"``) or, with ``_autoremap``, every non-private key (BT.CPP 4.8's
-    ``Blackboard::getEntry``/``set``); ``@key`` always names the root board's key."""
+    ``Blackboard::getEntry``/``set``); ``@key`` always names the root board's key.
 
-    __slots__ = ("_data", "_parent", "_remap", "_auto")
+    An entry may exist without a value (:data:`EMPTY`, which reading as a mapping treats as missing only
+    where BT.CPP does: ports and ``get``), may carry the type a port declared for it (``types``; an entry
+    without one takes any type), and counts its writes (``sequence``) for EntryUpdated and its kin."""
+
+    __slots__ = ("_data", "_parent", "_remap", "_auto", "types", "_writes")
 
     def __init__(self, parent: Blackboard | None = None, remap: Mapping[str, str] | None = None,
                  auto: bool = False, data: Mapping[str, object] | None = None):
@@ -27,6 +41,8 @@ class Blackboard:
         self._parent = parent
         self._remap = dict(remap or {})
         self._auto = auto
+        self.types: dict[str, str] = {}
+        self._writes: dict[str, int] = {}
 
     def _route(self, key: str) -> tuple[Blackboard, str] | None:
         """The board and key that ``key`` stands for, when it is not stored here."""
@@ -38,38 +54,68 @@ class Blackboard:
             return self._parent, key
         return None
 
-    def __getitem__(self, key: str):
+    def owner(self, key: str) -> tuple[Blackboard, str]:
+        """The board that stores ``key`` (or would store it, were it created now) and its key there."""
         if key.startswith("@"):
-            return self.root()[key[1:]]
-        if key in self._data:
-            return self._data[key]
-        route = self._route(key)
-        if route is None:
-            raise KeyError(key)
-        return route[0][route[1]]
+            return self.root().owner(key[1:])
+        board = self
+        while key not in board._data:
+            route = board._route(key)
+            if route is None:
+                return board, key
+            board, key = route
+        return board, key
+
+    def __getitem__(self, key: str):
+        board, key = self.owner(key)
+        return board._data[key]
 
     def __setitem__(self, key: str, value) -> None:
-        if key.startswith("@"):
-            self.root()[key[1:]] = value
-            return
-        route = None if key in self._data else self._route(key)
-        if route is None:
-            self._data[key] = value
-        else:
-            route[0][route[1]] = value
+        board, key = self.owner(key)
+        board._data[key] = value
+        board._writes[key] = board._writes.get(key, 0) + 1
 
     def __contains__(self, key: str) -> bool:
-        try:
-            self[key]
-        except KeyError:
-            return False
-        return True
+        board, key = self.owner(key)
+        return key in board._data
 
     def get(self, key: str, default=None):
         try:
-            return self[key]
+            value = self[key]
         except KeyError:
             return default
+        return default if value is EMPTY else value
+
+    def declare(self, key: str, type_name: str | None) -> None:
+        """Create ``key`` without a value, typed as a port declares it, unless it exists (BT.CPP's
+        ``createEntry`` for a remapped port at load)."""
+        board, key = self.owner(key)
+        if key not in board._data:
+            board._data[key] = EMPTY
+            if type_name is not None:
+                board.types[key] = type_name
+
+    def retype(self, key: str, type_name: str) -> None:
+        board, key = self.owner(key)
+        board.types[key] = type_name
+
+    def type_of(self, key: str) -> str | None:
+        board, key = self.owner(key)
+        return board.types.get(key)
+
+    def sequence(self, key: str) -> int:
+        """How many times ``key`` was written (0: never, or it does not exist)."""
+        board, key = self.owner(key)
+        return board._writes.get(key, 0)
+
+    def unset(self, key: str) -> None:
+        board, key = self.owner(key)
+        board._data.pop(key, None)
+        board.types.pop(key, None)
+
+    def keys(self) -> list[str]:
+        """The keys stored on this board itself."""
+        return list(self._data)
 
     def root(self) -> Blackboard:
         return self if self._parent is None else self._parent.root()
@@ -94,18 +140,31 @@ class _Port:
         if self.key is None:
             return self.value
         try:
-            return self.convert(self.board[self.key])
+            value = self.board[self.key]
+            if value is EMPTY:
+                raise KeyError(self.key)
+            return self.convert(value)
         except KeyError:
             raise TickError(f"blackboard key '{self.key}' is not set", self.where.pos) from None
         except ValueError as exc:
             raise TickError(f"blackboard key '{self.key}': {exc}", self.where.pos) from None
 
 
-def _typed(convert):
-    """A port's conversion of a board value: text is converted, other values pass as they are."""
+def _typed(convert, kind: str):
+    """A port's conversion of a board value: text is converted; a double read as an integer must be whole
+    (``Any::cast``); other values pass as they are."""
     if convert is None:
         return str
-    return lambda value: convert(value) if isinstance(value, str) else value
+    whole = kind not in ("double", "float", "bool")
+
+    def cast(value):
+        if isinstance(value, str):
+            return convert(value)
+        if whole and isinstance(value, float) and not value.is_integer():
+            raise ValueError(f"{value} is not a whole number")
+        return int(value) if whole else value
+
+    return cast
 
 
 def _blackboard_key(text: str) -> str | None:
@@ -118,7 +177,7 @@ def _port(node: Node, model: NodeModel, name: str, board: Blackboard) -> _Port:
     """The port ``name`` of a built-in, converted as its declared type (BT.CPP's ``convertFromString``)."""
     declared = model.port(name)
     kind = declared.type if declared is not None else "std::string"
-    convert = _typed(converter(kind))
+    convert = _typed(converter(kind) if kind != "NodeStatus" else None, kind)  # a status is checked when read
     raw = node.get(name)
     if raw is None:
         raw = declared.default if declared is not None else None

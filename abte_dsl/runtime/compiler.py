@@ -20,6 +20,8 @@ from ..bt.xml import Document, check_children
 from ..errors import AbteError, did_you_mean
 from ..bt.convert import to_bool
 from .blackboard import Blackboard, _blackboard_key, _port
+from .actions import Code, _Script, _ScriptCondition, _SetBlackboard, _UnsetBlackboard
+from .conditions import POST, PRE, _Conditioned
 from .controls import (
     _Fallback,
     _IfThenElse,
@@ -31,9 +33,18 @@ from .controls import (
     _SequenceWithMemory,
     _WhileDoElse,
 )
-from .decorators import _Force, _Inverter, _KeepRunningUntilFailure, _Repeat, _Retry, _RunOnce, _SubTree
+from .decorators import (
+    _Force,
+    _Inverter,
+    _KeepRunningUntilFailure,
+    _Precondition,
+    _Repeat,
+    _Retry,
+    _RunOnce,
+    _SubTree,
+)
 from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
-from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Node, _Wake
+from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Node, _Wake, _Wrapper
 
 # How many wake-up re-ticks one tick_once may take. BT.CPP has no limit and hangs on trees such as
 # <Repeat num_cycles="-1"> over a leaf that always succeeds; we stop with an error instead.
@@ -42,30 +53,19 @@ MAX_SETTLE = 100_000
 OnTick = Callable[[Path, Node, Status], None]
 
 
-class _Traced:
+class _Traced(_Wrapper):
     """Wraps a compiled node to report each tick; only built when ``on_tick`` is given, so an untraced
     tree pays nothing for the feature."""
 
-    __slots__ = ("inner", "path", "node", "hook")
+    __slots__ = ("path", "node", "hook")
 
     def __init__(self, inner, path: Path, node: Node, hook: OnTick):
         self.inner, self.path, self.node, self.hook = inner, path, node, hook
-
-    @property
-    def status(self) -> int:
-        return self.inner.status
-
-    @status.setter
-    def status(self, value: int) -> None:
-        self.inner.status = value
 
     def tick(self) -> int:
         s = self.inner.tick()
         self.hook(self.path, self.node, _STATUS[s])
         return s
-
-    def halt(self) -> None:
-        self.inner.halt()
 
 
 # ------------------------------------------------------------------------------------------ compiling
@@ -93,6 +93,7 @@ class _Build:
     trees: Mapping[str, Node]
     on_tick: OnTick | None
     kinds: dict[str, _Kind] = field(default_factory=dict)
+    enums: Mapping[str, int] = field(default_factory=dict)
     wake: _Wake = field(default_factory=_Wake)
     nodes: list = field(default_factory=list)
 
@@ -119,23 +120,35 @@ def _decorators(node: Node, child, board: Blackboard, b: _Build):
         return _Retry(node, child, _port(node, model, "num_attempts", board), b.wake)
     if tag == "RunOnce":
         return _RunOnce(node, child, _port(node, model, "then_skip", board))
+    if tag == "Precondition":
+        return _Precondition(node, child, Code(node, "if", node.get("if", ""), board, b.enums),
+                             _port(node, model, "else", board))
     if tag in ("ForceSuccess", "ForceFailure"):
         return _Force(node, child, SUCCESS if tag == "ForceSuccess" else FAILURE)
     return _SIMPLE_DECORATORS[tag](node, child)
 
 
+def _actions(node: Node, board: Blackboard, b: _Build):
+    tag = node.tag
+    if tag in ("Script", "ScriptCondition"):
+        cls = _Script if tag == "Script" else _ScriptCondition
+        return cls(node, Code(node, "code", node.get("code", ""), board, b.enums))
+    return _BOARD_ACTIONS[tag](node, board)
+
+
+_BOARD_ACTIONS = {"SetBlackboard": _SetBlackboard, "UnsetBlackboard": _UnsetBlackboard}
 _SIMPLE_CONTROLS = {"Sequence": _Sequence, "Fallback": _Fallback, "ReactiveSequence": _ReactiveSequence,
                     "ReactiveFallback": _ReactiveFallback, "IfThenElse": _IfThenElse,
                     "WhileDoElse": _WhileDoElse}
 _SIMPLE_DECORATORS = {"Inverter": _Inverter, "KeepRunningUntilFailure": _KeepRunningUntilFailure}
 CONTROLS = frozenset({*_SIMPLE_CONTROLS, "Parallel", "ParallelAll", "SequenceWithMemory"})
 DECORATORS = frozenset({*_SIMPLE_DECORATORS, "Repeat", "RetryUntilSuccessful", "RunOnce", "ForceSuccess",
-                        "ForceFailure"})
+                        "ForceFailure", "Precondition"})
 CONSTANTS = {"AlwaysSuccess": SUCCESS, "AlwaysFailure": FAILURE}
-SUPPORTED = frozenset({*CONTROLS, *DECORATORS, *CONSTANTS, "SubTree"})
-# BT.CPP's pre- and post-condition attributes: scripts, which this runtime does not run.
-SCRIPT_ATTRIBUTES = ("_skipIf", "_successIf", "_failureIf", "_while", "_onSuccess", "_onFailure", "_post",
-                     "_onHalted")
+ACTIONS = frozenset({*_BOARD_ACTIONS, "Script", "ScriptCondition"})
+SUPPORTED = frozenset({*CONTROLS, *DECORATORS, *CONSTANTS, *ACTIONS, "SubTree"})
+# BT.CPP's pre- and post-condition attributes, in the order it tries them.
+SCRIPT_ATTRIBUTES = (*PRE, *POST)
 
 
 def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
@@ -148,8 +161,10 @@ def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
     nodes.append(None)
     if kind.make is None:
         built = _build(node, kind.model, path, board, b)
+        if node.attrs:
+            built = _conditioned(built, node, board, b)
     elif kind.leaf:
-        built = kind.make(node)
+        built = kind.make(node) if not node.attrs else _conditioned(kind.make(node), node, board, b)
     elif b.on_tick is None:
         kids = []
         for c in children:  # a loop, not a comprehension: this is the GE's compile path
@@ -157,14 +172,34 @@ def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
         built = kind.make(node, kids)
     else:
         built = kind.make(node, [_compile(c, path + (i,), board, b) for i, c in enumerate(children)])
+    if node.attrs and kind.make is not None and not kind.leaf:
+        built = _conditioned(built, node, board, b)
     nodes[slot] = built
     return built if b.on_tick is None else _Traced(built, path, node, b.on_tick)
+
+
+def _conditioned(built, node: Node, board: Blackboard, b: _Build):
+    """``built`` wrapped with its pre/post-condition scripts, if it has any (most nodes have none)."""
+    scripts = {k: Code(node, k, v, board, b.enums) for k, v in node.attrs if k in SCRIPT_ATTRIBUTES}
+    return _Conditioned(built, scripts) if scripts else built
+
+
+def _declare_ports(node: Node, model: NodeModel, board: Blackboard) -> None:
+    """BT.CPP creates an empty entry, typed as the port, for every ``{key}`` port when it builds the tree."""
+    for port in model.ports:
+        raw = node.get(port.name)
+        key = _blackboard_key(raw) if raw is not None and raw[:1] == "{" and raw[-1:] == "}" else None
+        if key is not None and key != "=":
+            board.declare(key, None if port.type in (None, "BT::AnyTypeAllowed", "BT::Any") else port.type)
 
 
 def _build(node: Node, model: NodeModel, path: Path, board: Blackboard, b: _Build):
     """A node that needs its ports, board or the wake-up signal."""
     if model.kind == "SubTree":
         return _SubTree(node, _subtree(node, path, board, b))
+    _declare_ports(node, model, board)
+    if model.is_leaf:
+        return _actions(node, board, b)
     kids = [_compile(c, path + (i,), board, b) for i, c in enumerate(node.children)]
     return _controls(node, kids, board, b) if model.kind == "Control" else _decorators(node, kids[0], board, b)
 
@@ -187,6 +222,8 @@ def _maker(tag: str, model: NodeModel, leaves: Mapping[str, Leaf]) -> Callable |
         return None
     if tag in CONSTANTS:
         return partial(_Constant, value=CONSTANTS[tag])
+    if tag in ACTIONS:
+        return None
     if model.is_leaf:
         impl = leaves[tag]
         return partial(_StatefulLeaf, leaf=impl) if isinstance(impl, StatefulLeaf) else partial(_SyncLeaf, fn=impl)
@@ -208,10 +245,6 @@ def _model(node: Node, b: _Build) -> NodeModel:
     else:
         model = b.palette.require(node.tag, node.pos)
     check_children(node, model)
-    scripts = [k for k, _ in node.attrs if k in SCRIPT_ATTRIBUTES]
-    if scripts:
-        raise AbteError(f"<{node.tag}> has the script attribute {scripts[0]}, which this runtime cannot run",
-                        node.pos, "use --runtime btcpp to run it with BehaviorTree.CPP")
     if model.builtin and node.tag not in SUPPORTED:
         raise AbteError(f"<{node.tag}> cannot run in the Python runtime", node.pos,
                         "use --runtime btcpp to run it with BehaviorTree.CPP")

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from ..bt.tree import Node
 from .blackboard import _Port
-from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, _halt_child, _Node, _Wake
+from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, TickError, _halt_child, _Node, _Wake
 
 
 class _Decorator(_Node):
@@ -195,3 +195,45 @@ class _SubTree(_Decorator):
         if s != SKIPPED:
             self.status = s
         return s
+
+
+class _Precondition(_Decorator):
+    """``PreconditionNode``: ticks the child while its ``if`` script holds, else returns ``else``. Once the
+    child has started it is ticked without asking again until it completes; like BT.CPP 4.8, a halt does
+    not forget that it had started."""
+
+    __slots__ = ("code", "otherwise", "started")
+
+    def __init__(self, node: Node, child, code, otherwise: _Port):
+        super().__init__(node, child)
+        self.code, self.otherwise, self.started = code, otherwise, False
+
+    def tick(self) -> int:
+        try:
+            otherwise = _STATUSES[self.otherwise.read()]
+        except (KeyError, TickError):
+            raise TickError("Missing parameter [else] in Precondition", self.node.pos,
+                            "else is one of IDLE, RUNNING, SUCCESS, FAILURE, SKIPPED") from None
+        if not self.started:
+            self.started = self.code.truth()
+            if not self.started:
+                if otherwise == IDLE:
+                    raise TickError("<Precondition> returned IDLE (its else)", self.node.pos,
+                                    "BT.CPP throws: a node may not return IDLE")
+                if otherwise != SKIPPED:
+                    self.status = otherwise
+                return otherwise
+        self.status = RUNNING
+        s = self.child.tick()
+        if s == SUCCESS or s == FAILURE:
+            _halt_child(self.child)
+            self.started = False
+        if s != SKIPPED:
+            self.status = s
+        return s
+
+    def restart(self) -> None:
+        self.started, self.status = False, IDLE
+
+
+_STATUSES = {"IDLE": IDLE, "RUNNING": RUNNING, "SUCCESS": SUCCESS, "FAILURE": FAILURE, "SKIPPED": SKIPPED}

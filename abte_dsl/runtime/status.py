@@ -62,3 +62,20 @@ def _halt_child(child) -> None:
     if child.status == RUNNING:
         child.halt()
     child.status = IDLE
+
+
+class _Wrapper:
+    """A compiled node standing in for another (``inner``), whose status is the inner node's."""
+
+    __slots__ = ("inner",)
+
+    @property
+    def status(self) -> int:
+        return self.inner.status
+
+    @status.setter
+    def status(self, value: int) -> None:
+        self.inner.status = value
+
+    def halt(self) -> None:
+        self.inner.halt()
