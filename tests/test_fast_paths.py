@@ -186,7 +186,7 @@ def test_a_loader_ticks_like_load(many, codes):
 
 BAD = [Node("Inverter", (), (Node("L0"), Node("L1"))), Node("Sequence"),
        Node("Sequence", {"_skipIf": "(("}, (Node("L0"),)), Node("Inverter", (), (Node("L0", {"_while": "y :="}),)),
-       Node("Sequence", (), (Node("L0", (), (Node("L1"),)),)), Node("Sequence", (), (Node("Sleep", {"msec": "1"}),)),
+       Node("Sequence", (), (Node("L0", (), (Node("L1"),)),)), Node("Sequence", (), (Node("Sleep", {"msec": "soon"}),)),
        Node("Sequence", (), (Node("L9"),))]
 
 

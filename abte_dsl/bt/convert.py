@@ -59,8 +59,17 @@ def to_status(text: str) -> str:
     return text
 
 
+def split_queue(text: str) -> list[str]:
+    """BT.CPP's ``splitString(text, ';')``: no item for an empty text or a trailing ';'."""
+    return text.split(";")[:-1] if text.endswith(";") else (text.split(";") if text else [])
+
+
 def converter(type_name: str | None) -> Callable[[str], object] | None:
-    """The conversion of a port of ``type_name``; ``None`` for strings and untyped ports (kept as text)."""
+    """The conversion of a port of ``type_name``; ``None`` for strings and untyped ports (kept as text).
+    A ``SharedQueue<T>`` (a loop's queue) is ';'-separated items, each converted as ``T``."""
+    if type_name and type_name.startswith("SharedQueue<"):
+        item = converter(type_name[len("SharedQueue<"):-1]) or str
+        return lambda text: [item(part) for part in split_queue(text)]
     if type_name in _BOUNDS:
         low, high = _BOUNDS[type_name]
         return lambda text: to_integer(text, low, high)

@@ -112,6 +112,7 @@ class Blackboard:
         board, key = self.owner(key)
         board._data.pop(key, None)
         board.types.pop(key, None)
+        board._writes.pop(key, None)  # a new entry of that name counts its writes from 0
 
     def keys(self) -> list[str]:
         """The keys stored on this board itself."""

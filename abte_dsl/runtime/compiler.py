@@ -9,20 +9,23 @@ The first node of a tag always takes every check, so a bad tree fails with the s
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from math import inf
 
+from ..bt.convert import to_bool
 from ..bt.nodes import BUILTINS, NodeModel, Palette
 from ..bt.tree import Node, Path
 from ..bt.xml import Document, check_children
 from ..errors import AbteError, did_you_mean
-from ..bt.convert import to_bool
-from .blackboard import Blackboard, _blackboard_key, _port
 from .actions import Code, _Script, _ScriptCondition, _SetBlackboard, _UnsetBlackboard
+from .blackboard import Blackboard, _blackboard_key, _port
 from .conditions import POST, PRE, _Conditioned
 from .controls import (
+    _AsyncFallback,
+    _AsyncSequence,
     _Fallback,
     _IfThenElse,
     _Parallel,
@@ -43,8 +46,10 @@ from .decorators import (
     _RunOnce,
     _SubTree,
 )
+from .entries import LOOP_ITEMS, _EntryUpdated, _Loop, _Switch, _WasEntryUpdated
 from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
-from .status import _STATUS, FAILURE, IDLE, RUNNING, SUCCESS, Status, TickError, _Node, _Wake, _Wrapper
+from .status import _STATUS, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError, _Node, _Wake, _Wrapper
+from .timed import Clock, _Delay, _Sleep, _Timeout
 
 # How many wake-up re-ticks one tick_once may take. BT.CPP has no limit and hangs on trees such as
 # <Repeat num_cycles="-1"> over a leaf that always succeeds; we stop with an error instead.
@@ -94,6 +99,7 @@ class _Build:
     on_tick: OnTick | None
     kinds: dict[str, _Kind] = field(default_factory=dict)
     enums: Mapping[str, int] = field(default_factory=dict)
+    clock: Clock = time.monotonic
     wake: _Wake = field(default_factory=_Wake)
     nodes: list = field(default_factory=list)
 
@@ -106,8 +112,10 @@ def _controls(node: Node, kids: list, board: Blackboard, b: _Build):
                          _port(node, model, "failure_count", board))
     if tag == "ParallelAll":
         return _ParallelAll(node, kids, _port(node, model, "max_failures", board))
-    if tag == "SequenceWithMemory":
-        return _SequenceWithMemory(node, kids, b.wake)
+    if tag in _YIELDING:
+        return _YIELDING[tag](node, kids, b.wake)
+    if tag.startswith("Switch"):
+        return _Switch(node, kids, board, b.enums)
     return _SIMPLE_CONTROLS[tag](node, kids)
 
 
@@ -125,6 +133,13 @@ def _decorators(node: Node, child, board: Blackboard, b: _Build):
                              _port(node, model, "else", board))
     if tag in ("ForceSuccess", "ForceFailure"):
         return _Force(node, child, SUCCESS if tag == "ForceSuccess" else FAILURE)
+    if tag in _WAITING:
+        name = "msec" if tag == "Timeout" else "delay_msec"
+        return _WAITING[tag](node, child, _port(node, model, name, board), b.clock, b.wake)
+    if tag in LOOP_ITEMS:
+        return _Loop(node, child, board)
+    if tag in _UPDATED:
+        return _EntryUpdated(node, child, board, _UPDATED[tag])
     return _SIMPLE_DECORATORS[tag](node, child)
 
 
@@ -133,19 +148,27 @@ def _actions(node: Node, board: Blackboard, b: _Build):
     if tag in ("Script", "ScriptCondition"):
         cls = _Script if tag == "Script" else _ScriptCondition
         return cls(node, Code(node, "code", node.get("code", ""), board, b.enums))
+    if tag == "Sleep":
+        return _Sleep(node, _port(node, b.palette[tag], "msec", board), b.clock, b.wake)
     return _BOARD_ACTIONS[tag](node, board)
 
 
-_BOARD_ACTIONS = {"SetBlackboard": _SetBlackboard, "UnsetBlackboard": _UnsetBlackboard}
+_BOARD_ACTIONS = {"SetBlackboard": _SetBlackboard, "UnsetBlackboard": _UnsetBlackboard,
+                  "WasEntryUpdated": _WasEntryUpdated}
+_YIELDING = {"SequenceWithMemory": _SequenceWithMemory, "AsyncSequence": _AsyncSequence,
+             "AsyncFallback": _AsyncFallback}
+_WAITING = {"Timeout": _Timeout, "Delay": _Delay}
+_UPDATED = {"SkipUnlessUpdated": SKIPPED, "WaitValueUpdate": RUNNING}
 _SIMPLE_CONTROLS = {"Sequence": _Sequence, "Fallback": _Fallback, "ReactiveSequence": _ReactiveSequence,
                     "ReactiveFallback": _ReactiveFallback, "IfThenElse": _IfThenElse,
                     "WhileDoElse": _WhileDoElse}
 _SIMPLE_DECORATORS = {"Inverter": _Inverter, "KeepRunningUntilFailure": _KeepRunningUntilFailure}
-CONTROLS = frozenset({*_SIMPLE_CONTROLS, "Parallel", "ParallelAll", "SequenceWithMemory"})
-DECORATORS = frozenset({*_SIMPLE_DECORATORS, "Repeat", "RetryUntilSuccessful", "RunOnce", "ForceSuccess",
-                        "ForceFailure", "Precondition"})
+CONTROLS = frozenset({*_SIMPLE_CONTROLS, *_YIELDING, "Parallel", "ParallelAll",
+                      *(f"Switch{n}" for n in range(2, 7))})
+DECORATORS = frozenset({*_SIMPLE_DECORATORS, *_WAITING, *LOOP_ITEMS, *_UPDATED, "Repeat", "RetryUntilSuccessful",
+                        "RunOnce", "ForceSuccess", "ForceFailure", "Precondition"})
 CONSTANTS = {"AlwaysSuccess": SUCCESS, "AlwaysFailure": FAILURE}
-ACTIONS = frozenset({*_BOARD_ACTIONS, "Script", "ScriptCondition"})
+ACTIONS = frozenset({*_BOARD_ACTIONS, "Script", "ScriptCondition", "Sleep"})
 SUPPORTED = frozenset({*CONTROLS, *DECORATORS, *CONSTANTS, *ACTIONS, "SubTree"})
 # BT.CPP's pre- and post-condition attributes, in the order it tries them.
 SCRIPT_ATTRIBUTES = (*PRE, *POST)
@@ -304,25 +327,36 @@ class Tree:
         return self._memoryless
 
     def tick_once(self) -> Status:
-        """``Tree::tickOnce``: tick the root, again at once while RUNNING with the wake-up signal raised,
-        and reset the root to IDLE when it completes."""
+        """``Tree::tickOnce``: tick the root, again at once while RUNNING with the wake-up signal raised
+        (by a yielding node, or a waiting node's deadline that has come), and reset the root to IDLE when
+        it completes."""
         root, wake = self.root, self._wake
         s = root.tick()
-        if s == RUNNING and wake.pending:
-            s = self._settle()
+        if s == RUNNING and (wake.pending or wake.timers):
+            s = self._settle(s)
         if s == SUCCESS or s == FAILURE:
             root.status = IDLE
         return _STATUS[s]
 
-    def _settle(self) -> int:
+    def _settle(self, s: int) -> int:
         wake = self._wake
         for _ in range(MAX_SETTLE):
+            if not wake.pending and not self._ring():
+                return s
             wake.pending = False
             s = self.root.tick()
-            if s != RUNNING or not wake.pending:
+            if s != RUNNING:
                 return s
         raise TickError("the tree kept waking itself up without settling", self.root.node.pos,
                         "a Repeat or RetryUntilSuccessful loops forever within one tick; BT.CPP would hang")
+
+    def _ring(self) -> bool:
+        """Whether an armed deadline has passed and wakes the tree; each rings once, as a timer fires once."""
+        rang = False
+        for timer in tuple(self._wake.timers):
+            if not timer.rang and timer.expired() and timer.rings():
+                timer.rang = rang = True
+        return rang
 
     def tick_while_running(self, max_ticks: int = 1_000_000) -> Status:
         """``tick_once`` until the root is no longer RUNNING or ``max_ticks`` ticks were taken."""
@@ -375,35 +409,41 @@ class Loader:
     """``Loader(leaves, palette).load(node)``: :func:`load` for many trees bound to the same leaves and
     palette, with the leaves checked once and each tag's model looked up and checked once."""
 
-    __slots__ = ("leaves", "palette", "on_tick", "_kinds")
+    __slots__ = ("leaves", "palette", "on_tick", "clock", "_kinds")
 
-    def __init__(self, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS, on_tick: OnTick | None = None):
+    def __init__(self, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS, on_tick: OnTick | None = None,
+                 clock: Clock = time.monotonic):
         check_leaves(leaves)
-        self.leaves, self.palette, self.on_tick = leaves, palette, on_tick
+        self.leaves, self.palette, self.on_tick, self.clock = leaves, palette, on_tick, clock
         self._kinds: dict[str, _Kind] = {}
 
     def load(self, root: Node, trees: Mapping[str, Node] | None = None) -> Tree:
         """Compile ``root``; ``trees`` are the trees its SubTrees may name."""
-        return _tree(root, _Build(self.leaves, self.palette, trees or {}, self.on_tick, self._kinds))
+        build = _Build(self.leaves, self.palette, trees or {}, self.on_tick, self._kinds, clock=self.clock)
+        return _tree(root, build)
 
 
 def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS,
-         tree_id: str | None = None, on_tick: OnTick | None = None) -> Tree:
+         tree_id: str | None = None, on_tick: OnTick | None = None, clock: Clock = time.monotonic,
+         enums: Mapping[str, int] | None = None, blackboard: Blackboard | None = None) -> Tree:
     """Compile ``tree`` (a document's main tree, or ``tree_id``) with ``leaves`` bound by name.
 
     Every custom leaf must be bound; a node this runtime cannot run is an :class:`AbteError` here, with
     its position. ``on_tick(path, node, status)`` is called after every node's tick; paths are child
-    indices from the tree's root, and a SubTree's tree hangs below its ``<SubTree>`` as child 0."""
+    indices from the tree's root, and a SubTree's tree hangs below its ``<SubTree>`` as child 0.
+    ``clock`` gives the time in seconds to Sleep, Timeout and Delay (the simulation's clock in the
+    world); ``enums`` are the names scripts may use for integers (BT.CPP's ``registerScriptingEnum``);
+    ``blackboard`` is the root board to use (default: a new one)."""
     check_leaves(leaves)
     if isinstance(tree, Document):
         trees = tree.all_trees()
         root, palette = tree.tree(tree_id), tree.palette(palette)
     else:
         trees, root = {}, tree
-    return _tree(root, _Build(leaves, palette, trees, on_tick))
+    return _tree(root, _Build(leaves, palette, trees, on_tick, enums=dict(enums or {}), clock=clock), blackboard)
 
 
-def _tree(root: Node, b: _Build) -> Tree:
-    board = Blackboard()
+def _tree(root: Node, b: _Build, board: Blackboard | None = None) -> Tree:
+    board = Blackboard() if board is None else board
     compiled = _compile(root, (), board, b)
     return Tree(compiled, board, b.nodes, b.wake)

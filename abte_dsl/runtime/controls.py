@@ -117,29 +117,35 @@ class _SequenceWithMemory(_Sequence):
         super().__init__(node, children)
         self.wake = wake
 
+    _stop = FAILURE
+
     def tick(self) -> int:
         if self.status == IDLE or self.status == SKIPPED:
             self.skipped = 0
         self.status = RUNNING
-        children, n = self.children, self.n
+        children, n, stop = self.children, self.n, self._stop
         while self.idx < n:
             child = children[self.idx]
             prev = child.status
             s = child.tick()
             if s == RUNNING:
                 return RUNNING
-            if s == FAILURE:
-                for c in children[self.idx:]:
-                    _halt_child(c)
-                self.status = FAILURE
-                return FAILURE
+            if s == stop:
+                return self._stopped(stop)
             self.idx += 1
             if s == SKIPPED:
                 self.skipped += 1
             elif prev == IDLE and self.idx < n:
                 self.wake.pending = True
                 return RUNNING
-        return self._done(SUCCESS)
+        return self._done(SUCCESS + FAILURE - stop)
+
+    def _stopped(self, stop: int) -> int:
+        """A failure keeps the place: only the failed child and those after it are reset."""
+        for c in self.children[self.idx:]:
+            _halt_child(c)
+        self.status = stop
+        return stop
 
     def halt(self) -> None:
         _Control.halt(self)
@@ -371,3 +377,25 @@ class _WhileDoElse(_Control):
         if s != SKIPPED:
             self.status = s
         return s
+
+
+class _AsyncSequence(_SequenceWithMemory):
+    """``SequenceNode`` with ``asynch``: a Sequence (a failure rewinds) that yields with the wake-up signal
+    after each child that succeeded from IDLE, as SequenceWithMemory does."""
+
+    __slots__ = ()
+
+    def _stopped(self, stop: int) -> int:
+        self.reset_children()
+        self.idx = 0
+        self.status = stop
+        return stop
+
+    halt = restart = _Sequence.halt
+
+
+class _AsyncFallback(_AsyncSequence):
+    """``FallbackNode`` with ``asynch``: the mirror image."""
+
+    __slots__ = ()
+    _stop = SUCCESS

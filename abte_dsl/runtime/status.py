@@ -34,12 +34,14 @@ class TickError(AbteError):
 # ------------------------------------------------------------------------------------------ node classes
 
 class _Wake:
-    """The tree's wake-up signal (``WakeUpSignal``): raised by yielding nodes, consumed by ``tick_once``."""
+    """The tree's wake-up signal (``WakeUpSignal``): raised by yielding nodes, consumed by ``tick_once``;
+    ``timers`` are the armed deadlines of waiting nodes, which raise it when their time comes."""
 
-    __slots__ = ("pending",)
+    __slots__ = ("pending", "timers")
 
     def __init__(self) -> None:
         self.pending = False
+        self.timers: set = set()
 
 
 class _Node:
