@@ -139,6 +139,10 @@ def test_random_scripts_run_as_in_btcpp(init: str, codes: list[str]):
 
 
 CONDITIONS = ("_failureIf", "_successIf", "_skipIf", "_while", "_onSuccess", "_onFailure", "_post", "_onHalted")
+DECORATORS = ('Precondition if="a &lt; 2"', 'Precondition if="b" else="SKIPPED"', 'SkipUnlessUpdated entry="a"',
+              'WaitValueUpdate entry="b"', 'LoopInt queue="1;2" value="{c}"', "Inverter", "KeepRunningUntilFailure",
+              'RunOnce then_skip="false"', 'Repeat num_cycles="2"', 'Delay delay_msec="20000"',
+              'Timeout msec="20000"')  # a 0 ms timer races with BT.CPP's tick, so deadlines stay far away
 conditions = st.sampled_from(("a < 2", "a == 1", "b", "true", "false", "a += 1", "b := !b", "a := a * 2"))
 
 
@@ -148,10 +152,22 @@ def conditioned_trees(draw):
     def attrs():
         chosen = draw(st.lists(st.sampled_from(CONDITIONS), max_size=2, unique=True))
         return "".join(f' {k}="{escape(draw(conditions))}"' for k in chosen)
-    leaves = "".join(f"<L{i}{attrs()}/>" for i in range(draw(st.integers(1, 3))))
+    def wrapped(leaf: str) -> str:
+        kind = draw(st.sampled_from(("", "", "", *DECORATORS)))
+        return leaf if not kind else f"<{kind}{attrs()}>{leaf}</{kind.split()[0]}>"
+    leaves = [wrapped(f"<L{i}{attrs()}/>") for i in range(draw(st.integers(1, 3)))]
     control = draw(st.sampled_from(("Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback",
-                                    "SequenceWithMemory")))
-    return f'<Sequence><Script code="a := 0; b := 1"/><{control}{attrs()}>{leaves}</{control}></Sequence>'
+                                    "SequenceWithMemory", "AsyncSequence", "AsyncFallback", "Switch")))
+    if control == "Switch":
+        n = len(leaves) - 1
+        if n < 2:
+            control = "Sequence"
+        else:
+            control = f"Switch{n}"
+            leaves_cases = "".join(f' case_{i}="{i}"' for i in range(1, n + 1))
+            return (f'<Sequence><Script code="a := 0; b := 1"/><{control} variable="{{a}}"{leaves_cases}{attrs()}>'
+                    f'{"".join(leaves)}</{control}></Sequence>')
+    return f'<Sequence><Script code="a := 0; b := 1"/><{control}{attrs()}>{"".join(leaves)}</{control}></Sequence>'
 
 
 def counting_leaves(log: list[str]):
