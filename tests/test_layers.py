@@ -16,6 +16,7 @@ STAGES = [
     ("errors", "atomic"),
     ("bt",),
     ("runtime",),
+    ("behaviortree",),
     ("ge",),
     ("command",),
     ("world",),

@@ -16,7 +16,8 @@ C++ source it names, including the parts that are easy to get wrong:
   observable and is reproduced, stale signals included;
 * the root is reset to IDLE (status only) when it completes (``Tree::tickRoot``).
 
-Nodes that need scripting, clocks or typed queues are refused at load, never run as a silent success.
+Every BT.CPP 4 built-in runs, the scripting language and the pre/post-condition attributes included
+(:mod:`.script`, :mod:`.conditions`); Sleep, Timeout and Delay wait on the clock the tree is given.
 :mod:`.btcpp` runs the same trees in the real BehaviorTree.CPP. This stage may import :mod:`abte_dsl.bt`
 and the ground (:mod:`abte_dsl.errors`).
 """
@@ -34,9 +35,9 @@ from .compiler import (
                        Tree,
                        load,
 )
-from .leaves import Leaf, StatefulLeaf, check_leaves
+from .leaves import Leaf, PerNode, SimpleDecorator, StatefulLeaf, check_leaves
 from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError
 
 __all__ = ["Blackboard", "CONSTANTS", "CONTROLS", "DECORATORS", "FAILURE", "IDLE", "Leaf", "Loader", "MAX_SETTLE",
-           "OnTick", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "StatefulLeaf",
+           "OnTick", "PerNode", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "SimpleDecorator", "StatefulLeaf",
            "Status", "TickError", "Tree", "check_leaves", "load"]

@@ -47,7 +47,16 @@ from .decorators import (
     _SubTree,
 )
 from .entries import LOOP_ITEMS, _EntryUpdated, _Loop, _Switch, _WasEntryUpdated
-from .leaves import Leaf, StatefulLeaf, _Constant, _StatefulLeaf, _SyncLeaf, check_leaves
+from .leaves import (
+    Leaf,
+    PerNode,
+    SimpleDecorator,
+    _Constant,
+    _SyncLeaf,
+    check_leaves,
+    decorator_maker,
+    leaf_maker,
+)
 from .status import _STATUS, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError, _Node, _Wake, _Wrapper
 from .timed import Clock, _Delay, _Sleep, _Timeout
 
@@ -247,9 +256,8 @@ def _maker(tag: str, model: NodeModel, leaves: Mapping[str, Leaf]) -> Callable |
         return partial(_Constant, value=CONSTANTS[tag])
     if tag in ACTIONS:
         return None
-    if model.is_leaf:
-        impl = leaves[tag]
-        return partial(_StatefulLeaf, leaf=impl) if isinstance(impl, StatefulLeaf) else partial(_SyncLeaf, fn=impl)
+    if not model.builtin:
+        return leaf_maker(leaves[tag]) if model.is_leaf else decorator_maker(leaves[tag])
     if tag in _SIMPLE_CONTROLS:
         return _SIMPLE_CONTROLS[tag]
     if tag in _SIMPLE_DECORATORS:
@@ -271,14 +279,18 @@ def _model(node: Node, b: _Build) -> NodeModel:
     if model.builtin and node.tag not in SUPPORTED:
         raise AbteError(f"<{node.tag}> cannot run in the Python runtime", node.pos,
                         "use --runtime btcpp to run it with BehaviorTree.CPP")
-    if not model.builtin and not model.is_leaf:
+    if not model.builtin and not model.is_leaf and not _decorator_bound(model, b.leaves.get(node.tag)):
         raise AbteError(f"custom {model.kind.lower()} <{node.tag}> cannot run in the Python runtime", node.pos,
-                        "only leaves (actions and conditions) can be bound to Python")
+                        "only leaves and SimpleDecorator-bound decorators can be bound to Python")
     if not model.builtin and node.tag not in b.leaves:
         raise AbteError(f"leaf <{node.tag}> has no implementation", node.pos,
                         did_you_mean(node.tag, b.leaves, lambda s: f"<{s}>")
                         or f"bind '{node.tag}' in the leaves mapping")
     return model
+
+
+def _decorator_bound(model: NodeModel, impl) -> bool:
+    return model.kind == "Decorator" and isinstance(impl, (SimpleDecorator, PerNode))
 
 
 def _subtree(node: Node, path: Path, parent: Blackboard, b: _Build):
@@ -349,6 +361,17 @@ class Tree:
                 return s
         raise TickError("the tree kept waking itself up without settling", self.root.node.pos,
                         "a Repeat or RetryUntilSuccessful loops forever within one tick; BT.CPP would hang")
+
+    def tick_exactly_once(self) -> Status:
+        """``Tree::tickExactlyOnce``: one tick of the root, however the wake-up signal stands."""
+        s = self.root.tick()
+        if s == SUCCESS or s == FAILURE:
+            self.root.status = IDLE
+        return _STATUS[s]
+
+    def next_deadline(self) -> float | None:
+        """The earliest armed deadline of a waiting node (on the tree's clock), or None."""
+        return min((t.deadline for t in self._wake.timers if t.deadline is not None), default=None)
 
     def _ring(self) -> bool:
         """Whether an armed deadline has passed and wakes the tree; each rings once, as a timer fires once."""
