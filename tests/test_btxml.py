@@ -191,3 +191,17 @@ def test_round_trip_and_fixed_point(palette, doc):
 @given(documents())
 def test_every_canonical_file_loads_in_btcpp(palette, doc):
     load_in_btcpp(to_xml(doc, palette), palette)
+
+
+def test_fmt_keeps_comments_and_model_attributes_it_does_not_read():
+    from pathlib import Path
+
+    text = (Path(__file__).parent / "data" / "commented_tree.xml").read_text()
+    out = to_xml(parse_tree(text))
+    for kept in ("<!-- a file header -->", "<!-- the main tree -->", "<!-- first -->", "<!-- after the script -->",
+                 "<!-- trailing in fallback -->", "<!-- models -->", "<!-- the end -->",
+                 '<Action ID="Work" editable="true"/>'):
+        assert kept in out
+    assert out.index("<!-- before fallback -->") < out.index("<Fallback>") < out.index("<!-- trailing in fallback")
+    assert to_xml(parse_tree(out)) == out
+    btpy.BehaviorTreeFactory().create_tree_from_text(out)

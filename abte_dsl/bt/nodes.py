@@ -40,6 +40,8 @@ class NodeModel:
     min_children: int | None = None  # None: the kind's rule
     max_children: int | None = None
     pos: Position = field(default=NOWHERE, compare=False, repr=False)
+    # attributes of the model element this toolkit does not read (Groot2's editable="true"), kept to write
+    extra: tuple[tuple[str, str], ...] = field(default=(), compare=False, repr=False)
 
     def port(self, name: str) -> Port | None:
         return next((p for p in self.ports if p.name == name), None)
@@ -190,7 +192,9 @@ def models_from_element(elem: etree._Element, source) -> list[NodeModel]:
         if not node_id:
             raise AbteError(f"<{child.tag}> model has no ID", pos)
         check_name(node_id, "node ID", source.pos(child, "ID"))
-        models.append(NodeModel(node_id, child.tag, _ports(child, source), description=_text(child), pos=pos))
+        extra = tuple((k, v) for k, v in child.attrib.items() if k != "ID")
+        models.append(NodeModel(node_id, child.tag, _ports(child, source), description=_text(child), pos=pos,
+                                extra=extra))
     return models
 
 
@@ -222,6 +226,8 @@ def _text(elem) -> str:
 def model_element(model: NodeModel) -> etree._Element:
     """``<Action ID="X">`` with its ports, as Groot2 writes it."""
     elem = etree.Element(model.kind, ID=model.id)
+    for key, value in model.extra:
+        elem.set(key, value)
     for port in model.ports:
         attrs = {"name": port.name}
         if port.type:

@@ -17,7 +17,8 @@ from lxml import etree
 
 from .. import atomic
 from ..errors import AbteError, did_you_mean
-from . import script
+from . import comments, script
+from .comments import Comments, collect
 from .convert import converter, to_integer
 from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, models_from_element
 from .tree import Node
@@ -41,6 +42,7 @@ class Document:
     includes: tuple[tuple[str, Document], ...] = ()
     path: str = field(default="<string>", compare=False)
     warnings: tuple[str, ...] = field(default=(), compare=False)
+    comments: Comments = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "models", tuple(sorted(self.models, key=lambda m: (KINDS.index(m.kind), m.id))))
@@ -78,7 +80,8 @@ class Document:
         trees = tuple(t if t.get("ID") != tree_id else replace(t, children=(root,)) for t in self.trees)
         if all(t.get("ID") != tree_id for t in self.trees):
             trees += (Node("BehaviorTree", {"ID": tree_id}, (root,)),)
-        return replace(self, trees=trees)
+        kept = tuple(c for c in self.comments if c[0][0] not in ("node", "end") or c[0][1] != tree_id)
+        return replace(self, trees=trees, comments=kept)
 
 
 def document(root: Node, tree_id: str = "MainTree", models=()) -> Document:
@@ -142,7 +145,8 @@ class _Reader:
         named = len(elems) > 1  # BT.CPP names a lone <BehaviorTree> itself, only when it is <root>'s one child
         trees = tuple(self._behavior_tree(e, source, palette, named) for e in elems if e.tag == "BehaviorTree")
         warnings += tuple(w for _, inc in includes for w in inc.warnings)
-        doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc), warnings=warnings)
+        doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc), warnings=warnings,
+                      comments=collect(root))
         self._check_document(doc, palette, source)
         return doc
 
@@ -356,19 +360,27 @@ def check_subtrees(doc: Document) -> None:
 def to_xml(doc: Document, palette: Palette = BUILTINS) -> str:
     """Canonical compact XML: 2-space indent, fixed attribute order, and one ``<TreeNodesModel>`` that
     declares the document's own models and every other non-built-in node its trees use."""
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+    notes = comments.index(doc.comments)
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', *comments.lines(notes, ("prolog",), ""),
              f'<root BTCPP_format="4" main_tree_to_execute="{_escape(doc.main)}">' if doc.main
              else '<root BTCPP_format="4">']
-    lines += [f'  <include path="{_escape(rel)}"/>' for rel, _ in doc.includes]
+    for rel, _ in doc.includes:
+        lines += [*comments.lines(notes, ("include", rel), "  "), f'  <include path="{_escape(rel)}"/>']
     for tree in doc.trees:
-        _write_node(tree, 1, lines)
+        tree_id = tree.get("ID")
+        lines += comments.lines(notes, ("tree", tree_id), "  ")
+        lines.append(f"  <BehaviorTree{_attrs(tree)}>")
+        _write_node(tree.children[0], 2, lines, notes, tree_id, ())
+        lines.append("  </BehaviorTree>")
     models = used_models(doc, doc.palette(palette))
+    lines += comments.lines(notes, ("models",), "  ")
     if models:
         lines.append("  <TreeNodesModel>")
         for model in models:
             text = etree.tostring(model_element(model), pretty_print=True, encoding="unicode")
             lines += ["    " + line for line in text.rstrip("\n").split("\n")]
         lines.append("  </TreeNodesModel>")
+    lines += comments.lines(notes, ("end",), "  ")
     lines.append("</root>")
     return "\n".join(lines) + "\n"
 
@@ -384,15 +396,23 @@ def used_models(doc: Document, palette: Palette) -> list[NodeModel]:
     return sorted(chosen.values(), key=lambda m: (KINDS.index(m.kind), m.id))
 
 
-def _write_node(node: Node, level: int, lines: list[str]) -> None:
-    attrs = "".join(f' {k}="{_escape(v)}"' for k, v in node.attrs)
-    pad = "  " * level
+def _attrs(node: Node) -> str:
+    return "".join(f' {k}="{_escape(v)}"' for k, v in node.attrs)
+
+
+def _write_node(node: Node, level: int, lines: list[str], notes=None, tree_id: str = "", path: tuple = ()) -> None:
+    """``node`` at ``level``; ``notes`` (:func:`comments.index`) puts back the comments of tree ``tree_id``."""
+    attrs, pad = _attrs(node), "  " * level
+    if notes:
+        lines += comments.lines(notes, ("node", tree_id, path), pad)
     if not node.children:
         lines.append(f"{pad}<{node.tag}{attrs}/>")
         return
     lines.append(f"{pad}<{node.tag}{attrs}>")
-    for child in node.children:
-        _write_node(child, level + 1, lines)
+    for i, child in enumerate(node.children):
+        _write_node(child, level + 1, lines, notes, tree_id, path + (i,))
+    if notes:
+        lines += comments.lines(notes, ("end", tree_id, path), pad + "  ")
     lines.append(f"{pad}</{node.tag}>")
 
 
