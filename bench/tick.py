@@ -5,7 +5,16 @@ The same trees run in all three: a 15-node and a 200-node tree laid out as a hea
 memory=True for the first two, memory=False for the reactive ones), and Python leaves that each cycle
 deterministically through SUCCESS, SUCCESS, FAILURE, RUNNING, SUCCESS from their own offset. Leaves are
 stateful in BT.CPP (its synchronous actions may not return RUNNING) and both stateful and plain callables
-in ours. Figures are best of ``--repeat`` runs; ratios are against this run's own baselines.
+in ours. A third tree is the 15-node one with scripts: a Script sets up the board once (under a RunOnce),
+every leaf has a ``_skipIf`` on a counter, the root's ``_post`` advances the counter and the controls count
+their failures in ``_onFailure``.
+
+BT.CPP is ticked with ``tick_exactly_once``: its ``tick_once`` waits on the wake-up signal after every
+RUNNING root (about 85 us each), which these trees never raise, so the two give the same statuses. Before
+any figure is printed, each runtime ticks a fresh copy of each tree and the root statuses and the calls of
+every leaf must be equal to BT.CPP's (py_trees has its own semantics, so it is timed but never compared,
+and no ratio is printed against it). Figures are best of ``--repeat`` runs; ratios are against this run's
+own BT.CPP.
 
     python bench/tick.py [--ticks 20000] [--repeat 3] [--profile]
 """
@@ -36,6 +45,19 @@ def heap_tree(size: int) -> Node:
     return build(0)
 
 
+def scripted_tree(size: int) -> Node:
+    """The heap tree with scripts and pre/post conditions (see the module docstring)."""
+    def annotate(node: Node, k: int = 0) -> Node:
+        if not node.children:
+            return Node(node.tag, {"_skipIf": f"k == {int(node.tag[1:]) % len(PATTERN)}"})
+        kids = tuple(annotate(c) for c in node.children)
+        return Node(node.tag, {"_onFailure": "failures += 1"} if k % 2 else {}, kids)
+    root = annotate(heap_tree(size))
+    root = Node(root.tag, dict(root.attrs) | {"_post": f"k = k == {len(PATTERN) - 1} ? 0 : k + 1"}, root.children)
+    setup = Node("RunOnce", {"then_skip": "true"}, (Node("Script", {"code": "k := 0; failures := 0"}),))
+    return Node("Sequence", (), (setup, root))
+
+
 def leaf_names(tree: Node) -> list[str]:
     return [n.tag for n in tree.walk() if not n.children and n.tag.startswith("L")]
 
@@ -47,16 +69,26 @@ def pattern(name: str, values) -> itertools.cycle:
 
 # ------------------------------------------------------------------------------------------ runners
 
-def ours(tree: Node, stateful: bool):
+def counted(step, calls: dict, name: str):
+    """``step`` that also counts its calls in ``calls[name]`` (only for the work check)."""
+    def call(*_node):
+        calls[name] += 1
+        return step()
+    return call
+
+
+def ours(tree: Node, stateful: bool, calls: dict | None = None):
     values = {s.name: s for s in Status}
     leaves = {}
     for name in leaf_names(tree):
         step = pattern(name, values).__next__
+        if calls is not None:
+            step = counted(step, calls, name)
         leaves[name] = StatefulLeaf(step, step) if stateful else step
     return _keep(runtime.load(tree, leaves).tick_once)
 
 
-def btcpp(tree: Node):
+def btcpp(tree: Node, calls: dict | None = None):
     import behaviortreepy as bt
 
     factory = bt.BehaviorTreeFactory()
@@ -64,9 +96,11 @@ def btcpp(tree: Node):
     for name in leaf_names(tree):
         step = pattern(name, values).__next__
         callback = lambda _node, step=step: step()  # noqa: E731 - BT.CPP passes the TreeNode
+        if calls is not None:
+            callback = counted(step, calls, name)
         factory.register_simple_stateful_action(name, callback, callback)
     created = factory.create_tree_from_text(to_xml(document(tree)))
-    return _keep(created.tick_once, factory, created)
+    return _keep(created.tick_exactly_once, factory, created)
 
 
 def _keep(tick, *alive):
@@ -115,12 +149,40 @@ def rate(tick, ticks: int, repeat: int) -> float:
     return ticks / best
 
 
-def bench(size: int, ticks: int, repeat: int) -> dict[str, float]:
-    tree = heap_tree(size)
-    runners = {"abte (StatefulLeaf)": lambda: ours(tree, True), "abte (callables)": lambda: ours(tree, False),
-               "behaviortreepy": lambda: btcpp(tree), "py_trees": lambda: pytrees(tree)}
-    figures = {}
+CHECKED = {"abte (StatefulLeaf)": lambda tree, calls: ours(tree, True, calls),
+           "abte (callables)": lambda tree, calls: ours(tree, False, calls),
+           "behaviortreepy": lambda tree, calls: btcpp(tree, calls)}
+
+
+def work(make, tree: Node, ticks: int) -> tuple[list, dict]:
+    """The root statuses and per-leaf call counts of ``ticks`` ticks of a fresh copy of ``tree``."""
+    calls = dict.fromkeys(leaf_names(tree), 0)
+    tick = make(tree, calls)
+    return [int(tick()) for _ in range(ticks)], calls
+
+
+def check_same_work(tree: Node, ticks: int, runners: dict) -> None:
+    """Every runtime of ``runners`` must do BT.CPP's work on ``tree``, tick for tick."""
+    reference = work(runners["behaviortreepy"], tree, ticks)
     for label, make in runners.items():
+        statuses, calls = work(make, tree, ticks)
+        if (statuses, calls) != reference:
+            raise SystemExit(f"{label} did not do BT.CPP's work on this tree: statuses equal "
+                             f"{statuses == reference[0]}, leaf calls equal {calls == reference[1]}")
+
+
+def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, float]:
+    runners = dict(CHECKED)
+    try:
+        import behaviortreepy  # noqa: F401
+    except ImportError:
+        raise SystemExit("behaviortreepy is needed as the baseline: pip install 'abte_dsl[btcpp]'") from None
+    check_same_work(tree, min(ticks, 500), runners)
+    makers = {label: (lambda make=make: make(tree, None)) for label, make in runners.items()}
+    if with_pytrees:
+        makers["py_trees (not compared)"] = lambda: pytrees(tree)
+    figures = {}
+    for label, make in makers.items():
         try:
             tick = make()
         except ImportError:
@@ -129,12 +191,11 @@ def bench(size: int, ticks: int, repeat: int) -> dict[str, float]:
     return figures
 
 
-def report(size: int, figures: dict[str, float]) -> None:
-    print(f"\n{size}-node tree, ticks per second:")
+def report(title: str, figures: dict[str, float]) -> None:
+    print(f"\n{title}, ticks per second (the same statuses and leaf calls as BT.CPP):")
     for label, value in figures.items():
-        ratios = [f"{value / figures[b]:5.1f}x {b}" for b in ("behaviortreepy", "py_trees")
-                  if b in figures and b != label and label.startswith("abte")]
-        print(f"  {label:20s} {value:12,.0f}   " + "   ".join(ratios))
+        ratio = f"{value / figures['behaviortreepy']:5.2f}x behaviortreepy" if label.startswith("abte") else ""
+        print(f"  {label:24s} {value:12,.0f}   {ratio}")
 
 
 def main() -> None:
@@ -148,8 +209,11 @@ def main() -> None:
         cProfile.runctx("for _ in range(2000): tick()", {"tick": tick}, {}, "/tmp/abte_tick.prof")
         pstats.Stats("/tmp/abte_tick.prof").sort_stats("tottime").print_stats(12)
         return
-    for size, ticks in ((15, args.ticks), (200, max(args.ticks // 10, 1))):
-        report(size, bench(size, ticks, args.repeat))
+    cases = ((f"{size}-node tree", heap_tree(size), ticks, True)
+             for size, ticks in ((15, args.ticks), (200, max(args.ticks // 10, 1))))
+    for title, tree, ticks, with_pytrees in (*cases, ("15-node tree with scripts and pre/post conditions",
+                                                       scripted_tree(15), args.ticks, False)):
+        report(title, bench(tree, ticks, args.repeat, with_pytrees))
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ class Code:
     """A script (``code``, ``if``, ``_skipIf``, ...), compiled at load. A ``{key}`` script port is refused:
     BT.CPP reads the script when it builds the node, when no entry can hold a value yet."""
 
-    __slots__ = ("node", "what", "board", "text", "fn")
+    __slots__ = ("node", "what", "board", "text", "fn", "truth")
 
     def __init__(self, node: Node, what: str, text: str, board: Blackboard, enums: Mapping[str, int]):
         if not what.startswith("_") and _blackboard_key(text) is not None:
@@ -30,6 +30,7 @@ class Code:
         condition = what.startswith("_")  # BT.CPP parses a condition even when empty, and refuses that
         self.text = text
         self.fn = compile_script(script.check(text, what, node.pos), enums) if text or condition else None
+        self.truth = self._truth()
 
     def __call__(self):
         """The script's value; BT.CPP's errors as a TickError at the node."""
@@ -39,15 +40,31 @@ class Code:
         try:
             return self.fn(self.board)
         except ScriptFailure as exc:
-            raise TickError(f"<{self.node.tag}> {self.what}: error in script [{self.text}]: {exc}",
-                            self.node.pos) from None
+            raise self._failed("error in script", exc) from None
 
-    def truth(self) -> bool:
-        try:
-            return to_bool(self())
-        except ScriptFailure as exc:
-            raise TickError(f"<{self.node.tag}> {self.what}: [{self.text}] is not a bool: {exc}",
-                            self.node.pos) from None
+    def _truth(self):
+        """``truth()``: the script's value cast to bool (``.cast<bool>()``), built once: conditions run
+        on every tick."""
+        fn, board = self.fn, self.board
+        if fn is None:
+            return lambda: to_bool(self())
+
+        def truth() -> bool:
+            try:
+                v = fn(board)
+            except ScriptFailure as exc:
+                raise self._failed("error in script", exc) from None
+            if type(v) is float:  # a comparison's value: the common case
+                return v != 0.0
+            try:
+                return to_bool(v)
+            except ScriptFailure as exc:
+                raise self._failed("its value is not a bool", exc) from None
+
+        return truth
+
+    def _failed(self, what: str, exc: Exception) -> TickError:
+        return TickError(f"<{self.node.tag}> {self.what}: {what} [{self.text}]: {exc}", self.node.pos)
 
 
 class _Script(_Node):

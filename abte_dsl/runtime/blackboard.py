@@ -67,15 +67,22 @@ class Blackboard:
         return board, key
 
     def __getitem__(self, key: str):
-        board, key = self.owner(key)
-        return board._data[key]
+        try:
+            return self._data[key]  # a key stored here (an "@key" never is): the scripts' fast path
+        except KeyError:
+            board, key = self.owner(key)
+            return board._data[key]
 
     def __setitem__(self, key: str, value) -> None:
-        board, key = self.owner(key)
+        board = self
+        if key not in self._data:
+            board, key = self.owner(key)
         board._data[key] = value
         board._writes[key] = board._writes.get(key, 0) + 1
 
     def __contains__(self, key: str) -> bool:
+        if key in self._data:
+            return True
         board, key = self.owner(key)
         return key in board._data
 

@@ -22,7 +22,7 @@ from ..bt.xml import Document, check_children
 from ..errors import AbteError, did_you_mean
 from .actions import Code, _Script, _ScriptCondition, _SetBlackboard, _UnsetBlackboard
 from .blackboard import Blackboard, _blackboard_key, _port
-from .conditions import POST, PRE, _Conditioned
+from .conditions import POST, PRE, condition
 from .controls import (
     _AsyncFallback,
     _AsyncSequence,
@@ -213,7 +213,7 @@ def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
 def _conditioned(built, node: Node, board: Blackboard, b: _Build):
     """``built`` wrapped with its pre/post-condition scripts, if it has any (most nodes have none)."""
     scripts = {k: Code(node, k, v, board, b.enums) for k, v in node.attrs if k in SCRIPT_ATTRIBUTES}
-    return _Conditioned(built, scripts) if scripts else built
+    return condition(built, scripts) if scripts else built
 
 
 def _declare_ports(node: Node, model: NodeModel, board: Blackboard) -> None:

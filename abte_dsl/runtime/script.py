@@ -221,39 +221,58 @@ def _string_number(text: str, enums: Mapping[str, int]) -> float:
     return to_double(text)
 
 
-def _holds(op: str, a, b) -> bool:
-    if type(a) is float or type(b) is float or (type(a) is int and type(b) is int):
-        if op == "==":
-            return abs(a - b) <= EPSILON
-        if op == "!=":
-            return abs(a - b) > EPSILON
-    return {"<": a < b, ">": a > b, "<=": a <= b, ">=": a >= b, "==": a == b, "!=": a != b}[op]
+_ORDER = {"<": lambda a, b: a < b, ">": lambda a, b: a > b, "<=": lambda a, b: a <= b,
+          ">=": lambda a, b: a >= b, "==": lambda a, b: a == b, "!=": lambda a, b: a != b}
+# Between numbers (as doubles), == and != allow a float epsilon (BT.CPP's IsSame).
+_NUMERIC = {**_ORDER, "==": lambda a, b: abs(a - b) <= EPSILON, "!=": lambda a, b: abs(a - b) > EPSILON}
 
 
 def _compare(node, enums):
     ops, operands = node[1], [_compile(x, enums) for x in node[2]]
-    first, rest = operands[0], list(zip(ops, operands[1:]))
+    steps = [(op, _NUMERIC[op], _ORDER[op], operand) for op, operand in zip(ops, operands[1:])]
+    first = operands[0]
+    if len(ops) == 1 and node[2][1][0] == "lit" and is_number(node[2][1][1]):
+        return _compare_with_number(ops[0], first, float(node[2][1][1]), enums)
 
     def run(board):
         a = first(board)
-        for op, operand in rest:
+        for op, numeric, order, operand in steps:
             b = operand(board)
-            if a is EMPTY or b is EMPTY:
-                side = "left" if a is EMPTY else "right"
-                raise ScriptFailure(f"The {side} operand of the operator [{op}] is not initialized")
-            if is_number(a) and is_number(b):
-                x, y = float(a), float(b)
+            if (type(a) is int or type(a) is float) and (type(b) is int or type(b) is float):
+                holds = numeric(float(a), float(b))
             elif type(a) is str and type(b) is str:
-                x, y = a, b
+                holds = order(a, b)
             else:
-                x = _string_number(a, enums) if type(a) is str else float(a)
-                y = _string_number(b, enums) if type(b) is str else float(b)
-            if not _holds(op, x, y):
+                holds = _mixed(op, numeric, a, b, enums)
+            if not holds:
                 return 0.0
             a = b
         return 1.0
 
     return run
+
+
+def _compare_with_number(op: str, left, number: float, enums):
+    """``x OP <number literal>``, the usual condition, with the literal converted once."""
+    numeric = _NUMERIC[op]
+
+    def run(board):
+        a = left(board)
+        if type(a) is int or type(a) is float:
+            return 1.0 if numeric(float(a), number) else 0.0
+        return 1.0 if _mixed(op, numeric, a, number, enums) else 0.0
+
+    return run
+
+
+def _mixed(op: str, numeric, a, b, enums) -> bool:
+    """A comparison of a string with a number (the string read as one), or with an empty entry."""
+    if a is EMPTY or b is EMPTY:
+        side = "left" if a is EMPTY else "right"
+        raise ScriptFailure(f"The {side} operand of the operator [{op}] is not initialized")
+    x = _string_number(a, enums) if type(a) is str else float(a)
+    y = _string_number(b, enums) if type(b) is str else float(b)
+    return numeric(x, y)
 
 
 def _if(node, enums):
@@ -276,6 +295,15 @@ def _assign(node, enums):
     key = target[1]
 
     def run(board):
+        data = board._data
+        if key in data and key not in board.types:  # an entry of this board that a script made
+            dst = data[key]
+            if dst is not EMPTY:
+                v = value(board)
+                if type(v) is not type(dst) or op not in (":=", "="):
+                    v = _assigned(op, dst, v, key, enums, None) if v is not EMPTY else _unset(op)
+                board[key] = v
+                return v
         if key not in board:
             if op != ":=":
                 raise ScriptFailure(f"The blackboard entry [{key}] doesn't exist, yet. If you want to create a "
@@ -288,6 +316,10 @@ def _assign(node, enums):
         return new
 
     return run
+
+
+def _unset(op: str):
+    raise ScriptFailure(f"The right operand of the operator [{op}] is not initialized")
 
 
 def _assigned(op: str, dst, v, key: str, enums, declared: str | None):
