@@ -112,3 +112,14 @@ def test_a_failing_script_raises_runtime_error(bt):
     tree = bt.BehaviorTreeFactory().create_tree_from_text(xml('<Script code="x = 1"/>'))
     with pytest.raises(RuntimeError):
         tree.tick_once()
+
+
+def test_the_runtime_doc_examples_run():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "runtime.md").read_text()
+    examples = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert len(examples) == 3
+    for example in examples:
+        exec(compile(example, "docs/runtime.md", "exec"), {})

@@ -1,7 +1,7 @@
 """Run a tree in the real BehaviorTree.CPP through its Python bindings (``behaviortreepy``).
 
-This is the oracle the Python runtime is tested against, and the ``--runtime btcpp`` choice for trees
-that need what only BT.CPP runs (scripts, clocks, queues). The same ``leaves`` mapping binds both, and the
+This is the oracle the Python runtime is tested against, and the ``--runtime btcpp`` choice for running a
+tree in BT.CPP itself (custom controls, which only C++ can implement, or watching it in Groot2). The same ``leaves`` mapping binds both, and the
 tree goes in as our canonical XML (:func:`~abte_dsl.bt.xml.to_xml`), so both runtimes see one file.
 
 Binding follows the palette: a Condition becomes ``register_simple_condition``, a plain callable Action
