@@ -98,11 +98,11 @@ class Blackboard:
 # ------------------------------------------------------------------------------------------ nodes, trees
 
 class TreeNode:
-    """What a callback receives: the node it runs for."""
+    """What a callback receives: the node it runs for (its name and registration name; the port getters
+    and setters of ``behaviortreepy`` are not offered, as simple nodes there have no ports either)."""
 
     def __init__(self, node: Node):
         self._node = node
-        self._status = Status.IDLE
 
     def name(self) -> str:
         return self._node.get("name") or self._node.tag
@@ -112,9 +112,6 @@ class TreeNode:
 
     def registration_name(self) -> str:
         return self._node.tag
-
-    def status(self) -> Status:
-        return self._status
 
 
 class Tree:
