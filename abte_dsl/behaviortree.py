@@ -98,8 +98,8 @@ class Blackboard:
 # ------------------------------------------------------------------------------------------ nodes, trees
 
 class TreeNode:
-    """What a callback receives: the node it runs for (its name and registration name; the port getters
-    and setters of ``behaviortreepy`` are not offered, as simple nodes there have no ports either)."""
+    """What a callback receives: the node it runs for, by name (``behaviortreepy``'s status, uid, type and
+    port accessors are not offered: simple nodes have no ports there either)."""
 
     def __init__(self, node: Node):
         self._node = node
@@ -110,8 +110,6 @@ class TreeNode:
     def full_path(self) -> str:
         return self.name()
 
-    def registration_name(self) -> str:
-        return self._node.tag
 
 
 class Tree:
