@@ -111,7 +111,6 @@ class TreeNode:
         return self.name()
 
 
-
 class Tree:
     """A created tree: tick it, halt it, read its root blackboard."""
 
