@@ -27,17 +27,16 @@ from .compiler import (
                        CONSTANTS,
                        CONTROLS,
                        DECORATORS,
-                       MAX_SETTLE,
                        SCRIPT_ATTRIBUTES,
                        SUPPORTED,
                        Loader,
                        OnTick,
-                       Tree,
                        load,
 )
 from .leaves import Leaf, PerNode, SimpleDecorator, StatefulLeaf, check_leaves
 from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError
+from .tree import MAX_SETTLE, Tree
 
 __all__ = ["Blackboard", "CONSTANTS", "CONTROLS", "DECORATORS", "FAILURE", "IDLE", "Leaf", "Loader", "MAX_SETTLE",
-           "OnTick", "PerNode", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "SimpleDecorator", "StatefulLeaf",
-           "Status", "TickError", "Tree", "check_leaves", "load"]
+           "OnTick", "PerNode", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "SimpleDecorator",
+           "StatefulLeaf", "Status", "TickError", "Tree", "check_leaves", "load"]
