@@ -12,7 +12,7 @@ from ..bt.convert import converter
 from ..errors import AbteError
 from ..bt.tree import Node
 from .blackboard import EMPTY, Blackboard, _blackboard_key
-from .script import ScriptFailure, compile_script, to_bool
+from .script import ScriptFailure, compile_script, compile_test, to_bool
 from .status import FAILURE, SUCCESS, TickError, _Node
 
 
@@ -29,8 +29,9 @@ class Code:
         self.node, self.what, self.board = node, what, board
         condition = what.startswith("_")  # BT.CPP parses a condition even when empty, and refuses that
         self.text = text
-        self.fn = compile_script(script.check(text, what, node.pos), enums) if text or condition else None
-        self.truth = self._truth()
+        statements = script.check(text, what, node.pos) if text or condition else None
+        self.fn = compile_script(statements, enums) if statements else None
+        self.truth = self._truth(statements and compile_test(statements, enums))
 
     def __call__(self):
         """The script's value; BT.CPP's errors as a TickError at the node."""
@@ -42,12 +43,19 @@ class Code:
         except ScriptFailure as exc:
             raise self._failed("error in script", exc) from None
 
-    def _truth(self):
+    def _truth(self, test):
         """``truth()``: the script's value cast to bool (``.cast<bool>()``), built once: conditions run
-        on every tick."""
+        on every tick. ``test`` is :func:`compile_test`'s shortcut, when the script has one."""
         fn, board = self.fn, self.board
         if fn is None:
             return lambda: to_bool(self())
+        if test is not None:
+            def quick() -> bool:
+                try:
+                    return test(board)
+                except ScriptFailure as exc:
+                    raise self._failed("error in script", exc) from None
+            return quick
 
         def truth() -> bool:
             try:

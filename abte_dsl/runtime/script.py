@@ -115,6 +115,28 @@ def compile_script(statements: tuple, enums: Mapping[str, int] | None = None) ->
     return run
 
 
+def compile_test(statements: tuple, enums: Mapping[str, int] | None = None) -> Callable[[object], bool] | None:
+    """For the usual condition, ``name OP number``: ``test(board)``, the bool itself; None for others.
+    A value stored on the board itself is compared at once; anything else takes the general path."""
+    enums = enums or {}
+    node = statements[0] if len(statements) == 1 else None
+    if node is None or node[0] != "cmp" or len(node[1]) != 1:
+        return None
+    (kind, key), (what, number) = node[2]
+    if kind != "name" or key in enums or what != "lit" or not is_number(number):
+        return None
+    general, numeric, number, equal = _compile(node, enums), _NUMERIC[node[1][0]], float(number), node[1][0] == "=="
+
+    def test(board) -> bool:
+        data = board._data
+        a = data[key] if key in data else None
+        if type(a) is int or type(a) is float:
+            return abs(a - number) <= EPSILON if equal else numeric(a, number)
+        return general(board) != 0.0
+
+    return test
+
+
 def _compile(node: tuple, enums: Mapping[str, int]) -> Script:
     return _COMPILERS[node[0]](node, enums)
 
