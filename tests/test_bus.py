@@ -20,7 +20,8 @@ from abte_dsl.command.bus import Faults, Rule, SimulatedBus, ThreadedBus
 from abte_dsl.command.handshake import Auctioneer, Bidder, HandshakeConfig
 from abte_dsl.command.layer import CommandRobot
 from abte_dsl.command.layer import run_handshake as run_command_tree
-from abte_dsl.command.protocol import CapabilityInstruction, RobotState, TaskAppointment, TaskInstruction, encode
+from abte_dsl.command.protocol import (AppointmentAck, CapabilityInstruction, RobotState, TaskAppointment,
+                                      TaskInstruction, encode)
 from abte_dsl.runtime import Status
 
 # Bus seconds: real on the threaded bus. A run where every robot answers ends as soon as they have, so its
@@ -29,7 +30,7 @@ from abte_dsl.runtime import Status
 PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0)
 MISSING = HandshakeConfig(reply_timeout=0.4, appoint_timeout=0.6)
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
-TI, CI, TA = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind
+TI, CI, TA, ACK = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind, AppointmentAck.kind
 BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
 ROOT = Path(__file__).resolve().parents[1]
 PALETTE = read_palette(ROOT / "trees" / "nodes.xml")
@@ -125,7 +126,8 @@ def test_fault_free_handshake_equals_the_direct_auction(kind):
     result, states, tasks = handshake(kind)
     assert result.allocation == auction(states, tasks)
     assert result.stats.rejected == {} and result.unfinished == ()
-    assert (result.stats.sent, result.stats.delivered) == (24, 24)  # 8 robots x 3 handshakes
+    assert (result.stats.sent, result.stats.delivered) == (32, 32)  # 8 robots x 4 packets
+    assert result.silent == result.unacknowledged == ()
     assert all(result.received[s.id] == result.allocation.tasks_of(s.id) for s in states)
 
 
@@ -133,8 +135,10 @@ def test_fault_free_handshake_equals_the_direct_auction(kind):
 def test_a_bidder_that_never_replies_is_left_out_at_the_deadline(kind):
     start = time.monotonic()
     result, states, tasks = handshake(kind, Faults(muted=frozenset({"R3-1"})), config=MISSING)
-    assert result.allocation == auction(without(states, "R3-1"), tasks)
-    assert result.stats.rejected == {} and result.stats.dropped == 1
+    assert result.allocation == auction(without(states, "R3-1"), tasks) and result.silent == ("R3-1",)
+    # the instruction is tried again and again, R3-1 answers every try and acknowledges the appointment: all lost
+    tries = MISSING.tries
+    assert result.stats.rejected == {"retransmitted": tries - 1} and result.stats.dropped == tries + 1
     assert result.received["R3-1"] == ()  # it still hears the appointment: nothing for it
     if kind == "threaded":
         assert time.monotonic() - start >= MISSING.reply_timeout
@@ -151,16 +155,78 @@ def test_lost_instruction_the_robot_neither_bids_nor_accepts_the_appointment(kin
 @pytest.mark.parametrize("kind", BUSES)
 def test_lost_appointment_the_robot_gives_up_at_its_deadline(kind):
     result, states, tasks = handshake(kind, Faults(rules=(Rule("drop", to="R4-1", kind=TA),)), config=MISSING)
-    assert result.allocation == auction(states, tasks)
-    assert result.received["R4-1"] is None and result.received["R1-1"] == result.allocation.tasks_of("R1-1")
-    assert result.stats.rejected == {} and result.stats.dropped == 1
+    full = auction(states, tasks)
+    assert full.tasks_of("R4-1")  # it had won tasks: they must not be stranded with a robot that never heard
+    assert result.received["R4-1"] is None and result.unacknowledged == ("R4-1",)
+    assert result.allocation.tasks_of("R4-1") == ()
+    assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
+    assert all(result.allocation.tasks_of(s.id) == full.tasks_of(s.id) for s in without(states, "R4-1"))
+    assert result.stats.rejected == {} and result.stats.dropped == MISSING.tries
+
+
+@pytest.mark.parametrize("kind", BUSES)
+@pytest.mark.parametrize("lost", [Rule("drop", to="R4-1", kind=TA, times=2), Rule("drop", kind=ACK, times=5),
+                                  Rule("drop", to="R2-2", kind=TI, times=3), Rule("drop", kind=CI, times=6)],
+                         ids=["appointment", "acknowledgements", "instruction", "replies"])
+def test_a_lost_packet_is_retransmitted_and_the_allocation_is_unchanged(kind, lost):
+    result, states, tasks = handshake(kind, Faults(rules=(lost,)), config=MISSING)
+    assert result.allocation == auction(states, tasks) and result.silent == result.unacknowledged == ()
+    assert all(result.received[s.id] == result.allocation.tasks_of(s.id) for s in states)
+
+
+def assert_nothing_lost_or_held_twice(result, states, tasks):
+    """Every task is appointed once or reported unallocated; a robot holds exactly what it was appointed."""
+    allocation = result.allocation
+    appointed = [t.id for a in allocation.assignments for t in a.tasks]
+    assert sorted(appointed + [t.id for t in allocation.unallocated]) == sorted(t.id for t in tasks)
+    for s in states:
+        if allocation.tasks_of(s.id):
+            assert result.received[s.id] == allocation.tasks_of(s.id), f"{s.id} never heard of its tasks"
+    held = [t.id for r in result.received.values() if r for t in r]
+    assert len(held) == len(set(held)), "a task is held by two robots"
+
+
+@pytest.mark.parametrize("drop", [0.0, 0.1, 0.3, 0.5])
+def test_random_loss_and_duplication_lose_no_task_on_the_simulated_bus(drop):
+    states, tasks = team(2), paper_tasks(24)
+    full, equal = auction(states, tasks), 0
+    for seed in range(25):
+        result = run_handshake(SimulatedBus(Faults(drop=drop, duplicate=0.2, seed=seed)), states, tasks,
+                               config=MISSING)
+        assert_nothing_lost_or_held_twice(result, states, tasks)
+        if not result.silent and not result.unacknowledged:
+            assert result.allocation == full
+            equal += 1
+    assert equal >= {0.0: 25, 0.1: 25, 0.3: 22, 0.5: 8}[drop]  # retransmission mostly succeeds
+
+
+@pytest.mark.parametrize("drop", [0.1, 0.3, 0.5])
+def test_random_loss_and_duplication_lose_no_task_on_the_threaded_bus(drop):
+    states, tasks = team(1), paper_tasks(12)
+    config = HandshakeConfig(reply_timeout=0.25, appoint_timeout=0.25)
+    for seed in range(2):
+        result = run_handshake(ThreadedBus(Faults(drop=drop, duplicate=0.2, seed=seed)), states, tasks,
+                               config=config, timeout=5.0)
+        assert_nothing_lost_or_held_twice(result, states, tasks)
+        if not result.silent and not result.unacknowledged:
+            assert result.allocation == auction(states, tasks)
+
+
+def test_a_deeply_nested_packet_is_counted_and_dropped():
+    bus = SimulatedBus(latency=0)
+    box = bus.join("R1")
+    bus.inject("R1", b"[" * 100_000 + b"]" * 100_000)
+    bus.inject("R1", b'{"v":2,"kind":"TaskInstruction","auction":"A","sender":"R","attempt":1,"tasks":[],'
+                     b'"appoint_by":1,"reply_by":' + b"9" * 400 + b"}")
+    assert box.rejected == {"malformed": 2} and bus.stats().rejected == {"malformed": 2}
 
 
 @pytest.mark.parametrize("kind", BUSES)
 def test_every_packet_duplicated_every_copy_rejected(kind):
     result, states, tasks = handshake(kind, Faults(duplicate=1.0))
     assert result.allocation == auction(states, tasks)
-    assert result.stats.rejected == {"duplicate": 24} and result.stats.duplicated == 24
+    # 8 robots x 4 packets, less the 4 a robot sends itself (they never cross the radio)
+    assert result.stats.rejected == {"duplicate": 28} and result.stats.duplicated == 28
 
 
 @pytest.mark.parametrize("kind", BUSES)
@@ -168,7 +234,10 @@ def test_a_late_reply_is_counted_and_left_out(kind):
     late = Faults(rules=(Rule("delay", sender="R2-1", kind=CI, delay=3 * MISSING.reply_timeout),))
     result, states, tasks = handshake(kind, late, config=MISSING)
     assert result.allocation == auction(without(states, "R2-1"), tasks)
-    assert result.stats.rejected == {"late": 1}
+    # the instruction is tried again and R2-1 answers each try, all late; its acknowledgement of the
+    # appointment (it still hears it: nothing for it) comes from a robot that did not bid
+    tries = MISSING.tries
+    assert result.stats.rejected == {"late": tries, "retransmitted": tries - 1, "unexpected": 1}
     assert result.received["R2-1"] == ()
 
 
@@ -180,7 +249,7 @@ def test_forged_packets_during_the_auction_are_each_rejected_once():
     second = states[1]
     forged = {
         "malformed": b"\x00garbage",
-        "version": json.dumps({"v": 2, "kind": CI}).encode(),
+        "version": json.dumps({"v": 1, "kind": CI}).encode(),
         "foreign": encode(CapabilityInstruction("B7", second.id, second)),
         "unexpected": encode(CapabilityInstruction("A1", "X9", RobotState("X9", "R2", 100, {}, 0, 0, 1, 1))),
         "duplicate": encode(CapabilityInstruction("A1", second.id, second)),  # first copy wins, the real one is refused
@@ -234,18 +303,23 @@ def test_steps_return_running_until_their_packet_arrives():
     bidder = Bidder(boxes["R2-1"], states[1], listen_until=5.0)
     assert bidder.receive_notification() is Status.RUNNING and bidder.wake_at() == 5.0
     assert chief.notify() is Status.SUCCESS
-    assert chief.receive_information() is Status.RUNNING and chief.wake_at() == pytest.approx(1.0)
+    retry = SIM.reply_timeout / SIM.tries  # the next try of the instruction comes before the deadline
+    assert chief.receive_information() is Status.RUNNING and chief.wake_at() == pytest.approx(retry)
     bus.advance(0.1)
     assert bidder.receive_notification() is Status.SUCCESS and bidder.send_information() is Status.SUCCESS
     assert bidder.wait_allocation() is Status.RUNNING and bidder.wake_at() == pytest.approx(2.0)
-    bus.advance(0.2)
-    assert chief.receive_information() is Status.RUNNING  # three robots have not replied
+    bus.advance(0.3)
+    assert chief.receive_information() is Status.RUNNING  # three robots have not replied: tried again
+    assert chief.wake_at() == pytest.approx(2 * retry)
     bus.advance(1.0)
     assert chief.receive_information() is Status.SUCCESS and list(chief.states) == ["R2-1"]
     assert chief.calculate_bid() is Status.SUCCESS and chief.allocate_tasks() is Status.SUCCESS
+    assert chief.confirm_allocation() is Status.RUNNING and chief.unacknowledged == ("R2-1",)
     bus.advance(1.1)
-    assert bidder.wait_allocation() is Status.SUCCESS
+    assert bidder.wait_allocation() is Status.SUCCESS  # and acknowledges it
     assert bidder.tasks == auction([states[1]], tasks).tasks_of("R2-1")
+    bus.advance(1.3)
+    assert chief.confirm_allocation() is Status.SUCCESS and chief.confirmed() == chief.allocation
 
 
 def test_a_robot_that_hears_nothing_fails_at_its_listening_deadline():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -9,25 +10,26 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.command.protocol import (
+    AppointmentAck,
     CapabilityInstruction,
-    Expectation,
     ProtocolError,
     Reason,
     Rejection,
     RobotState,
-    Screen,
     TaskAppointment,
     TaskInstruction,
     TaskSpec,
     decode,
     encode,
 )
+from abte_dsl.command.screen import Expectation, Screen
 
 TASK = TaskSpec("T1", "Excavation", 86, 6, 4, 60)
 STATE = RobotState("R1-1", "R1", 100, {"Excavation": 10, "Search": 5}, 50, 50, 20000, 20000)
 TI = TaskInstruction("A1", "R1-1", (TASK,), 1.0, 2.0)
 CI = CapabilityInstruction("A1", "R2-1", RobotState("R2-1", "R2", 100, {"Search": 5}, 50, 50, 9000, 20000))
 TA = TaskAppointment("A1", "R1-1", (("R1-1", ("T1",)), ("R2-1", ())), ())
+ACK = AppointmentAck("A1", "R2-1")
 
 names = st.text("abcXYZ-_0123456789", min_size=1, max_size=6)
 finite = st.floats(-1e6, 1e6, allow_nan=False)
@@ -51,7 +53,8 @@ def wire(packet, **change) -> bytes:
 DELETE = object()
 
 
-@pytest.mark.parametrize("packet", [TI, CI, TA], ids=lambda p: p.kind)
+@pytest.mark.parametrize("packet", [TI, CI, TA, ACK, dataclasses.replace(TA, attempt=3)],
+                         ids=lambda p: f"{p.kind}-{p.attempt}")
 def test_round_trip(packet):
     assert decode(encode(packet)) == packet
 
@@ -82,24 +85,25 @@ json_values = st.recursive(st.none() | st.booleans() | st.integers() | st.floats
 
 
 @settings(max_examples=200)
-@given(st.sampled_from([TI, CI, TA]), st.sampled_from(["tasks", "state", "assignments", "reply_by", "auction",
-                                                        "sender", "unallocated", "appoint_by"]), json_values)
+@given(st.sampled_from([TI, CI, TA, ACK]), st.sampled_from(["tasks", "state", "assignments", "reply_by", "auction",
+                                                             "sender", "unallocated", "appoint_by", "attempt"]),
+       json_values)
 def test_a_corrupted_field_is_rejected_or_still_a_valid_packet(packet, key, value):
     verdict = decode(wire(packet, **{key: value}))
-    assert isinstance(verdict, (Rejection, TaskInstruction, CapabilityInstruction, TaskAppointment))
+    assert isinstance(verdict, (Rejection, TaskInstruction, CapabilityInstruction, TaskAppointment, AppointmentAck))
 
 
 BAD = [
     (b"{not json", Reason.MALFORMED, "not JSON"),
     (b"[1, 2]", Reason.MALFORMED, "not a JSON object"),
-    (wire(TI, v=2), Reason.VERSION, "version 2, this side speaks 1"),
+    (wire(TI, v=1), Reason.VERSION, "version 1, this side speaks 2"),
     (wire(TI, v=DELETE), Reason.VERSION, "version None"),
     (wire(TI, kind="TaskOffer"), Reason.MALFORMED, "unknown kind 'TaskOffer'"),
     (wire(TI, reply_by=DELETE), Reason.MALFORMED, "missing ['reply_by']"),
     (wire(TI, colour="red"), Reason.MALFORMED, "unknown ['colour']"),
     (wire(TI, reply_by=3.0), Reason.MALFORMED, "appoint_by must not come before reply_by"),
     (wire(TI, reply_by="soon"), Reason.MALFORMED, "reply_by must be a number, not 'soon'"),
-    (b'{"v":1,"kind":"TaskInstruction","auction":"A","sender":"R","tasks":[],"reply_by":NaN,"appoint_by":1}',
+    (b'{"v":2,"kind":"TaskInstruction","auction":"A","sender":"R","attempt":1,"tasks":[],"reply_by":NaN,"appoint_by":1}',
      Reason.MALFORMED, "reply_by must be finite"),
     (wire(TI, tasks=[{"id": "T1", "type": "Search", "x": 1, "y": 2, "workload": 0}]), Reason.MALFORMED,
      "task T1: workload must be > 0, not 0"),
@@ -112,6 +116,14 @@ BAD = [
      "capability Search must be >= 0"),
     (wire(TA, unallocated=["T1"]), Reason.MALFORMED, "task T1 appears twice"),
     (wire(TA, assignments=[{"robot": "R1"}]), Reason.MALFORMED, "missing ['tasks']"),
+    (wire(TA, attempt=0), Reason.MALFORMED, "attempt must be a whole number >= 1, not 0"),
+    (wire(ACK, attempt=True), Reason.MALFORMED, "attempt must be a whole number >= 1, not True"),
+    (wire(ACK, tasks=["T1"]), Reason.MALFORMED, "unknown ['tasks']"),
+    (b"[" * 100_000 + b"]" * 100_000, Reason.MALFORMED, "RecursionError"),
+    (wire(TI, reply_by=10 ** 400), Reason.MALFORMED, "OverflowError"),
+    (wire(TI, tasks=[{"id": "T1", "type": "Search", "x": 10 ** 400, "y": 2}]), Reason.MALFORMED, "OverflowError"),
+    (b'{"v":2,"kind":"AppointmentAck","auction":"A1","sender":"R2-1","attempt":' + b"9" * 5000 + b"}",
+     Reason.MALFORMED, "not JSON"),
 ]
 
 
@@ -125,7 +137,7 @@ def test_bad_packets_are_rejected_with_a_reason(data, reason, detail):
 
 def test_a_rejection_names_what_it_could_read():
     verdict = decode(wire(TI, v=7))
-    assert str(verdict) == "rejected TaskInstruction from R1-1 in auction A1: version: version 7, this side speaks 1"
+    assert str(verdict) == "rejected TaskInstruction from R1-1 in auction A1: version: version 7, this side speaks 2"
 
 
 @pytest.mark.parametrize("build, message", [
@@ -133,7 +145,7 @@ def test_a_rejection_names_what_it_could_read():
     (lambda: TaskSpec(" T1", "Search", 0, 0), "task: id must be a non-empty name"),
     (lambda: RobotState("R", "X", 1, [("Search", 1), ("Search", 2)], 0, 0, 1, 1), "capability for Search given twice"),
     (lambda: RobotState("R", "X", 1, {}, 0, 0, 1, 0), "robot R: initial_energy must be > 0, not 0"),
-    (lambda: TaskInstruction("A", "R", (TASK,), 1, 2, version=3), "version 3, this side speaks 1"),
+    (lambda: TaskInstruction("A", "R", (TASK,), 1, 2, version=3), "version 3, this side speaks 2"),
     (lambda: TaskAppointment("A", "R", (("R1", ("T1",)), ("R1", ()))), "robot R1 appears twice"),
 ])
 def test_invalid_records_cannot_be_built(build, message):
@@ -185,3 +197,19 @@ def test_a_bidder_joins_the_first_auction_offered_and_refuses_others():
     assert screen.admit(encode(TI), 0.0) == TI
     other = TaskInstruction("A2", "R3-1", (TASK,), 1.0, 2.0)
     assert screen.admit(encode(other), 0.0).reason is Reason.FOREIGN
+
+
+AGAIN = dataclasses.replace(TA, attempt=2)
+
+
+@pytest.mark.parametrize("arrivals", [
+    [(TA, TA), (TA, Reason.DUPLICATE), (AGAIN, Reason.RETRANSMITTED), (AGAIN, Reason.DUPLICATE)],
+    [(AGAIN, AGAIN), (TA, Reason.RETRANSMITTED)],
+], ids=["first-try-arrives", "first-try-lost-then-late"])
+def test_a_retransmission_is_told_apart_from_a_duplicate(arrivals):
+    """A copy of the same attempt is the bus doubling it; a later attempt is the sender trying again."""
+    screen = Screen()
+    screen.expect(Expectation(TA.kind, "A1", frozenset({"R1-1"}), until=5.0))
+    for packet, verdict in arrivals:
+        got = screen.admit(encode(packet), 0.1)
+        assert got == verdict if isinstance(verdict, TaskAppointment) else got.reason is verdict

@@ -13,6 +13,9 @@
     <Action ID="CheckState">
       <description>SUCCESS while the robot's energy is above 10 % of E0.</description>
     </Action>
+    <Action ID="ConfirmAllocation">
+      <description>Auctioneer: RUNNING until every bidder acknowledged the TaskAppointment, which it retransmits to the others; SUCCESS at the deadline.</description>
+    </Action>
     <Action ID="EvolveBehaviors">
       <description>Bidder: evolves the execution subtree for its allocated tasks.</description>
     </Action>
@@ -47,7 +50,7 @@
       <description>Bidder: replies with a CapabilityInstruction carrying its state.</description>
     </Action>
     <Action ID="WaitAllocation">
-      <description>Bidder: RUNNING until the TaskAppointment arrives.</description>
+      <description>Bidder: RUNNING until the TaskAppointment arrives, then acknowledges it.</description>
     </Action>
     <Condition ID="CallService">
       <description>Holds when this robot has received the task list, which makes it the auctioneer.</description>

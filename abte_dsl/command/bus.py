@@ -13,8 +13,11 @@ A robot's control loop is a :class:`Ticker`: ``tick()`` does what can be done no
 robot is finished, ``wake_at()`` names the next deadline it cares about. ``Bus.run`` drives tickers the way
 a behavior tree is ticked: a blocking node returns RUNNING and the loop sleeps until something can change.
 
-Packets are screened when they arrive (see :class:`abte_dsl.command.protocol.Screen`); a refused packet is logged
-and counted by reason in :meth:`Bus.stats`, never raised.
+Packets are screened when they arrive (see :class:`abte_dsl.command.screen.Screen`); a refused packet is logged
+and counted by reason in :meth:`Bus.stats`, never raised. A mailbox answers a retransmission by itself (the
+answer a role gave with :meth:`Mailbox.reply` is sent again), the way a network stack re-acknowledges, so
+a robot whose tree has moved on -- or finished -- still confirms what it received. The fault model lives in
+:mod:`abte_dsl.command.faults` (``Faults`` and ``Rule`` are importable from here too).
 """
 
 from __future__ import annotations
@@ -22,7 +25,6 @@ from __future__ import annotations
 import heapq
 import logging
 import math
-import random
 import threading
 import time
 from collections import Counter, deque
@@ -30,47 +32,15 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from .protocol import Expectation, Packet, Reason, Rejection, Screen, encode
+from .faults import Faults, Link, Rule
+from .protocol import Packet, Reason, Rejection, encode
+from .screen import Expectation, Screen
+
+__all__ = ["Bus", "BusStats", "Faults", "Mailbox", "Rule", "SimulatedBus", "ThreadedBus", "Ticker"]
 
 log = logging.getLogger(__name__)
 
-ACTIONS = ("drop", "duplicate", "delay")
-
-
-@dataclass(frozen=True)
-class Rule:
-    """A scripted fault: ``action`` applies to packets matching every given field, the first ``times`` times."""
-
-    action: str
-    sender: str | None = None
-    to: str | None = None
-    kind: str | None = None
-    delay: float = 0.0
-    times: int | None = None
-
-    def __post_init__(self) -> None:
-        if self.action not in ACTIONS:
-            raise ValueError(f"fault action {self.action!r}, expected one of {', '.join(ACTIONS)}")
-
-    def matches(self, sender: str, to: str, kind: str) -> bool:
-        return all(want is None or want == got
-                   for want, got in ((self.sender, sender), (self.to, to), (self.kind, kind)))
-
-
-@dataclass(frozen=True)
-class Faults:
-    """What the bus does wrong: random loss and duplication (seeded), scripted rules, robots whose sends vanish.
-
-    A ``muted`` robot is the bidder that never replies. Random faults are reproducible on the simulated
-    bus; on the threaded bus the draw order follows the threads' interleaving, so tests there use rules.
-    """
-
-    drop: float = 0.0
-    duplicate: float = 0.0
-    seed: int = 0
-    rules: tuple[Rule, ...] = ()
-    muted: frozenset[str] = frozenset()
-
+EXPECTED_ON_A_LOSSY_LINK = (Reason.DUPLICATE, Reason.RETRANSMITTED)  # logged at INFO, the others at WARNING
 
 @dataclass(frozen=True)
 class BusStats:
@@ -106,12 +76,19 @@ class Mailbox:
         self._queues: dict[str, deque[Packet]] = {}
         self._arrivals = 0
         self._rejected: Counter[str] = Counter()
+        self._answers: dict[tuple[str, str, str], Packet] = {}
 
     def now(self) -> float:
         return self._bus.now()
 
     def send(self, to: str, packet: Packet) -> None:
         self._bus.transmit(self.robot, (to,), packet)
+
+    def reply(self, request: Packet, answer: Packet) -> None:
+        """Send ``answer`` to ``request``'s sender now, and again whenever a retransmission of it arrives."""
+        with self._cond:
+            self._answers[(request.kind, request.auction, request.sender)] = answer
+        self.send(request.sender, answer)
 
     def broadcast(self, packet: Packet) -> None:
         """To every robot on the bus, this one included (the auctioneer is also a bidder)."""
@@ -167,20 +144,29 @@ class Mailbox:
                 self._cond.wait(None if math.isinf(left) else left)
 
     def deliver(self, data: bytes) -> None:
-        """Called by the bus when bytes reach this robot: screen them, then queue or count the refusal."""
+        """Called by the bus when bytes reach this robot: screen them, then queue, answer or count the refusal."""
+        answer = None
         with self._cond:
             verdict = self._screen.admit(data, self._bus.now())
             if isinstance(verdict, Rejection):
                 self._rejected[verdict.reason.value] += 1
+                answer = self._answer_to(verdict)
             else:
                 self._queues.setdefault(verdict.kind, deque()).append(verdict)
                 self._arrivals += 1
                 self._cond.notify_all()
         if isinstance(verdict, Rejection):
-            log.warning("%s %s", self.robot, verdict)
+            (log.info if verdict.reason in EXPECTED_ON_A_LOSSY_LINK else log.warning)("%s %s", self.robot, verdict)
             self._bus.note_rejection(verdict.reason)
         else:
             self._bus.note_delivery()
+        if answer is not None:
+            self.send(verdict.sender, answer)
+
+    def _answer_to(self, refusal: Rejection) -> Packet | None:
+        if refusal.reason is not Reason.RETRANSMITTED:
+            return None
+        return self._answers.get((refusal.kind, refusal.auction, refusal.sender))
 
 
 class Bus:
@@ -192,8 +178,7 @@ class Bus:
         self.faults = faults
         self.latency = latency
         self._lock = threading.Lock()
-        self._rng = random.Random(faults.seed)
-        self._rule_uses = [0] * len(faults.rules)
+        self._link = Link(faults)
         self._mailboxes: dict[str, Mailbox] = {}
         self._counts: Counter[str] = Counter()
         self._activity = 0
@@ -255,34 +240,14 @@ class Bus:
         self.schedule(to, data, delay)
 
     def _fate(self, sender: str, to: str, kind: str) -> list[float]:
-        """The extra delays of the copies that reach ``to``: [] lost, [d] one copy, [d, d] duplicated."""
+        """The extra delays of the copies that reach ``to`` (see :meth:`Link.fate`), counted."""
         with self._lock:
+            fate = self._link.fate(sender, to, kind)
             self._counts["sent"] += 1
+            self._counts["dropped"] += not fate
+            self._counts["duplicated"] += max(0, len(fate) - 1)
             self._activity += 1
-            if sender in self.faults.muted:
-                self._counts["dropped"] += 1
-                return []
-            copies, delay = self._ruled(sender, to, kind)
-            if copies and self.faults.drop and self._rng.random() < self.faults.drop:
-                copies = 0
-            if copies and self.faults.duplicate and self._rng.random() < self.faults.duplicate:
-                copies += 1
-            self._counts["dropped"] += copies == 0
-            self._counts["duplicated"] += max(0, copies - 1)
-            return [delay] * copies
-
-    def _ruled(self, sender: str, to: str, kind: str) -> tuple[int, float]:
-        copies, delay = 1, 0.0
-        for i, rule in enumerate(self.faults.rules):
-            if rule.matches(sender, to, kind) and (rule.times is None or self._rule_uses[i] < rule.times):
-                self._rule_uses[i] += 1
-                if rule.action == "drop":
-                    copies = 0
-                elif rule.action == "duplicate":
-                    copies += 1 if copies else 0
-                else:
-                    delay += rule.delay
-        return copies, delay
+            return fate
 
     # ---- for subclasses
     def now(self) -> float:

@@ -1,7 +1,7 @@
 """The command layer: every robot ticks the same command tree, whose leaves are the handshake steps.
 
 ``trees/command.xml`` holds the auctioneer part (CallService -> Notify -> ReceiveInformation ->
-CalculateBid -> AllocateTasks) and the bidder part (ReceiveNotification -> SendInformation ->
+CalculateBid -> AllocateTasks -> ConfirmAllocation) and the bidder part (ReceiveNotification -> SendInformation ->
 WaitAllocation -> EvolveBehaviors -> the ExecutionBehaviors slot) under one Parallel. Binding those leaves
 to a robot's :class:`~abte_dsl.command.handshake.Auctioneer` and :class:`~abte_dsl.command.handshake.Bidder` and ticking the
 tree with our runtime is the whole auction: nothing computes the allocation around the trees.
@@ -51,6 +51,7 @@ class CommandRobot:
             "ReceiveInformation": chief.receive_information if chief else absent,
             "CalculateBid": chief.calculate_bid if chief else absent,
             "AllocateTasks": chief.allocate_tasks if chief else absent,
+            "ConfirmAllocation": chief.confirm_allocation if chief else absent,
             "ReceiveNotification": bidder.receive_notification,
             "SendInformation": bidder.send_information,
             "WaitAllocation": bidder.wait_allocation,
@@ -83,13 +84,17 @@ class CommandRobot:
 
 @dataclass(frozen=True)
 class HandshakeResult:
-    """What one auction over a bus produced: the auctioneer's allocation, what each robot was told, counters."""
+    """What one auction over a bus produced: the auctioneer's confirmed allocation (tasks of a bidder that
+    never acknowledged its appointment are unallocated), what each robot was told, counters, and who the
+    auctioneer never heard from: ``silent`` never replied, ``unacknowledged`` bid but never acknowledged."""
 
     allocation: Allocation | None
     received: dict[str, tuple[TaskSpec, ...] | None]
     unfinished: tuple[str, ...]
     stats: BusStats
     robots: tuple[CommandRobot, ...] = ()
+    silent: tuple[str, ...] = ()
+    unacknowledged: tuple[str, ...] = ()
 
     @property
     def evolved(self) -> dict:
@@ -111,7 +116,9 @@ def run_handshake(bus: Bus, states: Sequence[RobotState], tasks: Sequence[TaskSp
     robots = tuple(CommandRobot(command, palette, boxes[s.id], Bidder(boxes[s.id], s, listen),
                                 boss if s.id == chief else None, evolver) for s in states)
     unfinished = bus.run(robots, timeout)
-    return HandshakeResult(boss.allocation, {r.mailbox.robot: r.tasks for r in robots}, unfinished, bus.stats(), robots)
+    silent = tuple(r for r in boss.team if r not in boss.states)
+    return HandshakeResult(boss.confirmed(), {r.mailbox.robot: r.tasks for r in robots}, unfinished, bus.stats(),
+                           robots, silent, boss.unacknowledged)
 
 
 def team_states(scenario) -> list[RobotState]:

@@ -3,13 +3,15 @@
 1. ``TaskInstruction``       auctioneer -> all: the tasks, and the deadlines for replies and appointment.
 2. ``CapabilityInstruction`` bidder -> auctioneer: the bidder's state ``S_i = {V, C, L, E}``.
 3. ``TaskAppointment``       auctioneer -> all: the allocation, as task ids per robot.
+4. ``AppointmentAck``        bidder -> auctioneer: the appointment arrived (version 2 adds it).
 
 Packets are frozen records validated on construction, so a bad one cannot exist in memory; every packet
-carries the protocol version, its auction id and its sender. A robot never trusts its link: ``decode``
-turns bytes into a packet or a :class:`Rejection` (malformed, wrong version), and a :class:`Screen` held
-by each robot's mailbox adds the checks that need the robot's own view (foreign auction, duplicate, late,
-unexpected). A rejection is a value, logged and counted by the mailbox, so a bad packet can never raise
-inside a robot's control loop.
+carries the protocol version, its auction id, its sender and its ``attempt`` (1, then 2, 3, ... for each
+retransmission of the same packet). A robot never trusts its link: ``decode`` turns bytes into a packet or
+a :class:`Rejection` (malformed, wrong version), and a :class:`~abte_dsl.command.screen.Screen` held by each
+robot's mailbox adds the checks that need the robot's own view (foreign auction, duplicate, retransmitted,
+late, unexpected). A rejection is a value, logged and counted by the mailbox, so a bad packet can never
+raise inside a robot's control loop.
 
 Deadlines are absolute times on the bus clock (real seconds for the threaded bus, simulated time for the
 simulated one); every robot of one bus reads the same clock.
@@ -20,12 +22,12 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 from ..errors import AbteError
 
-VERSION = 1
+VERSION = 2
 MAX_PACKET_BYTES = 8 * 1024 * 1024
 
 
@@ -147,6 +149,7 @@ class TaskInstruction:
     tasks: tuple[TaskSpec, ...]
     reply_by: float
     appoint_by: float
+    attempt: int = 1
     version: int = VERSION
     kind = "TaskInstruction"
 
@@ -169,6 +172,7 @@ class CapabilityInstruction:
     auction: str
     sender: str
     state: RobotState
+    attempt: int = 1
     version: int = VERSION
     kind = "CapabilityInstruction"
 
@@ -188,6 +192,7 @@ class TaskAppointment:
     sender: str
     assignments: tuple[tuple[str, tuple[str, ...]], ...]
     unallocated: tuple[str, ...] = ()
+    attempt: int = 1
     version: int = VERSION
     kind = "TaskAppointment"
 
@@ -203,8 +208,24 @@ class TaskAppointment:
         return dict(self.assignments).get(robot, ())
 
 
-Packet = TaskInstruction | CapabilityInstruction | TaskAppointment
-KINDS: dict[str, type] = {k.kind: k for k in (TaskInstruction, CapabilityInstruction, TaskAppointment)}
+@dataclass(frozen=True, slots=True)
+class AppointmentAck:
+    """The bidder's answer to the appointment: it arrived, so its tasks are this robot's to execute."""
+
+    auction: str
+    sender: str
+    attempt: int = 1
+    version: int = VERSION
+    kind = "AppointmentAck"
+
+    def __post_init__(self) -> None:
+        _header(self)
+
+
+Packet = TaskInstruction | CapabilityInstruction | TaskAppointment | AppointmentAck
+KINDS: dict[str, type] = {k.kind: k for k in (TaskInstruction, CapabilityInstruction, TaskAppointment,
+                                              AppointmentAck)}
+HEAD = ("v", "kind", "auction", "sender", "attempt")
 
 
 def _header(packet) -> None:
@@ -212,6 +233,8 @@ def _header(packet) -> None:
         raise ProtocolError(f"{packet.kind}: version {packet.version!r}, this side speaks {VERSION}")
     _name(packet.kind, "auction", packet.auction)
     _name(packet.kind, "sender", packet.sender)
+    if isinstance(packet.attempt, bool) or not isinstance(packet.attempt, int) or packet.attempt < 1:
+        raise ProtocolError(f"{packet.kind}: attempt must be a whole number >= 1, not {packet.attempt!r}")
 
 
 # ------------------------------------------------------------------------------------------------- wire
@@ -233,13 +256,16 @@ def _body(packet: Packet) -> dict:
                 "appoint_by": packet.appoint_by}
     if isinstance(packet, CapabilityInstruction):
         return {"state": _state_wire(packet.state)}
+    if isinstance(packet, AppointmentAck):
+        return {}
     return {"assignments": [{"robot": r, "tasks": list(ts)} for r, ts in packet.assignments],
             "unallocated": list(packet.unallocated)}
 
 
 def encode(packet: Packet) -> bytes:
-    """The packet as compact UTF-8 JSON: ``{"v", "kind", "auction", "sender", ...body}``."""
-    head = {"v": packet.version, "kind": packet.kind, "auction": packet.auction, "sender": packet.sender}
+    """The packet as compact UTF-8 JSON: ``{"v", "kind", "auction", "sender", "attempt", ...body}``."""
+    head = {"v": packet.version, "kind": packet.kind, "auction": packet.auction, "sender": packet.sender,
+            "attempt": packet.attempt}
     return json.dumps({**head, **_body(packet)}, separators=(",", ":"), allow_nan=False).encode()
 
 
@@ -273,15 +299,19 @@ def _list(what: str, value) -> list:
 
 def _from_wire(obj: dict) -> Packet:
     kind = obj.get("kind")
-    head = dict(auction=obj.get("auction"), sender=obj.get("sender"), version=obj.get("v"))
+    head = dict(auction=obj.get("auction"), sender=obj.get("sender"), attempt=obj.get("attempt"),
+                version=obj.get("v"))
     if kind == "TaskInstruction":
-        _strict(kind, obj, ("v", "kind", "auction", "sender", "tasks", "reply_by", "appoint_by"))
+        _strict(kind, obj, (*HEAD, "tasks", "reply_by", "appoint_by"))
         return TaskInstruction(tasks=tuple(_task_from(t) for t in _list("tasks", obj["tasks"])),
                                reply_by=obj["reply_by"], appoint_by=obj["appoint_by"], **head)
     if kind == "CapabilityInstruction":
-        _strict(kind, obj, ("v", "kind", "auction", "sender", "state"))
+        _strict(kind, obj, (*HEAD, "state"))
         return CapabilityInstruction(state=_state_from(obj["state"]), **head)
-    _strict(str(kind), obj, ("v", "kind", "auction", "sender", "assignments", "unallocated"))
+    if kind == "AppointmentAck":
+        _strict(kind, obj, HEAD)
+        return AppointmentAck(**head)
+    _strict(str(kind), obj, (*HEAD, "assignments", "unallocated"))
     pairs = [_strict("assignment", a, ("robot", "tasks")) for a in _list("assignments", obj["assignments"])]
     return TaskAppointment(assignments=tuple((a["robot"], tuple(_list("tasks", a["tasks"]))) for a in pairs),
                            unallocated=tuple(_list("unallocated", obj["unallocated"])), **head)
@@ -295,7 +325,8 @@ class Reason(str, Enum):
     MALFORMED = "malformed"    # not JSON, not a packet, or breaks a record's rules
     VERSION = "version"        # a protocol version this side does not speak
     FOREIGN = "foreign"        # an auction this robot does not take part in
-    DUPLICATE = "duplicate"    # the same kind, auction and sender seen before
+    DUPLICATE = "duplicate"    # the same kind, auction, sender and attempt seen before
+    RETRANSMITTED = "retransmitted"  # a later attempt of a packet already admitted (answered again)
     LATE = "late"              # arrived after this robot stopped waiting for it
     UNEXPECTED = "unexpected"  # a sender or kind this robot is not waiting for
 
@@ -317,13 +348,19 @@ class Rejection:
 
 
 def decode(data: bytes | str) -> Packet | Rejection:
-    """Bytes from the wire as a packet, or a rejection for malformed data and unknown versions; never raises."""
+    """Bytes from the wire as a packet, or a rejection for malformed data and unknown versions; never raises.
+
+    JSON nested deeper than the parser's recursion limit is malformed data like any other (RecursionError),
+    and so is a 400-digit number that no float can hold (OverflowError).
+    """
+    if not isinstance(data, (bytes, str)):
+        return Rejection(Reason.MALFORMED, f"not bytes but {type(data).__name__}")
     if len(data) > MAX_PACKET_BYTES:
         return Rejection(Reason.MALFORMED, f"{len(data)} bytes, more than {MAX_PACKET_BYTES}")
     try:
         obj = json.loads(data)
-    except (ValueError, UnicodeDecodeError) as err:
-        return Rejection(Reason.MALFORMED, f"not JSON: {err}")
+    except (ValueError, RecursionError) as err:
+        return Rejection(Reason.MALFORMED, f"not JSON: {type(err).__name__}: {err}")
     if not isinstance(obj, dict):
         return Rejection(Reason.MALFORMED, "not a JSON object")
     head = _header_of(obj)
@@ -335,82 +372,10 @@ def decode(data: bytes | str) -> Packet | Rejection:
         return _from_wire(obj)
     except ProtocolError as err:
         return Rejection(Reason.MALFORMED, err.message, *head)
-    except (TypeError, ValueError, KeyError, AttributeError) as err:
+    except (TypeError, ValueError, KeyError, AttributeError, ArithmeticError, RecursionError) as err:
         return Rejection(Reason.MALFORMED, f"{type(err).__name__}: {err}", *head)
 
 
 def _header_of(obj: dict) -> tuple[str | None, str | None, str | None]:
     pick = lambda key: obj.get(key) if isinstance(obj.get(key), str) else None
     return pick("kind"), pick("auction"), pick("sender")
-
-
-@dataclass(frozen=True, slots=True)
-class Expectation:
-    """What a robot waits for: one kind, in one auction (None: the first one offered), from whom, until when."""
-
-    kind: str
-    auction: str | None = None
-    senders: frozenset[str] | None = None
-    until: float = math.inf
-
-
-@dataclass
-class Screen:
-    """One robot's admission rules: which packets it is waiting for, and which it has already seen.
-
-    Not thread-safe on its own; the mailbox calls it under its lock. Checks run in this order, so each
-    refused packet has exactly one reason: decode (malformed, version), duplicate, then the expectation for
-    its kind (foreign auction, unexpected sender, late), then no expectation (late once the robot stopped
-    waiting for that kind in that auction, unexpected for a kind it never waited for there, foreign for an
-    auction it does not take part in).
-    """
-
-    expected: dict[str, Expectation] = field(default_factory=dict)
-    seen: set[tuple[str, str, str]] = field(default_factory=set)
-    joined: set[str] = field(default_factory=set)
-    closed: set[tuple[str, str]] = field(default_factory=set)
-
-    def expect(self, expectation: Expectation) -> None:
-        self.expected[expectation.kind] = expectation
-        if expectation.auction is not None:
-            self.joined.add(expectation.auction)
-
-    def close(self, kind: str) -> None:
-        exp = self.expected.pop(kind, None)
-        if exp is not None and exp.auction is not None:
-            self.closed.add((kind, exp.auction))
-
-    def admit(self, data: bytes | str, now: float) -> Packet | Rejection:
-        packet = decode(data)
-        if isinstance(packet, Rejection):
-            return packet
-        refusal = self._refusal(packet, now)
-        if refusal is not None:
-            return Rejection(refusal[0], refusal[1], packet.kind, packet.auction, packet.sender)
-        self._accept(packet)
-        return packet
-
-    def _refusal(self, packet: Packet, now: float) -> tuple[Reason, str] | None:
-        if (packet.kind, packet.auction, packet.sender) in self.seen:
-            return Reason.DUPLICATE, "already received"
-        exp = self.expected.get(packet.kind)
-        if exp is None:
-            if (packet.kind, packet.auction) in self.closed:
-                return Reason.LATE, f"no longer waiting for {packet.kind}"
-            if packet.auction in self.joined:
-                return Reason.UNEXPECTED, f"not waiting for {packet.kind}"
-            return Reason.FOREIGN, f"not taking part in auction {packet.auction}"
-        if exp.auction is not None and packet.auction != exp.auction:
-            return Reason.FOREIGN, f"taking part in auction {exp.auction}"
-        if exp.senders is not None and packet.sender not in exp.senders:
-            return Reason.UNEXPECTED, f"{packet.sender} is not in the team"
-        if now > exp.until:
-            return Reason.LATE, f"arrived at {now:.6g}, deadline {exp.until:.6g}"
-        return None
-
-    def _accept(self, packet: Packet) -> None:
-        self.seen.add((packet.kind, packet.auction, packet.sender))
-        self.joined.add(packet.auction)
-        exp = self.expected[packet.kind]
-        if exp.auction is None:
-            self.expected[packet.kind] = Expectation(exp.kind, packet.auction, exp.senders, exp.until)
