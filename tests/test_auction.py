@@ -256,3 +256,17 @@ def test_advance_refuses_a_task_the_robot_cannot_do():
 def test_allocation_is_a_value():
     one = auction(team(1), paper_tasks(8))
     assert isinstance(one, Allocation) and one == auction(team(1), paper_tasks(8))
+
+
+# ------------------------------------------------------------------------------------------- the table
+
+def test_the_table_shows_a_task_won_by_the_only_bid():
+    """A task only one robot can afford has no runner-up: its margin is None, and the table says so."""
+    from click.testing import CliRunner
+
+    from abte_dsl.cli import main
+
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "disaster_rescue.xml"
+    result = CliRunner().invoke(main, ["auction", str(scenario), "--groups", "3", "--tasks", "200"])
+    assert result.exit_code == 0, result.output
+    assert "only bid" in result.output and "Traceback" not in result.output

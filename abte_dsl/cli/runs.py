@@ -116,10 +116,17 @@ def auction_table(allocation):
         table.add_column(column)
     rounds = {r.task.id: r for r in allocation.rounds}
     for a in allocation.assignments:
-        won = ", ".join(f"{t.id} ({rounds[t.id].price:.2f}, +{rounds[t.id].margin:.2f})" if t.id in rounds else t.id
-                        for t in a.tasks)
+        won = ", ".join(won_cell(t.id, rounds.get(t.id)) for t in a.tasks)
         table.add_row(a.robot, a.type, str(len(a.tasks)), won)
     return table
+
+
+def won_cell(task: str, sale) -> str:
+    """``T3 (8.93, +4.60)``; a task won by the only bid has no runner-up: ``T3 (8.93, only bid)``."""
+    if sale is None or sale.price is None:
+        return task
+    margin = "only bid" if sale.margin is None else f"+{sale.margin:.2f}"
+    return f"{task} ({sale.price:.2f}, {margin})"
 
 
 @click.command("auction")
