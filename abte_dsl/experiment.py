@@ -17,17 +17,15 @@ import csv
 import hashlib
 import io
 import json
-import time
-import uuid
+import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from . import atomic
 from .baselines import Method
 from .errors import AbteError, Position
+from .executors import NO_WORKER_DEADLINE, executor
 from .world.simulate import Metrics
 
 METRICS = tuple(f.name for f in fields(Metrics))
@@ -85,23 +83,68 @@ COLUMNS = (*(f.name for f in fields(Cell)), *METRICS, "wall_s")
 # ------------------------------------------------------------------------------------------ results file
 
 def read_results(path: Path) -> dict[Cell, dict]:
-    """The rows already in ``path`` (none if it does not exist), keyed by cell."""
+    """The rows already in ``path`` (none if it does not exist), keyed by cell.
+
+    A last row cut mid-line (no newline at its end, or too few fields) is torn -- a copy or a disk that
+    stopped short, since this module only ever renames whole files into place: its cell never finished, so
+    it is left out and runs again. Any other bad row is an error naming its line and column.
+    """
     if not path.exists():
         return {}
-    with path.open(newline="") as f:
-        reader = csv.DictReader(f)
-        if tuple(reader.fieldnames or ()) != COLUMNS:
-            raise AbteError("results.csv has other columns than this version writes", Position(str(path), 1, 1),
-                            "choose another --out folder")
-        return dict(read_row(path, reader.line_num, row) for row in reader)
+    lines = read_text(path, "results.csv").splitlines(keepends=True)
+    if not lines or fields_of(lines[0]) != list(COLUMNS):
+        raise AbteError("results.csv has other columns than this version writes", Position(str(path), 1, 1),
+                        "choose another --out folder")
+    if len(lines) > 1 and is_torn(lines[-1]):
+        lines.pop()
+    return dict(read_row(path, number, line) for number, line in enumerate(lines[1:], 2))
 
 
-def read_row(path: Path, line: int, row: dict) -> tuple[Cell, dict]:
+def read_text(path: Path, what: str) -> str:
     try:
-        return Cell(row["method"], int(row["tasks"]), int(row["groups"]), int(row["seed"])), row
-    except (TypeError, ValueError):
-        raise AbteError("malformed row in results.csv", Position(str(path), line, 1),
-                        "delete the row to rerun its cell") from None
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise AbteError(f"{what} is not UTF-8 text", Position(str(path), 1, 1),
+                        f"byte {err.start} cannot be read; choose another --out folder") from None
+    except OSError as err:
+        raise AbteError(f"cannot read {what}: {err.strerror}", Position(str(path))) from None
+
+
+def fields_of(line: str) -> list[str]:
+    return next(csv.reader([line]), [])
+
+
+def is_torn(line: str) -> bool:
+    return not line.endswith("\n") or len(fields_of(line)) < len(COLUMNS)
+
+
+def read_row(path: Path, line: int, text: str) -> tuple[Cell, dict]:
+    """One row as (cell, row); the row keeps the file's text, so a rewrite leaves it byte for byte."""
+    values = fields_of(text)
+    if len(values) != len(COLUMNS):
+        raise AbteError(f"row has {len(values)} fields, expected {len(COLUMNS)}", Position(str(path), line, 1),
+                        "delete the row to rerun its cell")
+    for index, (name, value) in enumerate(zip(COLUMNS, values)):
+        if not valid_field(name, value):
+            col = 1 + sum(len(v) + 1 for v in values[:index])
+            raise AbteError(f"{name} is {value!r}, not {FIELD_KINDS.get(name, 'a finite number')}",
+                            Position(str(path), line, col), "delete the row to rerun its cell")
+    row = dict(zip(COLUMNS, values))
+    return Cell(row["method"], int(row["tasks"]), int(row["groups"]), int(row["seed"])), row
+
+
+FIELD_KINDS = {"method": "a method name", "tasks": "a whole number >= 1", "groups": "a whole number >= 1",
+               "seed": "a whole number"}
+
+
+def valid_field(name: str, value: str) -> bool:
+    if name == "method":
+        return bool(value) and value == value.strip()
+    try:
+        number = float(value) if name not in FIELD_KINDS else int(value)
+    except ValueError:
+        return False
+    return math.isfinite(number) and (name == "seed" or name not in FIELD_KINDS or number >= 1)
 
 
 def write_results(path: Path, rows: Mapping[Cell, dict]) -> None:
@@ -124,7 +167,7 @@ def check_settings(path: Path, settings: Mapping, fresh: bool = False) -> None:
     """Record ``settings`` in ``path``, or refuse if the folder's rows were made with other ones (a
     ``fresh`` folder, with no rows yet, takes the new settings)."""
     if path.exists() and not fresh:
-        old = json.loads(path.read_text())
+        old = read_settings(path)
         changed = sorted(k for k in {*old, *settings} if old.get(k) != settings.get(k))
         if changed:
             raise AbteError(f"the results here were made with other inputs ({', '.join(changed)} changed)",
@@ -133,67 +176,31 @@ def check_settings(path: Path, settings: Mapping, fresh: bool = False) -> None:
     atomic.write_text(path, json.dumps(dict(settings), indent=2, sort_keys=True) + "\n")
 
 
-# ------------------------------------------------------------------------------------------- executors
-
-def timed(evaluate: Callable[[Cell], dict], cell: Cell) -> tuple[Cell, dict, float]:
-    start = time.perf_counter()
-    metrics = evaluate(cell)
-    return cell, metrics, time.perf_counter() - start
-
-
-@contextmanager
-def executor(workers: int = 1, scheduler: str | None = None):
-    """A function ``run(evaluate, cells)`` yielding ``(cell, metrics, wall)`` as cells finish: inline for one
-    worker, local processes for several, or the Dask cluster at ``scheduler``. On an error or an interrupt
-    the cells not yet started are cancelled, so the sweep stops at once instead of finishing work whose
-    results nobody will record."""
-    if scheduler:
-        with dask_executor(scheduler) as run:
-            yield run
-    elif workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            try:
-                yield lambda ev, cells: (f.result() for f in as_completed([pool.submit(timed, ev, c) for c in cells]))
-            finally:
-                pool.shutdown(wait=False, cancel_futures=True)
-    else:
-        yield lambda ev, cells: (timed(ev, c) for c in cells)
-
-
-@contextmanager
-def dask_executor(scheduler: str):
-    """Cells as Dask tasks. Keys name the cell (readable in the dashboard) plus a fresh token: a key is
-    Dask's cache identity, and two sweeps of the same cell with other inputs must never share a result."""
-    from dask.distributed import Client
-    from dask.distributed import as_completed as dask_completed
-
-    client = Client(scheduler)
-    futures = []
-
-    def run(ev, cells):
-        token = uuid.uuid4().hex[:12]
-        key = lambda c: f"cell-{c.method}-{c.tasks}-{c.groups}-{c.seed}-{token}"
-        submitted = [client.submit(timed, ev, c, pure=False, key=key(c)) for c in cells]
-        futures.extend(submitted)
-        return (f.result() for f in dask_completed(submitted))
-
+def read_settings(path: Path) -> dict:
     try:
-        yield run
-    finally:
-        client.cancel([f for f in futures if not f.done()])
-        client.close()
+        old = json.loads(read_text(path, "settings.json"))
+    except json.JSONDecodeError as err:
+        raise AbteError(f"settings.json is not JSON: {err.msg}", Position(str(path), err.lineno, err.colno),
+                        "it records which inputs made this folder's results; choose another --out folder") from None
+    if not isinstance(old, dict):
+        raise AbteError("settings.json is not a JSON object", Position(str(path), 1, 1),
+                        "choose another --out folder")
+    return old
 
+
+# ------------------------------------------------------------------------------------------- executors
 
 def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path, workers: int = 1,
               scheduler: str | None = None, progress: Callable[[Cell, int, int], None] | None = None,
-              settings: Mapping | None = None) -> dict[Cell, dict]:
+              settings: Mapping | None = None, no_worker_deadline: float = NO_WORKER_DEADLINE) -> dict[Cell, dict]:
     """Run the cells not yet in ``results``, rewriting the file after each one; return every row in it.
-    ``settings`` (see :meth:`CellJob.settings`) guard the folder against resuming from other inputs."""
+    ``settings`` (see :meth:`CellJob.settings`) guard the folder against resuming from other inputs; they
+    are recorded only once the executor is up, so a scheduler that cannot be reached leaves nothing."""
     rows = read_results(results)
-    if settings is not None:
-        check_settings(results.with_name("settings.json"), settings, fresh=not rows)
     todo = [c for c in cells if c not in rows]
-    with executor(workers, scheduler) as run:
+    with executor(workers, scheduler, no_worker_deadline) as run:
+        if settings is not None:
+            check_settings(results.with_name("settings.json"), settings, fresh=not rows)
         for done, (cell, metrics, wall) in enumerate(run(evaluate, todo), 1):
             rows[cell] = format_row(metrics, wall)
             write_results(results, rows)

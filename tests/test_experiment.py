@@ -259,3 +259,122 @@ def test_full_doc_commands_are_valid(command, tmp_path, monkeypatch):
     args[args.index("--out") + 1] = str(tmp_path)
     experiment_cli(*args)
     assert swept and {c.method for c in swept} <= {"abte", "greedy", "geese"}
+
+
+# ------------------------------------------------------------------------------- what can go wrong
+
+def test_an_unreachable_scheduler_is_an_error_naming_the_option(tmp_path, monkeypatch):
+    import dask
+    import distributed  # noqa: F401 -- loads its configuration, which config.set would otherwise replace
+
+    monkeypatch.chdir(ROOT)
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--out", str(tmp_path)]
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        result = CliRunner().invoke(main, ["experiment", *args, "--scheduler", "tcp://127.0.0.1:1"])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith("--scheduler: no Dask scheduler answers at tcp://127.0.0.1:1 (waited 1s) (start")
+    assert list(tmp_path.iterdir()) == []  # nothing recorded for a sweep that never started
+
+
+@pytest.mark.parametrize("address, detail", [
+    ("tcp://host:notaport", "invalid literal for int()"),
+    ("foo://host:8786", "unknown address scheme 'foo'"),
+    ("tcp://", "missing port number"),
+])
+def test_a_malformed_scheduler_address_is_an_error(address, detail, tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--out", str(tmp_path)]
+    result = CliRunner().invoke(main, ["experiment", *args, "--scheduler", address])
+    assert result.exit_code == 2, result.output
+    assert result.output.startswith(f"--scheduler: '{address}' is not a Dask scheduler address: ")
+    assert detail in result.output and "(write tcp://HOST:PORT" in result.output
+
+
+HEADER = ",".join(experiment.COLUMNS)
+ROW = "abte,12,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100"
+
+
+@pytest.mark.parametrize("row, where, message", [
+    ("abte,12,3,1,1.0,2.0,3.0,lots,4,0,12,5.0,6.0,0.100", "2:25", "coverage_pct is 'lots', not a finite number"),
+    ("abte,12,3,1,nan,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:13", "energy_mean_pct is 'nan', not a finite number"),
+    ("abte,twelve,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:6", "tasks is 'twelve', not a whole number >= 1"),
+    ("abte,12,0,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:9", "groups is '0', not a whole number >= 1"),
+    ("abte,12,3,1,1.0\n" + ROW, "2:1", "row has 5 fields, expected 14"),  # cut, with a whole row after it
+])
+def test_a_bad_row_in_results_is_an_error_with_its_position(row, where, message, tmp_path):
+    results = tmp_path / "results.csv"
+    results.write_text(f"{HEADER}\n{row}\n")
+    with pytest.raises(AbteError) as err:
+        run_sweep([Cell("abte", 12, 3, 1)], fake_metrics, results)
+    assert str(err.value) == f"{results}:{where}: {message} (delete the row to rerun its cell)"
+
+
+@pytest.mark.parametrize("cut", [5, 30, 50], ids=["in-the-last-field", "mid-row", "after-the-cell"])
+def test_a_torn_last_row_is_rerun(cut, tmp_path):
+    results = tmp_path / "results.csv"
+    cells = [Cell("abte", t, 3, 1) for t in (12, 16)]
+    run_sweep(cells, fake_metrics, results)
+    whole = results.read_text()
+    results.write_text(whole[:-cut])  # a copy that stopped short
+    seen = []
+    run_sweep(cells, fake_metrics, results, progress=lambda c, done, total: seen.append(c))
+    assert seen == cells[1:]
+    assert without_wall(results.read_text()) == without_wall(whole)
+
+
+@pytest.mark.parametrize("text, where, message", [
+    ("{not json", "1:2", "settings.json is not JSON: Expecting property name enclosed in double quotes"),
+    ('{"order": "priority",\n', "2:1", "settings.json is not JSON: Expecting property name enclosed"),
+    ("[1, 2]", "1:1", "settings.json is not a JSON object"),
+])
+def test_a_corrupt_settings_file_is_an_error_with_its_position(text, where, message, tmp_path):
+    results = tmp_path / "results.csv"
+    run_sweep([Cell("abte", 12, 3, 1)], fake_metrics, results, settings={"order": "priority"})
+    (tmp_path / "settings.json").write_text(text)
+    with pytest.raises(AbteError) as err:
+        run_sweep([Cell("abte", 12, 3, 1)], fake_metrics, results, settings={"order": "priority"})
+    assert str(err.value).startswith(f"{tmp_path / 'settings.json'}:{where}: {message}")
+
+
+def test_results_that_are_not_text_are_an_error(tmp_path):
+    results = tmp_path / "results.csv"
+    results.write_bytes(HEADER.encode() + b"\n\xff\xfe\n")
+    with pytest.raises(AbteError, match=r"results.csv:1:1: results.csv is not UTF-8 text"):
+        read_results(results)
+
+
+def test_a_sweep_with_no_live_worker_fails_after_its_deadline(tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    results, cells = tmp_path / "results.csv", [Cell("abte", t, 3, 1) for t in (12, 16)]
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        run_sweep(cells[:1], fake_metrics, results, scheduler=cluster.scheduler_address)
+        with Client(cluster) as client:
+            cluster.scale(0)
+            deadline = time.monotonic() + 10
+            while client.nthreads() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert not client.nthreads(), "the worker did not leave"
+        start = time.monotonic()
+        with pytest.raises(AbteError) as err:
+            run_sweep(cells, fake_metrics, results, scheduler=cluster.scheduler_address, no_worker_deadline=1.0)
+    assert str(err.value).startswith("--scheduler: no Dask worker alive for 1 s, 1 cells still to run (start workers")
+    assert 1.0 <= time.monotonic() - start < 8
+    assert list(read_results(results)) == cells[:1]  # the finished cell is kept
+
+
+def test_ctrl_c_stops_the_sweep_with_exit_130(tmp_path):
+    out = tmp_path / "sweep"
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4", "--seeds", "20",
+            "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "experiment", *args], cwd=ROOT,
+                            start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / "results.csv").exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole group
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes" in stderr
+    assert "Traceback" not in stderr and "Aborted!" not in stderr
+    parsed(out / "results.csv")

@@ -22,7 +22,7 @@ STAGES = [
     ("world",),
     ("baselines",),
     ("pipeline",),
-    ("report", "experiment"),
+    ("report", "experiment", "executors"),
     ("cli",),
     ("__init__", "__main__"),
 ]

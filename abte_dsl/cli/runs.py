@@ -355,8 +355,12 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy)
     out = Path(out_dir)
     err = Console(stderr=True)
-    rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler,
-                                lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"), job.settings())
-    swept = {c: rows[c] for c in cells}  # plots show this sweep's cells, not every row the folder holds
-    for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen):
-        click.echo(str(path))
+    try:
+        rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler,
+                                    lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"), job.settings())
+        swept = {c: rows[c] for c in cells}  # plots show this sweep's cells, not every row the folder holds
+        for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen):
+            click.echo(str(path))
+    except KeyboardInterrupt:
+        click.echo(f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes", err=True)
+        sys.exit(130)

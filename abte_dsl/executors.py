@@ -1,0 +1,126 @@
+"""Where a sweep's cells run: inline, on local processes, or on a Dask cluster.
+
+:func:`executor` gives one interface to all three: ``run(evaluate, cells)`` yields ``(cell, metrics,
+wall)`` as cells finish. A cluster is someone else's machine and can fail in ways a local pool cannot, so
+its problems are errors naming the ``--scheduler`` option: an address Dask cannot parse, a scheduler that
+does not answer within Dask's connect timeout, a cell that killed every worker it ran on, and cells left
+waiting with no worker alive (the scheduler would keep them pending forever).
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+from .errors import AbteError, Position
+
+if TYPE_CHECKING:
+    from .experiment import Cell
+
+NO_WORKER_DEADLINE = 60.0  # seconds a Dask sweep waits with cells to run and no worker alive, then fails
+SCHEDULER = Position("--scheduler")  # where a cluster problem is reported: the option that named it
+
+
+def timed(evaluate: Callable[[Cell], dict], cell: Cell) -> tuple[Cell, dict, float]:
+    start = time.perf_counter()
+    metrics = evaluate(cell)
+    return cell, metrics, time.perf_counter() - start
+
+
+@contextmanager
+def executor(workers: int = 1, scheduler: str | None = None, no_worker_deadline: float = NO_WORKER_DEADLINE):
+    """A function ``run(evaluate, cells)`` yielding ``(cell, metrics, wall)`` as cells finish: inline for one
+    worker, local processes for several, or the Dask cluster at ``scheduler``. On an error or an interrupt
+    the cells not yet started are cancelled, so the sweep stops at once instead of finishing work whose
+    results nobody will record."""
+    if scheduler:
+        with dask_executor(scheduler, no_worker_deadline) as run:
+            yield run
+    elif workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            try:
+                yield lambda ev, cells: (f.result() for f in as_completed([pool.submit(timed, ev, c) for c in cells]))
+            finally:
+                pool.shutdown(wait=False, cancel_futures=True)
+    else:
+        yield lambda ev, cells: (timed(ev, c) for c in cells)
+
+
+@contextmanager
+def dask_executor(scheduler: str, no_worker_deadline: float = NO_WORKER_DEADLINE):
+    """Cells as Dask tasks. Keys name the cell (readable in the dashboard) plus a fresh token: a key is
+    Dask's cache identity, and two sweeps of the same cell with other inputs must never share a result."""
+    client = connect(scheduler)
+    futures = []
+
+    def run(ev, cells):
+        token = uuid.uuid4().hex[:12]
+        key = lambda c: f"cell-{c.method}-{c.tasks}-{c.groups}-{c.seed}-{token}"
+        submitted = {client.submit(timed, ev, c, pure=False, key=key(c)): c for c in cells}
+        futures.extend(submitted)
+        return finished(client, submitted, no_worker_deadline)
+
+    try:
+        yield run
+    finally:
+        client.cancel([f for f in futures if not f.done()])
+        client.close()
+
+
+def connect(scheduler: str):
+    """A Dask client of ``scheduler``, or an error naming the option: a malformed address, or no scheduler
+    answering within Dask's connect timeout (``distributed.comm.timeouts.connect``, 30 s unless set)."""
+    import dask
+    from dask.distributed import Client
+
+    try:
+        return Client(scheduler)
+    except (ValueError, TypeError) as err:
+        raise AbteError(f"'{scheduler}' is not a Dask scheduler address: {err}", SCHEDULER,
+                        "write tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786") from None
+    except OSError:
+        waited = dask.config.get("distributed.comm.timeouts.connect")
+        raise AbteError(f"no Dask scheduler answers at {scheduler} (waited {waited})", SCHEDULER,
+                        "start one with `dask scheduler`, or wait longer with "
+                        "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=60s") from None
+
+
+def finished(client, cells: Mapping, deadline: float) -> Iterator[tuple[Cell, dict, float]]:
+    """The futures' results as they finish; an error once cells wait ``deadline`` seconds with no worker
+    alive to run them (the scheduler would keep them pending forever).
+
+    while futures pending:
+        wait up to a poll interval for some to finish; yield their results
+        if none finished and the scheduler has no worker: count the time alone, fail past the deadline
+    """
+    from dask.distributed import wait
+
+    pending, alone_since, poll = set(cells), None, min(1.0, deadline / 4)
+    while pending:
+        try:
+            done, pending = wait(pending, timeout=poll, return_when="FIRST_COMPLETED")
+        except TimeoutError:
+            done = set()
+        yield from (outcome(f, cells[f]) for f in sorted(done, key=lambda f: cells[f]))
+        if done or client.nthreads():
+            alone_since = None
+            continue
+        alone_since = alone_since or time.monotonic()
+        if time.monotonic() - alone_since >= deadline:
+            raise AbteError(f"no Dask worker alive for {deadline:g} s, {len(pending)} cells still to run",
+                            SCHEDULER, "start workers with `dask worker ADDRESS`; finished cells are kept "
+                            "in results.csv, and the same command resumes")
+
+
+def outcome(future, cell: Cell) -> tuple[Cell, dict, float]:
+    from dask.distributed import KilledWorker
+
+    try:
+        return future.result()
+    except KilledWorker:
+        raise AbteError(f"cell {cell} killed every Dask worker that ran it", SCHEDULER,
+                        "run it alone with `abte run` to see why; the other finished cells are kept") from None
