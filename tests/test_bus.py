@@ -165,6 +165,28 @@ def test_lost_appointment_the_robot_gives_up_at_its_deadline(kind):
 
 
 @pytest.mark.parametrize("kind", BUSES)
+def test_a_late_appointment_is_refused_and_its_tasks_reported(kind):
+    late = Faults(rules=(Rule("delay", to="R4-1", kind=TA, delay=2 * MISSING.appoint_timeout),))
+    result, states, tasks = handshake(kind, late, config=MISSING)
+    full = auction(states, tasks)
+    assert result.received["R4-1"] is None and result.unacknowledged == ("R4-1",)
+    assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
+    assert result.stats.rejected == {"late": MISSING.tries}
+
+
+@pytest.mark.parametrize("kind", BUSES)
+def test_every_acknowledgement_lost_the_tasks_are_reported_never_resold(kind):
+    """The two generals: R4-1 holds its appointment, the auctioneer cannot know it. Its tasks are
+    reported unallocated rather than sold to a second robot, so no task is ever executed twice."""
+    result, states, tasks = handshake(kind, Faults(rules=(Rule("drop", sender="R4-1", kind=ACK),)), config=MISSING)
+    full = auction(states, tasks)
+    assert result.received["R4-1"] == full.tasks_of("R4-1") and result.unacknowledged == ("R4-1",)
+    assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
+    assert_nothing_lost_or_held_twice(result, states, tasks)
+    assert result.stats.rejected == {"retransmitted": MISSING.tries - 1}  # R4-1 answered every try
+
+
+@pytest.mark.parametrize("kind", BUSES)
 @pytest.mark.parametrize("lost", [Rule("drop", to="R4-1", kind=TA, times=2), Rule("drop", kind=ACK, times=5),
                                   Rule("drop", to="R2-2", kind=TI, times=3), Rule("drop", kind=CI, times=6)],
                          ids=["appointment", "acknowledgements", "instruction", "replies"])

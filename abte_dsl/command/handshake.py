@@ -20,10 +20,11 @@ are not sold again to someone else -- the appointment may have arrived and only 
 lost, and then the bidder holds them -- so no task is ever held by two robots.
 
 Every step returns a runtime :class:`~abte_dsl.runtime.Status`. A blocking step (ReceiveNotification,
-ReceiveInformation, WaitAllocation) never blocks: it returns RUNNING until its packet is in the mailbox or
-its deadline passes, and ``wake_at()`` tells the tick loop when waiting stops being useful, so the loop
-sleeps on the mailbox (threaded bus) or jumps the clock (simulated bus) instead of spinning. The command
-tree's leaves are these methods themselves (see :mod:`abte_dsl.command.layer`).
+ReceiveInformation, WaitAllocation, ConfirmAllocation) never blocks: it returns RUNNING until its packets
+are in the mailbox or its deadline passes, and ``wake_at()`` tells the tick loop when waiting stops being
+useful or the next try is due, so the loop sleeps on the mailbox (threaded bus) or jumps the clock
+(simulated bus) instead of spinning. The command tree's leaves are these methods themselves (see
+:mod:`abte_dsl.command.layer`).
 
 The auctioneer sorts the replies into team order before the auction, so the arrival order -- which threads
 make random -- never changes the allocation: both buses give the same result.
