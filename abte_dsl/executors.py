@@ -77,16 +77,30 @@ def connect(scheduler: str):
     import dask
     from dask.distributed import Client
 
+    check_address(scheduler)
     try:
         return Client(scheduler)
-    except (ValueError, TypeError) as err:
-        raise AbteError(f"'{scheduler}' is not a Dask scheduler address: {err}", SCHEDULER,
-                        "write tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786") from None
     except OSError:
         waited = dask.config.get("distributed.comm.timeouts.connect")
         raise AbteError(f"no Dask scheduler answers at {scheduler} (waited {waited})", SCHEDULER,
                         "start one with `dask scheduler`, or wait longer with "
                         "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=60s") from None
+
+
+def check_address(scheduler: str) -> None:
+    """Refuse an address Dask cannot parse before any client exists (a failed client's cleanup is noisy)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    try:
+        scheme, location = parse_address(scheduler)
+        get_backend(scheme)
+        port = None if scheme == "inproc" else parse_host_port(location)[1]
+        if port is not None and not 1 <= port <= 65535:
+            raise ValueError(f"port {port} is not between 1 and 65535")
+    except (ValueError, TypeError) as err:
+        raise AbteError(f"'{scheduler}' is not a Dask scheduler address: {err}", SCHEDULER,
+                        "write tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786") from None
 
 
 def finished(client, cells: Mapping, deadline: float) -> Iterator[tuple[Cell, dict, float]]:

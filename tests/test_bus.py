@@ -6,6 +6,7 @@ import json
 import math
 import re
 import time
+from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -27,7 +28,7 @@ from abte_dsl.runtime import Status
 # Bus seconds: real on the threaded bus. A run where every robot answers ends as soon as they have, so its
 # deadlines are generous (never reached); a run that must wait out a deadline keeps it short, yet long
 # enough that a loaded machine still schedules every present robot in time.
-PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0)
+PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0, tries=1)  # exact packet counts: no retries
 MISSING = HandshakeConfig(reply_timeout=0.4, appoint_timeout=0.6)
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
 TI, CI, TA, ACK = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind, AppointmentAck.kind
@@ -264,10 +265,13 @@ def test_a_late_reply_is_counted_and_left_out(kind):
     late = Faults(rules=(Rule("delay", sender="R2-1", kind=CI, delay=3 * MISSING.reply_timeout),))
     result, states, tasks = handshake(kind, late, config=MISSING)
     assert result.allocation == auction(without(states, "R2-1"), tasks)
-    # the instruction is tried again and R2-1 answers each try, all late; its acknowledgement of the
-    # appointment (it still hears it: nothing for it) comes from a robot that did not bid
-    tries = tries_made(kind, result.stats.rejected.get("late", 0))
-    assert result.stats.rejected == {"late": tries, "retransmitted": tries - 1, "unexpected": 1}
+    # R2-1 still hears the appointment (nothing for it) and acknowledges it: refused as from a robot that
+    # did not bid, or as late if the auctioneer already stopped waiting (threads decide which comes first)
+    rejected = Counter(result.stats.rejected)
+    rejected.subtract({"unexpected" if rejected["unexpected"] else "late": 1})
+    # the instruction is tried again and R2-1 answers each try, all late
+    tries = tries_made(kind, rejected["late"])
+    assert +rejected == {"late": tries, "retransmitted": tries - 1}
     assert result.received["R2-1"] == ()
 
 

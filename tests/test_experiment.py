@@ -280,6 +280,7 @@ def test_an_unreachable_scheduler_is_an_error_naming_the_option(tmp_path, monkey
     ("tcp://host:notaport", "invalid literal for int()"),
     ("foo://host:8786", "unknown address scheme 'foo'"),
     ("tcp://", "missing port number"),
+    ("tcp://127.0.0.1:99999", "port 99999 is not between 1 and 65535"),
 ])
 def test_a_malformed_scheduler_address_is_an_error(address, detail, tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
