@@ -6,7 +6,6 @@ import json
 import math
 import re
 import time
-from collections import Counter
 from pathlib import Path
 
 import pytest
@@ -50,11 +49,21 @@ def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, con
     return run_handshake(make(faults), states, tasks, config=config, timeout=5.0, **options), states, tasks
 
 
-def tries_made(kind: str, counted: int) -> int:
-    """The tries of one packet the bus saw: every one on the simulated bus; on the threaded bus a loaded
-    machine may wake the auctioneer too late for the last ones, so at least the first."""
-    assert counted == MISSING.tries if kind == "simulated" else 1 <= counted <= MISSING.tries
-    return counted
+RETRY_NOISE = {"retransmitted", "duplicate"}
+
+
+def assert_refused(kind: str, result, expected: dict, dropped: int, racy: tuple[str, ...] = ()) -> None:
+    """Exact counts on the simulated bus. On the threaded bus a loaded machine can delay a reply past the
+    next try, so a robot that did answer is asked again (``retransmitted``, then a ``duplicate`` reply),
+    and the last tries may come too late to be sent: there the reasons must match, give or take that retry
+    noise and the ``racy`` ones, and at least one packet must have been lost where some was."""
+    stats = result.stats
+    if kind == "simulated":
+        assert (stats.rejected, stats.dropped) == (expected, dropped)
+        return
+    allowed = set(expected) | RETRY_NOISE
+    assert set(expected) - RETRY_NOISE - set(racy) <= set(stats.rejected) <= allowed, stats.rejected
+    assert (stats.dropped > 0) == (dropped > 0)
 
 
 def without(states, *robots):
@@ -145,8 +154,8 @@ def test_a_bidder_that_never_replies_is_left_out_at_the_deadline(kind):
     result, states, tasks = handshake(kind, Faults(muted=frozenset({"R3-1"})), config=MISSING)
     assert result.allocation == auction(without(states, "R3-1"), tasks) and result.silent == ("R3-1",)
     # the instruction is tried again and again, R3-1 answers every try and acknowledges the appointment: all lost
-    tries = tries_made(kind, result.stats.rejected.get("retransmitted", 0) + 1)
-    assert result.stats.rejected == {"retransmitted": tries - 1} and result.stats.dropped == tries + 1
+    tries = MISSING.tries
+    assert_refused(kind, result, {"retransmitted": tries - 1}, dropped=tries + 1)
     assert result.received["R3-1"] == ()  # it still hears the appointment: nothing for it
     if kind == "threaded":
         assert time.monotonic() - start >= MISSING.reply_timeout
@@ -157,7 +166,8 @@ def test_lost_instruction_the_robot_neither_bids_nor_accepts_the_appointment(kin
     result, states, tasks = handshake(kind, Faults(rules=(Rule("drop", to="R2-2", kind=TI),)), config=MISSING)
     assert result.allocation == auction(without(states, "R2-2"), tasks)
     assert result.received["R2-2"] is None  # listening timed out
-    assert result.stats.rejected == {"foreign": 1}  # the appointment of an auction it never joined
+    # the appointment of an auction it never joined; every try of the instruction lost
+    assert_refused(kind, result, {"foreign": 1}, dropped=MISSING.tries)
 
 
 @pytest.mark.parametrize("kind", BUSES)
@@ -169,7 +179,7 @@ def test_lost_appointment_the_robot_gives_up_at_its_deadline(kind):
     assert result.allocation.tasks_of("R4-1") == ()
     assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
     assert all(result.allocation.tasks_of(s.id) == full.tasks_of(s.id) for s in without(states, "R4-1"))
-    assert result.stats.rejected == {} and result.stats.dropped == tries_made(kind, result.stats.dropped)
+    assert_refused(kind, result, {}, dropped=MISSING.tries)
 
 
 @pytest.mark.parametrize("kind", BUSES)
@@ -179,7 +189,7 @@ def test_a_late_appointment_is_refused_and_its_tasks_reported(kind):
     full = auction(states, tasks)
     assert result.received["R4-1"] is None and result.unacknowledged == ("R4-1",)
     assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
-    assert result.stats.rejected == {"late": tries_made(kind, result.stats.rejected.get("late", 0))}
+    assert_refused(kind, result, {"late": MISSING.tries}, dropped=0)
 
 
 @pytest.mark.parametrize("kind", BUSES)
@@ -191,8 +201,8 @@ def test_every_acknowledgement_lost_the_tasks_are_reported_never_resold(kind):
     assert result.received["R4-1"] == full.tasks_of("R4-1") and result.unacknowledged == ("R4-1",)
     assert result.allocation.unallocated == full.unallocated + full.tasks_of("R4-1")
     assert_nothing_lost_or_held_twice(result, states, tasks)
-    tries = tries_made(kind, result.stats.rejected.get("retransmitted", 0) + 1)
-    assert result.stats.rejected == {"retransmitted": tries - 1}  # R4-1 answered every try
+    # R4-1 answered every try, and every answer was lost
+    assert_refused(kind, result, {"retransmitted": MISSING.tries - 1}, dropped=MISSING.tries)
 
 
 @pytest.mark.parametrize("kind", BUSES)
@@ -265,13 +275,12 @@ def test_a_late_reply_is_counted_and_left_out(kind):
     late = Faults(rules=(Rule("delay", sender="R2-1", kind=CI, delay=3 * MISSING.reply_timeout),))
     result, states, tasks = handshake(kind, late, config=MISSING)
     assert result.allocation == auction(without(states, "R2-1"), tasks)
-    # R2-1 still hears the appointment (nothing for it) and acknowledges it: refused as from a robot that
-    # did not bid, or as late if the auctioneer already stopped waiting (threads decide which comes first)
-    rejected = Counter(result.stats.rejected)
-    rejected.subtract({"unexpected" if rejected["unexpected"] else "late": 1})
-    # the instruction is tried again and R2-1 answers each try, all late
-    tries = tries_made(kind, rejected["late"])
-    assert +rejected == {"late": tries, "retransmitted": tries - 1}
+    # the instruction is tried again and R2-1 answers each try, all late; it still hears the appointment
+    # (nothing for it) and acknowledges it: refused as from a robot that did not bid -- or, on the threaded
+    # bus, as late if the auctioneer already stopped waiting
+    tries = MISSING.tries
+    assert_refused(kind, result, {"late": tries, "retransmitted": tries - 1, "unexpected": 1}, dropped=0,
+                   racy=("unexpected",))
     assert result.received["R2-1"] == ()
 
 
