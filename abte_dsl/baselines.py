@@ -19,7 +19,6 @@ tree, the simulation of the team and, for ``geese``, the GE's per-generation rec
 
 from __future__ import annotations
 
-import heapq
 import random
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
@@ -33,12 +32,12 @@ from .bt.xml import Document, document
 from .errors import AbteError
 from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
 from .ge.grammar import Grammar
-from .runtime import Status
-from .world.fitness import FORMULAS, WorldBound, eq14, palette_for, parse_phenotype, phenotype_rules, reference, shape
+from .bt.phenotype import PhenotypeParser
+from .world.fitness import FORMULAS, WorldBound, eq14, reference, shape
 from .world.options import SimulationOptions
-from .world.rescue import TaskState, World, leaves
+from .world.rescue import TaskState, World, leaves, palette_for
 from .world.scenario import FitnessConfig, Scenario, SimulationConfig
-from .world.simulate import SimulationResult, simulate, stop_reason
+from .world.simulate import SimulationResult, run, simulate
 
 
 class Method(StrEnum):
@@ -126,9 +125,9 @@ class TeamFitness(WorldBound):
 
     This is the GE's inner loop and a team simulation is its whole cost, so the world is built once and
     reset in place, each phenotype is parsed once and compiled once per robot (kept for when it comes
-    again), and the event loop of :func:`~abte_dsl.world.simulate.simulate` runs here without its per-run
-    setup or trace, with the same stopping rules (:func:`~abte_dsl.world.simulate.stop_reason`), so a score
-    is exactly that of ``simulate`` without an allocation. It pickles without its world, which a worker
+    again), and the simulation core (:func:`~abte_dsl.world.loop.run`) runs them without the per-run
+    setup or trace of :func:`~abte_dsl.world.simulate.simulate`, so a score is exactly that of
+    ``simulate`` without an allocation. It pickles without its world, which a worker
     process rebuilds on first use, so process executors can evaluate a generation."""
 
     def __init__(self, scenario: Scenario, *, config: FitnessConfig | None = None,
@@ -142,19 +141,20 @@ class TeamFitness(WorldBound):
             raise AbteError(f"scenario '{scenario.name}' has no robots to share a tree")
         self._palette = palette
         self._world: World | None = None
-        self._compiled: dict[str, tuple[tuple[runtime.Tree, ...], tuple[int, int, int]]] = {}
+        self._compiled: dict[str, tuple[dict[str, runtime.Tree], tuple[int, int, int]]] = {}
 
 
     def _build(self) -> None:
         s = self.scenario
         self._world = World(s.world, s.robots, s.tasks, claiming=True, type_names=[t.name for t in s.task_types])
-        self._leaves = tuple(leaves(self._world, r.id) for r in s.robots)
+        self._leaves = {r.id: leaves(self._world, r.id) for r in s.robots}
         if self._palette is None:
             self._palette = palette_for(self._world)
-        self._rules = phenotype_rules(self._palette)
+        self._parse = PhenotypeParser(self._palette)
 
     def parse(self, phenotype: str) -> Node:
-        return parse_phenotype(phenotype, self.palette, self._rules)
+        self._ready()
+        return self._parse(phenotype)
 
     def __call__(self, phenotype: str) -> float:
         return self.evaluate_phenotype(phenotype).fitness
@@ -164,31 +164,19 @@ class TeamFitness(WorldBound):
         entry = self._compiled.get(phenotype)
         if entry is None:
             node = self.parse(phenotype)
-            entry = tuple(runtime.load(node, table, self._palette) for table in self._leaves), shape(node)
+            entry = {rid: runtime.load(node, table, self._palette) for rid, table in self._leaves.items()}, shape(node)
             if len(self._compiled) >= COMPILED_CACHE:
                 del self._compiled[next(iter(self._compiled))]
             self._compiled[phenotype] = entry
         else:
-            for tree in entry[0]:
+            for tree in entry[0].values():
                 tree.reset()
         return self._score(entry[1], self._run(entry[0]))
 
-    def _run(self, trees: tuple[runtime.Tree, ...]) -> int:
-        """:func:`~abte_dsl.world.simulate.simulate`'s event loop: tick the robot with the smallest clock."""
-        world = self._world
-        world.reset()
-        agents, sim, failure = world.agents, self.simulation, Status.FAILURE
-        ticks, failures = [0] * len(agents), [0] * len(agents)
-        queue = [(0.0, i) for i in range(len(agents))]
-        while queue:
-            _, i = heapq.heappop(queue)
-            agent = agents[i]
-            if stop_reason(agent, ticks[i], failures[i], sim) is not None:
-                continue
-            ticks[i] += 1
-            failures[i] += trees[i].tick_once() is failure
-            heapq.heappush(queue, (agent.clock, i))
-        return sum(ticks)
+    def _run(self, trees: dict[str, runtime.Tree]) -> int:
+        """Reset the world, run the team, return its root ticks."""
+        self._world.reset()
+        return sum(ticks for ticks, _, _ in run(self._world, trees, self.simulation))
 
     def _score(self, dims: tuple[int, int, int], ticks: int) -> TeamFitnessResult:
         world = self._world

@@ -32,6 +32,7 @@ from .command.protocol import TaskSpec
 from .errors import AbteError, check_choice
 from .ge.evolution import GenerationStats, evolve
 from .ge.grammar import Grammar, read_grammar
+from .world.events import EXECUTED
 from .world.fitness import Fitness
 from .world.options import SimulationOptions
 from .world.scenario import Scenario
@@ -168,14 +169,12 @@ def run_geese(scenario: Scenario, project: Project, options: RunOptions, progres
 
 
 def executed(scenario: Scenario, result: SimulationResult) -> Allocation:
-    """What each robot executed, in order, read from the trace: the baselines' allocation."""
+    """What each robot executed, in order, read from the trace's events: the baselines' allocation."""
     specs = {t.id: t for t in task_specs(scenario)}
     done: dict[str, list[TaskSpec]] = {r.id: [] for r in scenario.robots}
-    for record in result.trace:
-        for event in record.event.split("; ") if record.event else ():
-            words = event.split()
-            if len(words) == 2 and words[0] in ("accomplished", "timed_out") and words[1] in specs:
-                done[record.robot].append(specs[words[1]])
+    for event in result.events():
+        if event.kind in EXECUTED:
+            done[event.robot].append(specs[event.task])
     taken = {t.id for tasks in done.values() for t in tasks}
     return Allocation("claimed", tuple(Assignment(r.id, r.type.name, tuple(done[r.id])) for r in scenario.robots),
                       tuple(t for t in specs.values() if t.id not in taken))

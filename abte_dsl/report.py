@@ -7,7 +7,7 @@ in one rename; an interrupted or failed run leaves the previous output untouched
     robots/<id>.svg   its drawing, and robots/<id>.png (robots/<id>.dot where graphviz is missing)
     allocation.json   who won what, every bid
     metrics.json      SPEC's metrics, per-robot outcomes, GE fitness per robot
-    trace.csv         time, robot, node, status, event
+    trace.csv         time, robot, node, status, event, and the events' fields (kind, task, x, y, …)
     evolution.csv     per robot, per generation
     report.html       the allocation, a map of the world, each robot's tree, the metrics
 """
@@ -19,7 +19,6 @@ import html
 import io
 import json
 import os
-import re
 import shutil
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
@@ -31,9 +30,8 @@ from .bt.nodes import Palette
 from .bt.splice import SLOT
 from .ge.evolution import GenerationStats
 from .pipeline import RunResult
+from .world.events import WAYPOINTS
 from .world.simulate import trace_csv
-
-POINT = re.compile(r"\((\d+), (\d+)\)")
 
 
 def write_run(result: RunResult, out: str | Path, command: btxml.Document, palette: Palette,
@@ -109,20 +107,13 @@ def evolution_csv(result: RunResult) -> str:
 # ---------------------------------------------------------------------------------------------- report
 
 def paths(result: RunResult) -> dict[str, list[tuple[int, int]]]:
-    """Each robot's way points, read from the trace: blocked points, detour ends and executed tasks.
+    """Each robot's way points, read from the trace's events: blocked points, detour ends and executed tasks.
 
     Moves between them follow the Manhattan route (x first), so the drawing is schematic between points."""
-    scenario = result.scenario
-    where = {t.id: (t.x, t.y) for t in scenario.tasks}
-    points = {r.id: [(r.x, r.y)] for r in scenario.robots}
-    for record in result.simulation.trace:
-        for event in record.event.split("; ") if record.event else ():
-            words = event.split()
-            if words[0] in ("accomplished", "timed_out") and words[-1] in where:
-                points[record.robot].append(where[words[-1]])
-            elif words[0] in ("blocked", "detours"):
-                x, y = POINT.search(event).groups()
-                points[record.robot].append((int(x), int(y)))
+    points = {r.id: [(r.x, r.y)] for r in result.scenario.robots}
+    for event in result.simulation.events():
+        if event.kind in WAYPOINTS:
+            points[event.robot].append((event.x, event.y))
     return points
 
 

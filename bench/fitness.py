@@ -3,7 +3,7 @@
 Run from the project root: ``python bench/fitness.py``. Three paths are timed in the same run:
 
 * naive:  parse the phenotype with lxml, build a fresh world and leaves, ``runtime.load``, tick by tick
-          with :func:`~abte_dsl.world.simulate.stop_reason`, score (the map's terrain is shared);
+          with :func:`~abte_dsl.world.loop.stop_reason`, score (the map's terrain is shared);
 * cold:   ``Fitness.__call__`` on a phenotype it has not seen (compact parser, a ``runtime.Loader``, the
           world reset in place);
 * warm:   ``Fitness.__call__`` on a phenotype seen before (compiled once, reset and run again).
@@ -33,7 +33,7 @@ from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.world.fitness import Fitness
 from abte_dsl.world.rescue import World, leaves
 from abte_dsl.world.scenario import read_scenario
-from abte_dsl.world.simulate import stop_reason
+from abte_dsl.world.loop import stop_reason
 
 TARGET = 20_000
 COLD_TARGET_US = 100

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import pickle
 import random
-import re
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
@@ -20,13 +19,12 @@ from abte_dsl.bt import xml as btxml
 from abte_dsl.ge.evolution import EvolutionConfig
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import sample
+from abte_dsl.world.events import EXECUTED
 from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.scenario import FitnessConfig, read_scenario
 from abte_dsl.world.simulate import simulate
 
 QUIET = SimulationOptions(trace=False)
-
-EXECUTED = re.compile(r"\b(?:accomplished|timed_out) (\S+)")
 SMALL_GE = EvolutionConfig(population=20, generations=8, max_tree_depth=7, seed=1)
 
 
@@ -41,7 +39,7 @@ def template(root):
 
 
 def executions(result) -> Counter:
-    return Counter(m for r in result.trace for m in EXECUTED.findall(r.event))
+    return Counter(e.task for e in result.events() if e.kind in EXECUTED)
 
 
 # ---- the shipped tree ---------------------------------------------------------------------------------
@@ -89,7 +87,7 @@ def test_greedy_executes_no_task_twice_and_its_metrics_add_up(root, palette, gre
 
 def test_greedy_on_tiny_shares_out_every_task(root, palette, greedy):
     result = run_greedy(read_scenario(root / "scenarios" / "tiny.xml"), greedy, palette=palette)
-    robots = {m.group(1): r.robot for r in result.simulation.trace for m in [EXECUTED.search(r.event)] if m}
+    robots = {e.task: e.robot for e in result.simulation.events() if e.kind in EXECUTED}
     assert sorted(robots) == ["T1", "T2", "T3", "T4"] and set(robots.values()) == {"R1-1", "R4-1"}
     assert result.simulation.metrics.coverage_pct == 100
 

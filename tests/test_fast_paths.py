@@ -1,9 +1,12 @@
 """The GE's fast paths against the plain ones they stand for: each must give the same result.
 
 - ``Fitness`` (compact phenotype parser, a :class:`~abte_dsl.runtime.Loader`, a tree reused across
-  evaluations, failing ticks fast-forwarded) against parsing with lxml, a fresh world, ``runtime.load``
-  and the stopping rules of :func:`~abte_dsl.world.simulate.stop_reason` tick by tick;
-- the compact parser against the tag parser, on good and bad phenotypes;
+  evaluations, the simulation core's loop for a robot alone with failing ticks fast-forwarded) against
+  parsing with lxml, a fresh world, ``runtime.load`` and the core's event queue, on the shipped
+  phenotypes and, as a property, on random trees of the shipped grammars in random worlds;
+- the loop for a robot alone (:func:`~abte_dsl.world.loop.alone`) against the event queue
+  (:func:`~abte_dsl.world.loop.queued`), with claiming and idle robots about;
+- the phenotype parser's fast path against the full parser, on good and bad phenotypes;
 - a ``Loader`` reused for many trees against ``runtime.load``, for ticks and for error messages;
 - ``Tree.reset`` against loading the tree again;
 - the terrain's free points against ``WorldMap.free``.
@@ -11,24 +14,30 @@
 
 from __future__ import annotations
 
+import dataclasses
 import random
+from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from abte_dsl import runtime
-from abte_dsl.bt.nodes import BUILTINS, NodeModel
+from abte_dsl.bt.nodes import BUILTINS, NodeModel, read_palette
+from abte_dsl.bt.phenotype import parse_phenotype
 from abte_dsl.bt.tree import Node
 from abte_dsl.bt.xml import parse_fragment
 from abte_dsl.errors import AbteError
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import sample
+from abte_dsl.ge.strategies import phenotypes as grammar_phenotypes
 from abte_dsl.runtime import Status
-from abte_dsl.world.fitness import Fitness, _parse_tags, parse_phenotype, phenotype_rules
+from abte_dsl.world.fitness import Fitness
 from abte_dsl.world.rescue import TaskState, Terrain, World, leaves
-from abte_dsl.world.scenario import Obstacle, WorldMap, read_scenario
-from abte_dsl.world.simulate import stop_reason
+from abte_dsl.world.scenario import Obstacle, Scenario, SimulationConfig, WorldMap, generate_tasks, read_scenario
+from abte_dsl.world.loop import alone, queued
+
+ROOT = Path(__file__).resolve().parent.parent
 
 # ------------------------------------------------------------------------------------------ fitness
 
@@ -46,16 +55,14 @@ HAND_WRITTEN = [
 
 
 def plain_result(fitness: Fitness, phenotype: str) -> tuple:
-    """The fitness the straightforward way: lxml, a new world, ``runtime.load``, tick by tick."""
+    """The fitness the straightforward way: lxml, a new world, ``runtime.load``, the core's event queue."""
     scenario, robot = fitness.scenario, fitness.robot
     node = parse_fragment(phenotype, fitness.palette)
     world = World(scenario.world, (robot,), fitness.tasks, {robot.id: [t.id for t in fitness.tasks]},
                   type_names=[t.name for t in scenario.task_types])
     tree = runtime.load(node, leaves(world, robot.id), fitness.palette)
-    agent, ticks, failures = world.agents[0], 0, 0
-    while stop_reason(agent, ticks, failures, fitness.simulation) is None:
-        ticks += 1
-        failures += tree.tick_once() is Status.FAILURE
+    ((ticks, _, _),) = queued(world, {robot.id: tree}, fitness.simulation, None, {})
+    agent = world.agents[0]
     accomplished = world.state.count(TaskState.ACCOMPLISHED)
     finished = accomplished + world.state.count(TaskState.TIMED_OUT)
     width, depth = node.width(), node.depth()
@@ -104,6 +111,72 @@ def test_a_failing_loop_is_fast_forwarded_to_the_same_stop(root, palette):
     assert fitness.evaluate_phenotype(phenotype).ticks == s.simulation.max_root_failures
 
 
+# ------------------------------------------------------------------ random trees in random worlds
+
+PALETTE_FILE = read_palette(ROOT / "trees" / "nodes.xml")
+RESCUE = read_scenario(ROOT / "scenarios" / "disaster_rescue.xml", tasks=0, groups=1)
+TREES = st.one_of(*(grammar_phenotypes(read_grammar(ROOT / "grammars" / name))
+                    for name in ("disaster_rescue.bnf", "abte_template.bnf")))
+
+
+@st.composite
+def worlds(draw):
+    """A scenario of the Disaster Rescue types: a small map with up to three obstacles (overlapping,
+    at the border, enclosing tasks), up to six tasks, one robot of any type with a random battery and
+    up to two more that idle, and random stopping rules."""
+    width, height = draw(st.integers(3, 16)), draw(st.integers(3, 16))
+    corners = draw(st.lists(st.tuples(st.integers(0, width), st.integers(0, width),
+                                      st.integers(0, height), st.integers(0, height)), max_size=3))
+    obstacles = tuple(Obstacle(min(a, b), max(a, b), min(c, d), max(c, d)) for a, b, c, d in corners)
+    world = WorldMap(width, height, draw(st.sampled_from((1.0, 5.0))), (0, 0), obstacles)
+    free = world.free_cells()
+    assume(len(free) >= 2)
+    rng = draw(st.randoms(use_true_random=False))
+    tasks = generate_tasks(RESCUE.task_types, min(draw(st.integers(1, 6)), len(free)), free, rng)
+    robots = tuple(dataclasses.replace(rng.choice(RESCUE.robots), id=f"R{k}", x=x, y=y,
+                                       type=dataclasses.replace(rng.choice(RESCUE.robot_types),
+                                                                energy=draw(st.sampled_from((40.0, 150.0, 2000.0)))))
+                   for k, (x, y) in enumerate(rng.choices(free, k=draw(st.integers(1, 3)))))
+    simulation = SimulationConfig(draw(st.integers(1, 60)), draw(st.integers(1, 25)),
+                                  draw(st.sampled_from((0.0, 0.1, 0.6))))
+    return dataclasses.replace(RESCUE, world=world, robots=robots, tasks=tasks, simulation=simulation)
+
+
+SLOW = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@SLOW
+@given(worlds(), TREES)
+def test_fitness_equals_the_core_on_random_trees_and_worlds(scenario, phenotype):
+    robot = scenario.robots[0]
+    fitness = Fitness(scenario, robot.id, [t.id for t in scenario.tasks], palette=PALETTE_FILE)
+    expected = plain_result(fitness, phenotype)
+    assert fast_result(fitness, phenotype) == expected
+    assert fast_result(fitness, phenotype) == expected  # the compiled tree again, after a reset
+
+
+def run_both(scenario: Scenario, phenotype: str, claiming: bool) -> tuple:
+    """The first robot's tree run by :func:`alone` and by the event queue, each in a fresh world."""
+    node = parse_fragment(phenotype, PALETTE_FILE)
+    robot = scenario.robots[0].id
+    allocation = None if claiming else {robot: [t.id for t in scenario.tasks]}
+    results = []
+    for run in (lambda w, t: alone(w.agent(robot), t, scenario.simulation),
+                lambda w, t: queued(w, {robot: t}, scenario.simulation, None, {})[0]):
+        world = World(scenario.world, scenario.robots, scenario.tasks, allocation, claiming=claiming,
+                      type_names=[t.name for t in scenario.task_types])
+        counts = run(world, runtime.load(node, leaves(world, robot), PALETTE_FILE))
+        results.append((counts[:2], world.agent(robot).snapshot(), [a.snapshot() for a in world.agents]))
+    return tuple(results)
+
+
+@SLOW
+@given(worlds(), TREES, st.booleans())
+def test_a_robot_alone_runs_as_in_the_event_queue(scenario, phenotype, claiming):
+    fast, core = run_both(scenario, phenotype, claiming)
+    assert fast == core
+
+
 # ------------------------------------------------------------------------------------------ parser
 
 TOKENS = ["<Sequence>", "</Sequence>", "<Fallback>", "</Fallback>", "<GetTasks/>", "<MoveToTask/>",
@@ -119,11 +192,10 @@ def parse_or_error(parse, text: str):
 
 
 @given(st.lists(st.sampled_from(TOKENS), min_size=1, max_size=12))
-def test_compact_parser_agrees_with_the_tag_parser(palette, tokens):
+def test_the_phenotype_parser_agrees_with_the_full_one(tokens):
     text = "".join(tokens)
-    rules = phenotype_rules(palette)
-    assert (parse_or_error(lambda: parse_phenotype(text, palette, rules), text)
-            == parse_or_error(lambda: _parse_tags(text, palette, rules), text))
+    assert (parse_or_error(lambda: parse_phenotype(text, PALETTE_FILE), text)
+            == parse_or_error(lambda: parse_fragment(text, PALETTE_FILE), text))
 
 
 # ------------------------------------------------------------------------------------------ runtime

@@ -10,7 +10,8 @@ import pytest
 
 from abte_dsl.bt.xml import node_xml, parse_fragment, read_tree
 from abte_dsl.errors import AbteError
-from abte_dsl.world.fitness import Fitness, parse_phenotype, shape
+from abte_dsl.bt.phenotype import parse_phenotype
+from abte_dsl.world.fitness import Fitness, shape
 from abte_dsl.world.scenario import FitnessConfig, read_scenario
 from abte_dsl.world.simulate import simulate
 

@@ -48,7 +48,7 @@ def test_every_output_exists_and_is_valid(serial, palette):
     allocation = json.loads((serial / "allocation.json").read_text())
     assert [a["robot"]["id"] for a in allocation["allocation"]] == robots
     assert all({"id", "type", "x", "y"} <= set(t) for a in allocation["allocation"] for t in a["tasks"])
-    assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event\n")
+    assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event,kind,")
     assert (serial / "evolution.csv").read_text().startswith("robot,generation,best,")
     report = (serial / "report.html").read_text()
     assert "<svg" in report and "Allocation" in report  # the map; trees are drawn where graphviz is

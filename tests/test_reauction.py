@@ -14,6 +14,7 @@ from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 from abte_dsl.command.auction import reauction
 from abte_dsl.command.layer import current_state, task_specs
+from abte_dsl.world.events import Kind
 from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.rescue import World
 from abte_dsl.world.scenario import read_scenario
@@ -40,8 +41,8 @@ def test_the_failed_robots_tasks_go_to_the_live_robot(runs):
     scenario, healthy, failing = runs
     first = healthy.allocation.plan()
     assert failing.simulation.robots[0].stop == "failed"
-    events = [r.event for r in failing.simulation.trace if r.robot == "R4-1" and r.event.startswith("takes over")]
-    assert events and all(t in events[0] for t in first["R1-1"][1:])
+    taken = [e.task for e in failing.simulation.events() if e.robot == "R4-1" and e.kind is Kind.TAKE_OVER]
+    assert taken and set(first["R1-1"][1:]) <= set(taken)
     assert failing.allocation.plan()["R4-1"][:len(first["R4-1"])] == first["R4-1"]
     assert set(failing.allocation.plan()["R4-1"]) >= set(first["R1-1"][1:])
     assert failing.simulation.metrics.tasks_accomplished >= 3

@@ -3,7 +3,9 @@ numbers, the stopping rules, the metrics' definitions, and determinism."""
 
 from __future__ import annotations
 
+import csv
 import dataclasses
+import io
 import random
 import re
 
@@ -15,7 +17,8 @@ from abte_dsl.bt.xml import parse_fragment, read_tree
 from abte_dsl.command import cost
 from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.scenario import SimulationConfig, generate_tasks, read_scenario
-from abte_dsl.world.simulate import simulate
+from abte_dsl.world.events import Event, Kind
+from abte_dsl.world.simulate import simulate, trace_csv
 
 QUIET = SimulationOptions(trace=False)
 
@@ -67,11 +70,28 @@ def test_when_energy_runs_short_the_rest_is_unaffordable(paper, fixed, palette):
     r2 = next(r for r in result.robots if r.id == "R2-1")
     left = [t for t, s in result.tasks if t in tasks and s == "idle"]
     assert left and r2.energy >= cost.RESERVE * 20000
-    assert any("gives up" in r.event for r in result.trace)
+    assert any(e.kind is Kind.GIVE_UP and e.robot == "R2-1" and e.task in left for e in result.events())
     capability = dict(paper.robot("R2-1").type.capabilities)
     for t in map(paper.task, left):
         need = cost.task_energy(cost.path_cost(r2.x, r2.y, t.x, t.y), 5, 100, 100, capability[t.type.name])
         assert r2.stop == "energy" or not cost.affordable(r2.energy, need, 20000)
+
+
+def test_trace_csv_has_the_old_columns_then_one_per_event_field(paper, fixed, palette):
+    tasks = [t.id for t in paper.tasks[:40]]
+    result = simulate(paper, {"R2-1": fixed}, {"R2-1": tasks}, palette=palette)
+    rows = list(csv.reader(io.StringIO(trace_csv(result.trace))))
+    assert rows[0] == ["time", "robot", "node", "status", "event", "kind", "task", "x", "y", "energy", "steps", "cause"]
+    assert len(rows) == len(result.trace) + 1
+    for record, row in zip(result.trace, rows[1:]):
+        assert row[:5] == [repr(record.time), record.robot, record.node, record.status, record.event]
+        assert row[5:] == [";".join(str(v) for v in values) for values in zip(*(
+            (e.kind.value, e.task, e.x, e.y, e.energy, e.steps, e.cause) for e in record.events))] or (
+            not record.events and row[5:] == [""] * 7)
+    several = next(row for record, row in zip(result.trace, rows[1:]) if len(record.events) > 1)
+    assert several[2:4] == ["GetTasks", "SUCCESS"] and several[5].startswith("give_up;")
+    assert several[5].endswith(";select")
+    assert several[4].startswith("gives up ") and "; takes " in several[4]
 
 
 def test_stopping_rules(paper, palette):
@@ -107,10 +127,18 @@ def test_the_trace_records_nodes_and_events(root, palette, fixed):
     tiny = read_scenario(root / "scenarios" / "tiny.xml")
     result = simulate(tiny, {"R1-1": fixed, "R4-1": fixed}, {"R1-1": ["T1", "T2"], "R4-1": ["T4", "T3"]},
                       palette=palette)
-    events = [(r.robot, r.node, r.event) for r in result.trace if r.event]
-    assert ("R1-1", "MoveToTask", "blocked at (7, 10)") in events
-    assert ("R1-1", "AvoidObstacle", "detours 17 to (14, 10)") in events
-    assert events[-1][2] == "stops: done"
+    events = [(r.node, e) for r in result.trace for e in r.events]
+    blocked = next(e for node, e in events if e.kind is Kind.BLOCKED)
+    assert blocked == Event(Kind.BLOCKED, "R1-1", 0.5, 7, 10, 495.0, "T1", 5)
+    detour = next((node, e) for node, e in events if e.kind is Kind.DETOUR)
+    assert detour == ("AvoidObstacle", Event(Kind.DETOUR, "R1-1", 2.2, 14, 10, 478.0, "T1", 17))
+    assert {(node, e.kind, e.task) for node, e in events if e.robot == "R1-1" and e.task == "T1"} == {
+        ("GetTasks", Kind.SELECT, "T1"), ("MoveToTask", Kind.BLOCKED, "T1"), ("AvoidObstacle", Kind.DETOUR, "T1"),
+        ("ExecuteExcavation", Kind.ACCOMPLISH, "T1")}
+    assert events[-1][1].kind is Kind.STOP and events[-1][1].cause == "done"
+    # the event column words the same records
+    assert [r.event for r in result.trace if r.events and r.events[0].kind is Kind.BLOCKED] == ["blocked at (7, 10)"]
+    assert all(r.events == () for r in result.trace if r.node in ("Sequence", "Fallback"))
     assert all(r.time >= 0 for r in result.trace)
     for robot in ("R1-1", "R4-1"):
         times = [r.time for r in result.trace if r.robot == robot]
@@ -169,7 +197,7 @@ def test_cli_simulate_json(root, tmp_path):
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     assert data["metrics"]["tasks_accomplished"] == 4 and data["tasks"]["T1"] == "accomplished"
-    assert (tmp_path / "trace.csv").read_text().startswith("time,robot,node,status,event\n")
+    assert (tmp_path / "trace.csv").read_text().startswith("time,robot,node,status,event,kind,task,x,y,energy,steps,cause\n")
     bad = CliRunner().invoke(main, ["simulate", str(root / "scenarios" / "tiny.xml"), "--trees", str(tmp_path),
                                     "--tasks", "9"])
     assert bad.exit_code == 2 and "more than the 4 tasks listed" in bad.stderr

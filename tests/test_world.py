@@ -1,5 +1,5 @@
-"""The world: movement and detours by hand-checked numbers, and Hypothesis properties over random leaf
-sequences on random maps (energy, clocks, obstacles, at-most-once execution)."""
+"""The world: movement and detours by hand-checked numbers, its leaves' kinds, and Hypothesis properties
+over random leaf sequences on random maps (energy, clocks, obstacles, at-most-once execution, events)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from abte_dsl.bt.nodes import BUILTINS
 from abte_dsl.command import cost
 from abte_dsl.runtime import Status
-from abte_dsl.world.rescue import TaskState, Terrain, World, leaves
+from abte_dsl.world.events import EXECUTED, Kind
+from abte_dsl.world.rescue import TaskState, Terrain, World, leaves, palette_for
 from abte_dsl.world.scenario import (
     Obstacle,
     Robot,
@@ -114,6 +116,15 @@ def test_reset_restores_the_initial_state(tiny):
     assert all(s is TaskState.IDLE for s in world.state)
 
 
+def test_the_worlds_leaves_have_the_kinds_the_palette_file_declares(tiny, palette):
+    world = World(tiny.world, tiny.robots, tiny.tasks, type_names=("Excavation", "Communication",
+                                                                  "Transportation", "Search"))
+    own = palette_for(world)
+    names = set(leaves(world, "R1-1"))
+    assert names == set(own) - set(BUILTINS)
+    assert {n: own[n].kind for n in names} == {n: palette[n].kind for n in names}
+
+
 # ---------------------------------------------------------------------------------------------- properties
 
 LEAF_NAMES = ["CheckState", "GetTasks", "MoveToTask", "AvoidObstacle", "IsBlocked", "ReachLocation",
@@ -163,10 +174,13 @@ def test_world_invariants(case):
     world, calls = case
     table = [leaves(world, a.robot.id) for a in world.agents]
     executed = [0] * len(world.tasks)
-    for i, name in calls:
+    for agent in world.agents:
+        agent.notes = []
+    for i, called in calls:
         agent = world.agents[i]
         before = (agent.energy, agent.clock, agent.distance)
-        name, status, task = call(world, table[i], agent, name)
+        name, status, task = call(world, table[i], agent, called)
+        check_events(world, agent, name, status, task, before[2], one_leaf=called != "Visit")
         assert status in (Status.SUCCESS, Status.FAILURE)
         assert 0 <= agent.energy <= before[0]
         assert agent.clock >= before[1] and agent.distance >= before[2]
@@ -176,3 +190,21 @@ def test_world_invariants(case):
             assert agent.energy >= cost.RESERVE * agent.e0
     assert max(executed, default=0) <= 1
     assert sum(executed) == sum(1 for s in world.state if s >= TaskState.ACCOMPLISHED)
+
+
+def check_events(world, agent, name, status, task, distance_before, one_leaf: bool) -> None:
+    """The events the leaves noted: about this robot (after one leaf: where it stands now); the steps
+    they walked are the distance it went; a task executed is one executed event, of the kind its state says."""
+    events, agent.notes[:] = list(agent.notes), []
+    assert all(e.robot == agent.robot.id for e in events)
+    if one_leaf:
+        assert all((e.x, e.y, e.time, e.energy) == (agent.x, agent.y, agent.clock, agent.energy) for e in events)
+    walked = sum(e.steps for e in events if e.kind in (Kind.BLOCKED, Kind.ARRIVE, Kind.DETOUR))
+    assert walked == agent.distance - distance_before
+    done = [e for e in events if e.kind in EXECUTED]
+    if name.startswith("Execute") and status is Status.SUCCESS:
+        state = world.state[task]
+        assert [(e.kind, e.task) for e in done] == [
+            (Kind.ACCOMPLISH if state == TaskState.ACCOMPLISHED else Kind.LATE, world.tasks[task].id)]
+    else:
+        assert done == []

@@ -23,8 +23,10 @@ from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from enum import IntEnum
 
+from ..bt.nodes import BUILTINS, NodeModel, Palette
 from ..command import cost
 from ..runtime import Status
+from .events import Event, Kind
 from .scenario import Robot, Task, WorldMap
 
 SUCCESS, FAILURE = Status.SUCCESS, Status.FAILURE
@@ -165,7 +167,7 @@ class Agent:
                           for t, c in zip(world.tasks, caps)]
         self.dropped = bytearray(len(world.tasks))
         self._no_drops = bytes(len(world.tasks))
-        self.notes: list | None = None  # (clock, event) pairs when tracing
+        self.notes: list[Event] | None = None  # what the leaves did, when tracing
         self.reset()
 
     def reset(self) -> None:
@@ -220,8 +222,13 @@ class Agent:
             return self.current < 0 and self._nearest_idle() < 0
         return self.next_allocated() < 0
 
-    def _note(self, event: str) -> None:
-        self.notes.append((self.clock, event))
+    def event(self, kind: Kind, t: int = -1, *, steps: int = 0, cause: str = "") -> Event:
+        """What just happened to this robot (about task ``t``, if any), where it stands now."""
+        task = self.world.tasks[t].id if t >= 0 else ""
+        return Event(kind, self.robot.id, self.clock, self.x, self.y, self.energy, task, steps, cause)
+
+    def _note(self, kind: Kind, t: int = -1, *, steps: int = 0, cause: str = "") -> None:
+        self.notes.append(self.event(kind, t, steps=steps, cause=cause))
 
     def _drop(self, t: int, why: str) -> Status:
         self.dropped[t] = 1
@@ -229,7 +236,7 @@ class Agent:
             self.world.state[t], self.world.owner[t] = TaskState.IDLE, -1
         self.current, self.current_type = -1, ""
         if self.notes is not None:
-            self._note(f"gives up {self.world.tasks[t].id}: {why}")
+            self._note(Kind.GIVE_UP, t, cause=why)
         return FAILURE
 
     def affordable(self, t: int) -> bool:
@@ -272,7 +279,7 @@ class Agent:
         if self.world.claiming:
             self.world.state[t], self.world.owner[t] = TaskState.CLAIMED, self.index
         if self.notes is not None:
-            self._note(f"takes {self.world.tasks[t].id}")
+            self._note(Kind.SELECT, t)
         return SUCCESS
 
     def _nearest_idle(self) -> int:
@@ -294,14 +301,13 @@ class Agent:
         terrain = self.world.terrain
         x = terrain.stop_x(self.x, tx, self.y)
         y = terrain.stop_y(self.y, ty, x) if x == tx else self.y
-        if not self._move(x, y, abs(x - self.x) + abs(y - self.y)):
+        steps = abs(x - self.x) + abs(y - self.y)
+        if not self._move(x, y, steps):
             return FAILURE
         self.blocked = (x, y) != (tx, ty)
-        if self.blocked:
-            if self.notes is not None:
-                self._note(f"blocked at ({x}, {y})")
-            return FAILURE
-        return SUCCESS
+        if self.notes is not None:
+            self._note(Kind.BLOCKED if self.blocked else Kind.ARRIVE, t, steps=steps)
+        return FAILURE if self.blocked else SUCCESS
 
     def avoid_obstacle(self) -> Status:
         t = self.current
@@ -315,8 +321,11 @@ class Agent:
             return FAILURE
         self.blocked = False
         if self.notes is not None:
-            self._note(f"detours {length} to ({tx}, {ty})")
+            self._note(Kind.DETOUR, t, steps=length)
         return SUCCESS
+
+    def is_blocked(self) -> Status:
+        return SUCCESS if self.blocked else FAILURE
 
     def reach_location(self) -> Status:
         t = self.current
@@ -337,7 +346,7 @@ class Agent:
         w.owner[t] = self.index
         self.current, self.current_type = -1, ""
         if self.notes is not None:
-            self._note(f"{w.state[t].name.lower()} {w.tasks[t].id}")
+            self._note(Kind.ACCOMPLISH if w.state[t] == TaskState.ACCOMPLISHED else Kind.LATE, t)
         return SUCCESS
 
 
@@ -345,27 +354,47 @@ def leaves(world: World, robot_id: str) -> dict[str, Callable[[], Status]]:
     """The Disaster Rescue leaves of one robot, keyed by palette name; ``Is<Type>`` and
     ``Execute<Type>`` exist for every task type the world was given or holds a task of."""
     agent = world.agent(robot_id)
-    table: dict[str, Callable[[], Status]] = {
-        "CheckState": agent.check_state,
-        "GetTasks": agent.get_tasks,
-        "MoveToTask": agent.move_to_task,
-        "AvoidObstacle": agent.avoid_obstacle,
-        "IsBlocked": lambda: SUCCESS if agent.blocked else FAILURE,
-        "ReachLocation": agent.reach_location,
+    return {name: bind(agent) for name, (_, bind) in _registry(world.type_names).items()}
+
+
+def palette_for(world: World) -> Palette:
+    """The built-ins plus the world's leaves, each of the kind it is registered as (``trees/nodes.xml``
+    declares them alike), for phenotypes checked without a palette file."""
+    return BUILTINS | [NodeModel(name, kind) for name, (kind, _) in _registry(world.type_names).items()]
+
+
+Bind = Callable[[Agent], Callable[[], Status]]
+
+
+def _registry(type_names: Sequence[str]) -> dict[str, tuple[str, Bind]]:
+    """Every leaf of the world: its palette name, its node kind (a condition only reads the world) and
+    how it binds to a robot."""
+    table: dict[str, tuple[str, Bind]] = {
+        "CheckState": ("Action", lambda agent: agent.check_state),
+        "GetTasks": ("Action", lambda agent: agent.get_tasks),
+        "MoveToTask": ("Action", lambda agent: agent.move_to_task),
+        "AvoidObstacle": ("Action", lambda agent: agent.avoid_obstacle),
+        "IsBlocked": ("Condition", lambda agent: agent.is_blocked),
+        "ReachLocation": ("Condition", lambda agent: agent.reach_location),
     }
-    for name in world.type_names:
-        table[f"Is{name}"], table[f"Execute{name}"] = _typed(agent, name)
+    for name in type_names:
+        table[f"Is{name}"] = ("Condition", lambda agent, name=name: _is_type(agent, name))
+        table[f"Execute{name}"] = ("Action", lambda agent, name=name: _execute_type(agent, name))
     return table
 
 
-def _typed(agent: Agent, name: str) -> tuple[Callable[[], Status], Callable[[], Status]]:
-    """``Is<name>`` and ``Execute<name>`` as closures: they are ticked most often, so no extra call."""
-    execute = agent.execute
-
+def _is_type(agent: Agent, name: str) -> Callable[[], Status]:
+    """``Is<name>`` as a closure: the typed leaves are ticked most often, so no extra call."""
     def is_type() -> Status:
         return SUCCESS if agent.current_type == name else FAILURE
+
+    return is_type
+
+
+def _execute_type(agent: Agent, name: str) -> Callable[[], Status]:
+    execute = agent.execute
 
     def execute_type() -> Status:
         return execute() if agent.current_type == name else FAILURE
 
-    return is_type, execute_type
+    return execute_type

@@ -6,15 +6,11 @@ run is deterministic: same scenario, trees and allocation, same trace. A robot s
 done, its energy is at or below ``stop_energy`` of E0, after ``max_root_failures`` root failures or
 ``max_ticks`` root ticks (the authors' code's rules); a robot without a tree idles.
 
-Event loop::
-
-    queue <- (0, i) for every robot i with a tree
-    while queue:
-        pop the smallest (clock, i)
-        if robot i meets a stopping rule: record why, drop it
-            if it failed (injected at a time, or out of energy) with allocated work left and a
-            ``reassign`` is given: its unfinished tasks go to live robots, with their new trees
-        else: tick its tree once, push (its new clock, i)
+The event loop is :func:`abte_dsl.world.loop.run`, the one simulation core (the GE's fitness and the
+baselines' team fitness run it too); this module loads the trees into a runtime, runs the loop, and
+measures. What the robots did is recorded as :class:`~abte_dsl.world.events.Event` records: the leaves'
+own, collected per node tick into a :class:`~abte_dsl.world.events.TraceRecord`, and the loop's (a robot
+stops, takes over tasks).
 
 Two runtimes run the trees: ours (:mod:`abte_dsl.runtime`, the default, the one the GE's fitness uses)
 and the real BehaviorTree.CPP (:mod:`abte_dsl.runtime.btcpp`), with the same world leaves registered from Python.
@@ -31,12 +27,10 @@ tick, in wall-clock seconds, so a watcher can follow a run that would otherwise 
 
 from __future__ import annotations
 
-import heapq
 import json
-import math
 import statistics
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -47,18 +41,11 @@ from ..bt.tree import Node
 from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
 from ..runtime import Status, btcpp
+from .events import FIELDS, Event, TraceRecord, columns
+from .loop import Reassign, run
 from .options import SimulationOptions
 from .rescue import Agent, TaskState, World, leaves
 from .scenario import Scenario, SimulationConfig
-
-
-@dataclass(frozen=True)
-class TraceRecord:
-    time: float  # the robot's clock after the tick
-    robot: str
-    node: str  # the node's tag; "" for the robot's own events (stopping)
-    status: str
-    event: str  # what the tick did to the world, if anything
 
 
 @dataclass(frozen=True)
@@ -97,25 +84,9 @@ class SimulationResult:
     tasks: tuple[tuple[str, str], ...]  # (task id, final state)
     trace: tuple[TraceRecord, ...]
 
-
-def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfig) -> str | None:
-    """Which stopping rule, if any, holds for a robot before its next tick."""
-    if agent.work_done():
-        return "done"
-    if agent.energy <= config.stop_energy * agent.e0:
-        return "energy"
-    if failures >= config.max_root_failures:
-        return "failures"
-    if ticks >= config.max_ticks:
-        return "ticks"
-    return None
-
-
-FAILED = ("failed", "energy")  # stops that leave allocated work to re-auction
-
-# (world, the failed robot, its unfinished task ids, the live robots) -> per live robot: the task ids it
-# takes over and its new execution tree
-Reassign = Callable[[World, str, tuple[str, ...], tuple[str, ...]], Mapping[str, tuple[Sequence[str], Node]]]
+    def events(self) -> Iterator[Event]:
+        """Every event of the trace, in order (none when run with ``trace=False``)."""
+        return (e for record in self.trace for e in record.events)
 
 
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
@@ -141,9 +112,9 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
         reload = lambda rid, tree: load(world, rid, tree, palette, records)
-        counts, stops = _run(world, compiled, config, records, failures or {}, reassign and (reassign, reload))
-    outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *counts.get(a.robot.id, (0, 0)),
-                                  stops[a.robot.id]) for a in world.agents)
+        tally = run(world, compiled, config, records, failures, reassign and (reassign, reload))
+    outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *tally[a.index])
+                     for a in world.agents)
     return SimulationResult(metrics(world), outcomes,
                             tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)),
                             tuple(records or ()))
@@ -160,57 +131,6 @@ def groot_ports(scenario: Scenario, trees: Mapping[str, object], port: int | Non
                         hint=f"robot k uses port {port} + 2k and the one after it; choose a port up to "
                              f"{65536 - 2 * len(scenario.robots)}")
     return ports
-
-
-def _run(world: World, trees: dict, config: SimulationConfig, records: list[TraceRecord] | None,
-         failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None,
-         ) -> tuple[dict[str, list[int]], dict[str, str]]:
-    """The event loop of the module docstring; returns each robot's (ticks, root failures) and stop."""
-    counts = {rid: [0, 0] for rid in trees}  # ticks, root failures
-    stops = {a.robot.id: "idle" for a in world.agents if a.robot.id not in trees}
-    queue = [(0.0, a.index) for a in world.agents if a.robot.id in trees]
-    heapq.heapify(queue)
-    while queue:
-        _, i = heapq.heappop(queue)
-        agent = world.agents[i]
-        rid = agent.robot.id
-        ticks, failures_so_far = counts[rid]
-        reason = "failed" if agent.clock >= failures.get(rid, math.inf) else stop_reason(
-            agent, ticks, failures_so_far, config)
-        if reason is None:
-            status = trees[rid].tick_once()
-            counts[rid] = [ticks + 1, failures_so_far + (status is Status.FAILURE)]
-            heapq.heappush(queue, (agent.clock, i))
-            continue
-        stops[rid] = reason
-        _note(records, agent, f"stops: {reason}")
-        if reason in FAILED and reassigning is not None:
-            for other in _reassign(world, agent, trees, stops, records, *reassigning):
-                stops.pop(other.robot.id, None)
-                heapq.heappush(queue, (other.clock, other.index))
-    return counts, stops
-
-
-def _reassign(world: World, failed: Agent, trees: dict, stops: dict, records, reassign: Reassign,
-              reload: Callable) -> list[Agent]:
-    """Hand the failed robot's unfinished tasks to live robots; the robots that must run (again)."""
-    left = tuple(world.tasks[t].id for t in failed.remaining())
-    live = tuple(a.robot.id for a in world.agents if a.robot.id in trees and stops.get(a.robot.id) not in FAILED)
-    if not left or not live:
-        return []
-    woken = []
-    for rid, (task_ids, tree) in reassign(world, failed.robot.id, left, live).items():
-        agent = world.agent(rid)
-        agent.queue.extend(world.task_index[t] for t in task_ids)
-        trees[rid] = reload(rid, tree)
-        _note(records, agent, f"takes over {' '.join(task_ids)} from {failed.robot.id}")
-        woken.append(agent)
-    return [a for a in woken if a.robot.id in stops]
-
-
-def _note(records: list[TraceRecord] | None, agent: Agent, event: str) -> None:
-    if records is not None:
-        records.append(TraceRecord(agent.clock, agent.robot.id, "", "", event))
 
 
 @dataclass(frozen=True)
@@ -234,9 +154,8 @@ def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
     agent.notes = []
 
     def on_tick(path, node: Node, status: Status) -> None:
-        event = "; ".join(e for _, e in agent.notes)
+        records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
         agent.notes.clear()
-        records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, event))
 
     return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick)
 
@@ -261,9 +180,8 @@ def _traced_leaf(records: list[TraceRecord], agent: Agent, name: str,
 
     def traced() -> Status:
         status = leaf()
-        event = "; ".join(e for _, e in agent.notes)
+        records.append(TraceRecord(agent.clock, robot_id, name, status.name, tuple(agent.notes)))
         agent.notes.clear()
-        records.append(TraceRecord(agent.clock, robot_id, name, status.name, event))
         return status
 
     return traced
@@ -293,16 +211,19 @@ def metrics(world: World) -> Metrics:
 
 # ---------------------------------------------------------------------------------------------- files
 
+TRACE_COLUMNS = ("time", "robot", "node", "status", "event", *FIELDS)
+
+
 def trace_csv(trace: Sequence[TraceRecord]) -> str:
-    """The trace as CSV: ``time,robot,node,status,event``."""
+    """The trace as CSV, :data:`TRACE_COLUMNS`: ``time,robot,node,status,event`` and then the events'
+    fields (:func:`~abte_dsl.world.events.columns`)."""
     import csv
     import io
-    from dataclasses import astuple, fields
 
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow([f.name for f in fields(TraceRecord)])
-    writer.writerows(astuple(r) for r in trace)
+    writer.writerow(TRACE_COLUMNS)
+    writer.writerows([r.time, r.robot, r.node, r.status, r.event, *columns(r.events)] for r in trace)
     return out.getvalue()
 
 

@@ -1,0 +1,159 @@
+"""The simulation core: the discrete-event loop every run of the world goes through.
+
+The team run (:func:`abte_dsl.world.simulate.simulate`), the GE's fitness
+(:class:`abte_dsl.world.fitness.Fitness`) and the geese baseline's team fitness
+(:class:`abte_dsl.baselines.TeamFitness`) all call :func:`run`, so a score is exactly what the same trees
+do in a simulation. Each robot has its own clock, advanced by the actions it takes; the robot with the
+smallest clock is ticked next (ties: team order), one root tick at a time::
+
+    queue <- (0, i) for every robot i with a tree
+    while queue:
+        pop the smallest (clock, i)
+        if robot i meets a stopping rule: record why, drop it
+            if it failed (injected at a time, or out of energy) with allocated work left and a
+            ``reassign`` is given: its unfinished tasks go to live robots, with their new trees
+        else: tick its tree once, push (its new clock, i)
+
+A robot alone (one tree, untraced, no faults: the GE's fitness) needs no queue: :func:`alone` is that
+loop for one robot, with repeated failing ticks fast-forwarded; a property test
+(``tests/test_fast_paths.py``) holds it to the queue's result on random trees of the shipped grammars
+in random worlds.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Mapping, Sequence
+
+from .. import runtime
+from ..bt.tree import Node
+from ..runtime import Status, btcpp
+from .events import Event, Kind, TraceRecord
+from .rescue import Agent, World
+from .scenario import SimulationConfig
+
+
+def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfig) -> str | None:
+    """Which stopping rule, if any, holds for a robot before its next tick."""
+    if agent.work_done():
+        return "done"
+    if agent.energy <= config.stop_energy * agent.e0:
+        return "energy"
+    if failures >= config.max_root_failures:
+        return "failures"
+    if ticks >= config.max_ticks:
+        return "ticks"
+    return None
+
+
+FAILED = ("failed", "energy")  # stops that leave allocated work to re-auction
+
+# (world, the failed robot, its unfinished task ids, the live robots) -> per live robot: the task ids it
+# takes over and its new execution tree
+Reassign = Callable[[World, str, tuple[str, ...], tuple[str, ...]], Mapping[str, tuple[Sequence[str], Node]]]
+Tickable = runtime.Tree | btcpp.BtcppTree  # or anything with ``tick_once() -> Status``
+Tally = tuple[int, int, str]  # a robot's root ticks, root failures, and why it stopped
+
+
+def run(world: World, trees: Mapping[str, Tickable], config: SimulationConfig,
+        records: list[TraceRecord] | None = None, failures: Mapping[str, float] | None = None,
+        reassigning: tuple[Reassign, Callable] | None = None) -> list[Tally]:
+    """The event loop of the module docstring on ``world`` as it stands, for the robots with a tree in
+    ``trees``; each robot's :data:`Tally`, in team order. ``records`` collects the robots' own records
+    (the trees' come from their tick hooks); ``failures`` and ``reassigning`` inject faults."""
+    if len(trees) == 1 and records is None and not failures and reassigning is None:
+        ((rid, tree),) = trees.items()
+        agent = world.agent(rid)
+        ticks, failed = alone(agent, tree, config)
+        return [(ticks, failed, stop_reason(agent, ticks, failed, config)) if a is agent else (0, 0, "idle")
+                for a in world.agents]
+    return queued(world, trees, config, records, failures or {}, reassigning)
+
+
+def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig, records: list[TraceRecord] | None,
+           failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None) -> list[Tally]:
+    """:func:`run` for any number of robots: always tick the robot whose clock is smallest."""
+    agents = world.agents
+    ticking = {a.index: trees[a.robot.id] for a in agents if a.robot.id in trees}
+    ticks, fails = [0] * len(agents), [0] * len(agents)
+    stops = ["" if a.index in ticking else "idle" for a in agents]  # "": still running
+    fail_at = [failures.get(a.robot.id, math.inf) for a in agents]
+    queue = [(0.0, i) for i in ticking]
+    heapq.heapify(queue)
+    while queue:
+        _, i = heapq.heappop(queue)
+        agent = agents[i]
+        reason = "failed" if agent.clock >= fail_at[i] else stop_reason(agent, ticks[i], fails[i], config)
+        if reason is None:
+            ticks[i] += 1
+            fails[i] += ticking[i].tick_once() is Status.FAILURE
+            heapq.heappush(queue, (agent.clock, i))
+            continue
+        stops[i] = reason
+        _record(records, agent, (agent.event(Kind.STOP, cause=reason),))
+        if reason in FAILED and reassigning is not None:
+            for other in _reassign(world, agent, ticking, stops, records, *reassigning):
+                stops[other.index] = ""
+                heapq.heappush(queue, (other.clock, other.index))
+    return list(zip(ticks, fails, stops))
+
+
+def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, int]:
+    """:func:`queued` for a robot alone in its world (nothing else acts), untraced: its root ticks and
+    root failures (:func:`stop_reason` then says why it stopped). This is the GE's inner loop.
+
+    An evolved tree often fails the same way tick after tick. The world's leaves return only SUCCESS
+    or FAILURE, so a memoryless tree (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as
+    loaded, and a tick is a function of the world alone: once a failed tick leaves the world as the
+    failed tick before it did (:meth:`~abte_dsl.world.rescue.Agent.snapshot`), every later tick fails
+    the same way and changes nothing. The loop then stops counting them one by one and returns the
+    counts the rules would stop at."""
+    stop_level = config.stop_energy * agent.e0
+    failures, max_failures, max_ticks = 0, config.max_root_failures, config.max_ticks
+    if max_failures <= 0:
+        return 0, 0
+    tick_once, work_done, failure = tree.tick_once, agent.work_done, Status.FAILURE
+    snapshot = agent.snapshot if getattr(tree, "memoryless", False) else None
+    after = None  # the world after the last tick, when that tick failed
+    for tick in range(max_ticks):
+        if work_done() or agent.energy <= stop_level:
+            return tick, failures
+        if tick_once() is failure:
+            failures += 1
+            if failures >= max_failures:
+                return tick + 1, failures
+            if snapshot is not None:
+                before, after = after, snapshot()
+                if after == before:
+                    ticks = min(tick + 1 + max_failures - failures, max_ticks)
+                    return ticks, failures + ticks - (tick + 1)
+        else:
+            after = None
+    return max_ticks, failures
+
+
+def _reassign(world: World, failed: Agent, ticking: dict, stops: list[str], records, reassign: Reassign,
+              reload: Callable) -> list[Agent]:
+    """Hand the failed robot's unfinished tasks to live robots; the stopped robots that must run again."""
+    left = tuple(world.tasks[t].id for t in failed.remaining())
+    live = tuple(a.robot.id for a in world.agents if a.index in ticking and stops[a.index] not in FAILED)
+    if not left or not live:
+        return []
+    woken = []
+    for rid, (task_ids, tree) in reassign(world, failed.robot.id, left, live).items():
+        agent = world.agent(rid)
+        agent.queue.extend(world.task_index[t] for t in task_ids)
+        ticking[agent.index] = reload(rid, tree)
+        _record(records, agent, tuple(agent.event(Kind.TAKE_OVER, world.task_index[t], cause=failed.robot.id)
+                                      for t in task_ids))
+        woken.append(agent)
+    return [a for a in woken if stops[a.index]]
+
+
+def _record(records: list[TraceRecord] | None, agent: Agent, events: tuple[Event, ...]) -> None:
+    """A record of the robot's own (no node ticked it)."""
+    if records is not None:
+        records.append(TraceRecord(agent.clock, agent.robot.id, "", "", events))
+
+
