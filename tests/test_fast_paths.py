@@ -142,7 +142,7 @@ def worlds(draw):
     return dataclasses.replace(RESCUE, world=world, robots=robots, tasks=tasks, simulation=simulation)
 
 
-SLOW = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SLOW = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SLOW

@@ -74,28 +74,32 @@ def run(world: World, trees: Mapping[str, Tickable], config: SimulationConfig,
 def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig, records: list[TraceRecord] | None,
            failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None) -> list[Tally]:
     """:func:`run` for any number of robots: always tick the robot whose clock is smallest."""
-    agents = world.agents
+    agents, failure, pop, push = world.agents, Status.FAILURE, heapq.heappop, heapq.heappush
     ticking = {a.index: trees[a.robot.id] for a in agents if a.robot.id in trees}
     ticks, fails = [0] * len(agents), [0] * len(agents)
     stops = ["" if a.index in ticking else "idle" for a in agents]  # "": still running
-    fail_at = [failures.get(a.robot.id, math.inf) for a in agents]
+    fail_at = [failures.get(a.robot.id, math.inf) for a in agents] if failures else None
     queue = [(0.0, i) for i in ticking]
     heapq.heapify(queue)
     while queue:
-        _, i = heapq.heappop(queue)
+        _, i = pop(queue)
         agent = agents[i]
-        reason = "failed" if agent.clock >= fail_at[i] else stop_reason(agent, ticks[i], fails[i], config)
-        if reason is None:
-            ticks[i] += 1
-            fails[i] += ticking[i].tick_once() is Status.FAILURE
-            heapq.heappush(queue, (agent.clock, i))
-            continue
+        if fail_at is not None and agent.clock >= fail_at[i]:
+            reason = "failed"
+        else:
+            reason = stop_reason(agent, ticks[i], fails[i], config)
+            if reason is None:
+                ticks[i] += 1
+                fails[i] += ticking[i].tick_once() is failure
+                push(queue, (agent.clock, i))
+                continue
         stops[i] = reason
-        _record(records, agent, (agent.event(Kind.STOP, cause=reason),))
+        if records is not None:
+            _record(records, agent, (agent.event(Kind.STOP, cause=reason),))
         if reason in FAILED and reassigning is not None:
             for other in _reassign(world, agent, ticking, stops, records, *reassigning):
                 stops[other.index] = ""
-                heapq.heappush(queue, (other.clock, other.index))
+                push(queue, (other.clock, other.index))
     return list(zip(ticks, fails, stops))
 
 

@@ -304,10 +304,10 @@ class Agent:
         steps = abs(x - self.x) + abs(y - self.y)
         if not self._move(x, y, steps):
             return FAILURE
-        self.blocked = (x, y) != (tx, ty)
+        self.blocked = blocked = x != tx or y != ty
         if self.notes is not None:
-            self._note(Kind.BLOCKED if self.blocked else Kind.ARRIVE, t, steps=steps)
-        return FAILURE if self.blocked else SUCCESS
+            self._note(Kind.BLOCKED if blocked else Kind.ARRIVE, t, steps=steps)
+        return FAILURE if blocked else SUCCESS
 
     def avoid_obstacle(self) -> Status:
         t = self.current
