@@ -27,17 +27,18 @@ from enum import StrEnum
 
 from . import runtime
 from .bt.nodes import BUILTINS, Palette
+from .bt.phenotype import PhenotypeParser
 from .bt.tree import Node
 from .bt.xml import Document, document
 from .errors import AbteError
 from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
 from .ge.grammar import Grammar
-from .bt.phenotype import PhenotypeParser
 from .world.fitness import FORMULAS, WorldBound, eq14, reference, shape
+from .world.loop import run
 from .world.options import SimulationOptions
 from .world.rescue import TaskState, World, leaves, palette_for
 from .world.scenario import FitnessConfig, Scenario, SimulationConfig
-from .world.simulate import SimulationResult, run, simulate
+from .world.simulate import SimulationResult, simulate
 
 
 class Method(StrEnum):
@@ -127,8 +128,8 @@ class TeamFitness(WorldBound):
     reset in place, each phenotype is parsed once and compiled once per robot (kept for when it comes
     again), and the simulation core (:func:`~abte_dsl.world.loop.run`) runs them without the per-run
     setup or trace of :func:`~abte_dsl.world.simulate.simulate`, so a score is exactly that of
-    ``simulate`` without an allocation. It pickles without its world, which a worker
-    process rebuilds on first use, so process executors can evaluate a generation."""
+    ``simulate`` without an allocation. It pickles without its world, which a worker process rebuilds on
+    first use, so process executors can evaluate a generation."""
 
     def __init__(self, scenario: Scenario, *, config: FitnessConfig | None = None,
                  simulation: SimulationConfig | None = None, palette: Palette | None = None):

@@ -30,9 +30,9 @@ from .. import runtime
 from ..bt.nodes import Palette
 from ..bt.phenotype import PhenotypeParser
 from ..bt.tree import Node
+from .loop import alone
 from .rescue import TaskState, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
-from .loop import alone
 
 FORMULAS = ("eq14", "reference")
 COMPILED_CACHE = 512  # compiled trees kept per Fitness, for phenotypes seen again (elites, duplicates)

@@ -13,7 +13,10 @@ border, enclosing a task, which makes the task unreachable), where a closed-form
 exact only for one free-standing rectangle, and after the first query a detour costs one list lookup.
 
 The world is built once and :meth:`World.reset` puts it back in place, so the GE's inner loop neither
-copies nor allocates a world per evaluation.
+copies nor allocates a world per evaluation. Leaves report what they did as
+:class:`~abte_dsl.world.events.Event` records, and only when tracing (``Agent.notes`` is a list): the
+GE's inner loop builds none. Every leaf is registered once, with its node kind (:func:`leaves`,
+:func:`palette_for`).
 """
 
 from __future__ import annotations
