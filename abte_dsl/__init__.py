@@ -30,6 +30,7 @@ _MODULES = {
     "abte_dsl.command.layer": ("HandshakeResult", "auction_scenario"),
     "abte_dsl.world.scenario": ("Scenario", "read_scenario"),
     "abte_dsl.world.fitness": ("Fitness",),
+    "abte_dsl.world.events": ("Event", "Kind"),
     "abte_dsl.world.options": ("Runtime", "SimulationOptions"),
     "abte_dsl.world.simulate": ("Metrics", "SimulationResult", "read_allocation", "read_trees", "simulate"),
     "abte_dsl.baselines": ("Method",),
