@@ -34,6 +34,7 @@ LABELS = {"energy_mean_pct": "energy consumed, mean over robots (%)",
           "dissipation_pct": "resource dissipation (% of E0 per task)",
           "coverage_pct": "high-priority coverage (%)"}
 TASK_COUNTS = tuple(range(12, 121, 4))
+BOUND_METHODS = ("bound", "ssi", "insertion")  # abte_dsl.bound.METHODS, named here so this module stays light
 GROUP_COUNTS = tuple(range(1, 16))
 
 
@@ -55,8 +56,9 @@ class Experiment:
     metrics: tuple[str, ...]
     tasks: tuple[int, ...]
     groups: tuple[int, ...]
-    paper: tuple[tuple[Method, float, float], ...] = ()  # (method, x, y) stated in the paper's text
+    paper: tuple[tuple[str, float, float], ...] = ()  # (method, x, y) stated in the paper's text
     ideal: float | None = None
+    methods: tuple[str, ...] = (Method.ABTE, Method.GREEDY)  # compared when --methods is not given
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.metrics) - set(METRICS))
@@ -75,7 +77,15 @@ EXPERIMENTS = {e.name: e for e in (
                       (Method.GREEDY, 120, 24.4))),
     Experiment("coverage-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
                paper=((Method.ABTE, 7, 100), (Method.GREEDY, 12, 100))),
+    # Beyond the paper: Fig. 8 and 9 with the proven ceiling and the insertion auction (abte_dsl.bound).
+    Experiment("coverage-bound-vs-tasks", "tasks", ("coverage_pct",), TASK_COUNTS, (3,),
+               paper=(("ssi", 60, 100), ("ssi", 120, 50)), methods=BOUND_METHODS),
+    Experiment("coverage-bound-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
+               paper=(("ssi", 7, 100),), methods=BOUND_METHODS),
 )}
+# A name on the command line that runs several figures.
+SUITES = {"all": ("energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks", "coverage-vs-groups"),
+          "coverage-bound": ("coverage-bound-vs-tasks", "coverage-bound-vs-groups")}
 
 COLUMNS = (*(f.name for f in fields(Cell)), *METRICS, "wall_s")
 
@@ -315,6 +325,7 @@ class CellJob:
     greedy: str | None = None
     order: str | None = None
     energy: float | None = None
+    time_limit: float = 60.0  # the bound's solver, per cell
 
     def __call__(self, cell: Cell) -> dict:
         from . import pipeline
@@ -322,6 +333,11 @@ class CellJob:
 
         project = pipeline.read_project(self.palettes, self.command, self.greedy)
         scenario = read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups, energy=self.energy)
+        if cell.method in BOUND_METHODS:  # executed with the fixed tree, trees/greedy.xml's shape
+            from .bound import allocation_metrics
+
+            return allocation_metrics(scenario, cell.method, project.command, project.greedy, project.palette,
+                                      self.time_limit)
         options = pipeline.RunOptions(method=cell.method, seed=cell.seed, order=self.order)
         return pipeline.run(scenario, project, options).simulation.metrics.as_dict()
 

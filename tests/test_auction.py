@@ -120,7 +120,7 @@ REFERENCES = {"priority": ref_priority, "listed": ref_listed, "global": ref_glob
 # ------------------------------------------------------------------------------------------ properties
 
 @settings(max_examples=150, deadline=None)
-@given(states_st, tasks_st, st.sampled_from(Order))
+@given(states_st, tasks_st, st.sampled_from(sorted(REFERENCES)))  # insertion: tests/test_insertion.py
 def test_matches_the_naive_rule(states, tasks, order):
     assert auction(states, tasks, order).plan() == {r: tuple(ts) for r, ts in REFERENCES[order](states, tasks).items()}
 
@@ -217,7 +217,7 @@ def test_paper_team_on_the_reference_list(energy, unallocated, by_specialists):
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda: auction(team(1), [], "random"), "unknown auction order 'random' (one of priority, listed, global)"),
+    (lambda: auction(team(1), [], "random"), "unknown auction order 'random' (one of priority, listed, global, insertion)"),
     (lambda: auction([robot("R", 0), robot("R", 1)], []), "robot R appears twice in the auction"),
     (lambda: auction(team(1), [task("T", "Search", 0, 0)] * 2), "task T appears twice in the auction"),
 ])

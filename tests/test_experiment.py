@@ -21,7 +21,7 @@ from click.testing import CliRunner
 from abte_dsl import experiment
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
-from abte_dsl.experiment import EXPERIMENTS, METRICS, Cell, parse_range, read_results, run_sweep, series
+from abte_dsl.experiment import EXPERIMENTS, METRICS, SUITES, Cell, parse_range, read_results, run_sweep, series
 
 ROOT = Path(__file__).resolve().parent.parent
 SMALL = ["coverage-vs-tasks", "--tasks-range", "12,16", "--seeds", "2", "--methods", "abte,greedy"]
@@ -214,7 +214,7 @@ def test_every_figure_plots_png_and_svg(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
     output = experiment_cli("all", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4",
                             "--groups-range", "1,2", "--seeds", "2", "--out", str(tmp_path))
-    names = [n for n in EXPERIMENTS]
+    names = SUITES["all"]
     assert output.split() == [str(tmp_path / f"{n}{s}") for n in names for s in (".png", ".svg")]
     for name in names:
         assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")

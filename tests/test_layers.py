@@ -20,7 +20,7 @@ STAGES = [
     ("ge",),
     ("command",),
     ("world",),
-    ("baselines",),
+    ("baselines", "bound"),
     ("pipeline",),
     ("report", "experiment", "executors"),
     ("cli",),

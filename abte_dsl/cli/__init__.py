@@ -14,6 +14,7 @@ from __future__ import annotations
 import click
 
 from ..errors import AbteError
+from .bound import bound_command
 from .files import check, check_file, file_kind, fmt, grammar_group, render, splice_command
 from .project import (
     COMMAND_FILE,
@@ -56,5 +57,5 @@ def main() -> None:
 
 
 for _command in (check, fmt, render, splice_command, grammar_group,
-                 simulate_command, auction_command, evolve_command, run_command, experiment_command):
+                 simulate_command, auction_command, evolve_command, run_command, experiment_command, bound_command):
     main.add_command(_command)

@@ -297,25 +297,33 @@ def range_option(ctx, param, value):
 
 
 def methods_option(ctx, param, value):
+    """The methods of ``--methods``: the pipeline's, or the allocators of ``coverage-bound``; none given,
+    each figure's own (None)."""
+    if value is None:
+        return None
     methods = tuple(dict.fromkeys(m.strip() for m in value.split(",") if m.strip()))
     for m in methods:
+        if m in experiment.BOUND_METHODS:
+            continue
         try:
             check_choice(m, Method, "method", str)
         except AbteError as err:
-            raise click.BadParameter(f"{err.message} ({err.hint})") from None
+            raise click.BadParameter(f"{err.message} ({err.hint}; or, for coverage-bound, "
+                                     f"{', '.join(experiment.BOUND_METHODS)})") from None
     if not methods:
         raise click.BadParameter("no method given")
     return methods
 
 
 @click.command("experiment")
-@click.argument("name", type=click.Choice([*experiment.EXPERIMENTS, "all"]))
+@click.argument("name", type=click.Choice([*experiment.EXPERIMENTS, *experiment.SUITES]))
 @click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
               help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
 @click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
               help="Scenario (default: the nearest scenarios/paper_tasks.xml).")
-@click.option("--methods", default=f"{Method.ABTE},{Method.GREEDY}", show_default=True, callback=methods_option,
-              help="Comma-separated methods.")
+@click.option("--methods", callback=methods_option,
+              help=f"Comma-separated methods (default: the figure's; {Method.ABTE},{Method.GREEDY} for the paper's, "
+                   f"{','.join(experiment.BOUND_METHODS)} for coverage-bound).")
 @click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
               help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
@@ -324,12 +332,14 @@ def methods_option(ctx, param, value):
               help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
 @click.option("--energy", type=click.FloatRange(min=0, min_open=True), help="Every robot's E0 (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1), default=1, show_default=True, help="Local worker processes.")
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,
+              metavar="SECONDS", help="The bound's solver time per cell.")
 @click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")
 @order_option
 @command_option
 @palette_option
 def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, workers,
-                       scheduler, order, command_path, palettes) -> None:
+                       time_limit, scheduler, order, command_path, palettes) -> None:
     """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots."""
     from dataclasses import replace
 
@@ -343,9 +353,9 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
-                             absolute(greedy) if greedy else None, order, energy)
-    names = list(experiment.EXPERIMENTS) if name == "all" else [name]
-    chosen = [experiment.EXPERIMENTS[n] for n in names]
+                             absolute(greedy) if greedy else None, order, energy, time_limit)
+    chosen = [experiment.EXPERIMENTS[n] for n in experiment.SUITES.get(name, (name,))]
+    methods = methods or tuple(dict.fromkeys(m for e in chosen for m in e.methods))
     if tasks_range:  # the groups sweep runs at the largest count (Fig. 9: 120, the end of Fig. 8's range)
         chosen = [replace(e, tasks=tasks_range if e.x == "tasks" else (max(tasks_range),)) for e in chosen]
     if groups_range:

@@ -1,0 +1,49 @@
+"""``abte bound``: the allocation problem's proven ceiling, and the best allocation the solver found."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from .project import scenario_options
+
+
+def summary(scenario, result) -> list[str]:
+    """What the solve found and proved, one statement a line."""
+    pct = lambda n: 100.0 * n / result.timed if result.timed else 100.0
+    proof = "proven" if result.proven else "not proven: the numbers were rounded for the solver"
+    scope = ("every allocation (a detour through another task never helps here)" if result.detours_never_help
+             else "allocations that list only tasks done in time (a detour through another task can help here)")
+    return [f"{scenario.name}: {len(scenario.robots)} robots, {len(scenario.tasks)} tasks, {result.timed} timed",
+            f"found   {result.found} timed tasks in time ({pct(result.found):.1f} %), energy {result.energy:.6g}",
+            f"bound   {result.bound} ({pct(result.bound):.1f} %), {proof}, over {scope}",
+            f"gap     {100 * result.gap:.1f} % ({how(result)}, {result.wall:.1f} s)"]
+
+
+def how(result) -> str:
+    if result.status == "FIRST_BOUND_MET":
+        return "the auctions' allocation meets the first bound, no search needed"
+    return f"CP-SAT {result.status}"
+
+
+@click.command("bound")
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,
+              metavar="SECONDS", help="Stop the solver after this long (building the model included).")
+@click.option("-o", "--output", default="allocation.json", show_default=True, type=click.Path(dir_okay=False),
+              help="Write the found allocation here, in abte auction --json's format.")
+@scenario_options
+def bound_command(scenario_path: str, time_limit: float, output: str, **overrides) -> None:
+    """Pose the scenario's allocation to a solver: the best allocation found, the proven upper bound on
+    the high-priority tasks done in time, and the gap. `abte simulate --allocation` executes the result."""
+    from .. import atomic
+    from ..bound import solve
+    from ..world.scenario import read_scenario
+
+    scenario = read_scenario(scenario_path, **overrides)
+    result = solve(scenario, time_limit)
+    atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(bids=False), indent=2) + "\n")
+    for line in summary(scenario, result):
+        click.echo(line)
+    click.echo(f"allocation -> {output}", err=True)
