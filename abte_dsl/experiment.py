@@ -58,7 +58,7 @@ class Experiment:
     groups: tuple[int, ...]
     paper: tuple[tuple[str, float, float], ...] = ()  # (method, x, y) stated in the paper's text
     ideal: float | None = None
-    methods: tuple[str, ...] = (Method.ABTE, Method.GREEDY)  # compared when --methods is not given
+    methods: tuple[str, ...] = (Method.ABTE.value, Method.GREEDY.value)  # compared when --methods is not given
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.metrics) - set(METRICS))

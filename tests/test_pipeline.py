@@ -205,7 +205,7 @@ def test_the_simulation_options_reach_every_method(tiny_project, method):
 
 @pytest.mark.parametrize("make, message", [
     (lambda o: o.RunOptions(method="abtee"), "unknown method 'abtee' (did you mean 'abte'?)"),
-    (lambda o: o.RunOptions(order="random"), "unknown auction order 'random' (one of priority, listed, global)"),
+    (lambda o: o.RunOptions(order="random"), "unknown auction order 'random' (one of priority, listed, global, insertion)"),
     (lambda o: o.RunOptions(workers=0), "0 workers (evolve robots in 1 process or more)"),
     (lambda o: o.SimulationOptions(runtime="btcp"), "unknown runtime 'btcp' (did you mean 'btcpp'?)"),
     (lambda o: o.SimulationOptions(groot_port=1667), "publishing to Groot2 needs the BT.CPP runtime"),

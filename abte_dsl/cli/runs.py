@@ -308,8 +308,7 @@ def methods_option(ctx, param, value):
         try:
             check_choice(m, Method, "method", str)
         except AbteError as err:
-            raise click.BadParameter(f"{err.message} ({err.hint}; or, for coverage-bound, "
-                                     f"{', '.join(experiment.BOUND_METHODS)})") from None
+            raise click.BadParameter(f"{err.message} ({err.hint})") from None
     if not methods:
         raise click.BadParameter("no method given")
     return methods
