@@ -143,13 +143,13 @@ def read_row(path: Path, line: int, text: str) -> tuple[Cell, dict]:
     return Cell(row["method"], int(row["tasks"]), int(row["groups"]), int(row["seed"])), row
 
 
-FIELD_KINDS = {"method": f"one of {', '.join(Method)}", "tasks": "a whole number >= 1",
+FIELD_KINDS = {"method": f"one of {', '.join((*Method, *BOUND_METHODS))}", "tasks": "a whole number >= 1",
                "groups": "a whole number >= 1", "seed": "a whole number"}
 
 
 def valid_field(name: str, value: str) -> bool:
     if name == "method":
-        return value in set(Method)
+        return value in {*Method, *BOUND_METHODS}
     try:
         number = float(value) if name not in FIELD_KINDS else int(value)
     except ValueError:
