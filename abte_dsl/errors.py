@@ -54,3 +54,29 @@ def check_choice(value: str, choices, what: str, spell=lambda s: f"'{s}'"):
         raise AbteError(f"unknown {what} '{value}'",
                         hint=did_you_mean(value, choices, spell) or "one of " + ", ".join(choices))
     return choices(value) if isinstance(choices, type) else value
+
+
+MAX_SHOWN = 20  # errors of one file shown, as gcc's -fmax-errors
+
+
+class AbteErrors(AbteError):
+    """Every problem found in one file, reported together as a compiler does, in the order of the file."""
+
+    def __init__(self, errors):
+        self.errors = tuple(sorted(errors, key=lambda e: (e.pos.line, e.pos.col)))
+        first = self.errors[0]
+        super().__init__(first.message, first.pos, first.hint)
+
+    def __str__(self) -> str:
+        shown = [AbteError.__str__(e) for e in self.errors[:MAX_SHOWN]]
+        more = len(self.errors) - MAX_SHOWN
+        return "\n".join(shown + ([f"{self.pos.path}: {more} more error{'s' * (more > 1)} not shown"] if more > 0 else []))
+
+
+def raise_all(errors) -> None:
+    """Raise the one error, or all of them together; nothing when there are none."""
+    errors = [e for err in errors for e in (err.errors if isinstance(err, AbteErrors) else (err,))]
+    if len(errors) == 1:
+        raise errors[0]
+    if errors:
+        raise AbteErrors(errors)

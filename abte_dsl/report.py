@@ -1,7 +1,8 @@
 """A run's output folder, written as a whole or not at all.
 
 Everything is first written into a hidden staging folder beside the target, which then replaces the target
-in one rename; an interrupted or failed run leaves the previous output untouched and no half files.
+(:class:`abte_dsl.atomic.OutputFolder`): an interrupted or failed run leaves the previous output untouched and
+no half files, and a folder abte did not write is never replaced (see docs/limits.md).
 
     robots/<id>.xml   the final BT.CPP v4 tree (command tree + evolved slot, with TreeNodesModel)
     robots/<id>.svg   its drawing, and robots/<id>.png (robots/<id>.dot where graphviz is missing)
@@ -10,6 +11,7 @@ in one rename; an interrupted or failed run leaves the previous output untouched
     trace.csv         time, robot, node, status, event, and the events' fields (kind, task, x, y, …)
     evolution.csv     per robot, per generation
     report.html       the allocation, a map of the world, each robot's tree, the metrics
+    .abte-output      the marker that lets a later run replace this folder
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
 from pathlib import Path
 
+from . import atomic
 from .bt import render
 from .bt import xml as btxml
 from .bt.nodes import Palette
@@ -34,36 +37,23 @@ from .world.events import WAYPOINTS
 from .world.simulate import trace_csv
 
 
-def write_run(result: RunResult, out: str | Path, command: btxml.Document, palette: Palette,
+def write_run(result: RunResult, out: str | Path | atomic.OutputFolder, command: btxml.Document, palette: Palette,
               images: bool = True) -> Path:
-    """Write the whole output folder ``out`` atomically (staging folder, then one rename)."""
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = out.parent / f".{out.name}.partial-{os.getpid()}"
-    shutil.rmtree(staging, ignore_errors=True)
-    try:
-        _write_all(result, staging, command, palette, images)
-        _swap(staging, out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    return out
+    """Write the whole output folder ``out`` atomically (staging folder, then one swap); ``out`` may be an
+    :class:`~abte_dsl.atomic.OutputFolder` checked before the run started."""
+    folder = out if isinstance(out, atomic.OutputFolder) else atomic.OutputFolder(out)
+    with folder as staging:
+        write_files(result, staging, command, palette, images)
+    return folder.out
 
 
-def _swap(staging: Path, out: Path) -> None:
-    old = out.parent / f".{out.name}.old-{os.getpid()}"
-    if out.exists():
-        out.rename(old)
-    staging.rename(out)
-    shutil.rmtree(old, ignore_errors=True)
-
-
-def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool) -> None:
+def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True) -> None:
+    """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`)."""
     robots = folder / "robots"
     robots.mkdir(parents=True)
     docs = {robot.id: result.trees.get(robot.id, command) for robot in result.scenario.robots}
     for rid, doc in docs.items():
-        (robots / f"{rid}.xml").write_text(btxml.to_xml(doc, palette))
+        atomic.child(robots, rid, ".xml").write_text(btxml.to_xml(doc, palette))
     drawings = draw_all(docs, robots, palette) if images else {}
     (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
@@ -74,12 +64,17 @@ def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette
 
 def draw_all(docs: dict[str, btxml.Document], folder: Path, palette: Palette) -> dict[str, str]:
     """Each robot's SVG and PNG (without graphviz, the DOT source, which any graphviz renders later); the
-    SVG text by robot. Every drawing is one ``dot`` process, so they run side by side in threads."""
+    SVG text by robot. Every drawing is one ``dot`` process, so they run side by side in threads; on an
+    interrupt the drawings not started are cancelled and the running ones awaited, so none is written
+    after the folder is discarded."""
     suffixes = (".svg", ".png") if shutil.which("dot") else (".dot",)
-    jobs = [(doc, folder / f"{rid}{suffix}") for rid, doc in docs.items() for suffix in suffixes]
-    with ThreadPoolExecutor(min(len(jobs), os.cpu_count() or 1) or 1) as pool:
+    jobs = [(doc, atomic.child(folder, rid, suffix)) for rid, doc in docs.items() for suffix in suffixes]
+    pool = ThreadPoolExecutor(min(len(jobs), os.cpu_count() or 1) or 1)
+    try:
         list(pool.map(lambda job: render.render(*job, palette), jobs))
-    return {rid: (folder / f"{rid}.svg").read_text() for rid in docs} if ".svg" in suffixes else {}
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return {rid: atomic.child(folder, rid, ".svg").read_text() for rid in docs} if ".svg" in suffixes else {}
 
 
 def metrics_json(result: RunResult) -> dict:

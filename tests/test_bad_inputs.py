@@ -6,6 +6,7 @@ XML, ``# expect: ...`` elsewhere. This folder is both the table of error message
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -55,3 +56,194 @@ def test_hostile_files_fail_fast_in_a_real_process(name: str):
     assert f"{path}:{expected(path)}" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert "root:" not in proc.stderr  # nothing from /etc/passwd leaked into a message
+
+
+# ---------------------------------------------------------------------------------------------- which format
+
+ROOT = BAD.parent.parent
+
+
+def check(*paths) -> tuple[int, str]:
+    result = CliRunner().invoke(main, ["check", *map(str, paths)])
+    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
+    return result.exit_code, result.stderr
+
+
+def test_the_extension_picks_the_format_before_the_content(tmp_path):
+    (tmp_path / "g.bnf").write_text('<root> ::= "<AlwaysSuccess/>" | "<Inverter>" <root> "</Inverter>"\n')
+    assert check(tmp_path / "g.bnf")[0] == 0  # a grammar starting with <root> is not XML
+    (tmp_path / "g.txt").write_text('# a grammar\n<root> ::= "<AlwaysSuccess/>"\n')
+    assert check(tmp_path / "g.txt")[0] == 0  # another name: judged by its content
+    for name, text in (("README.md", "# Title\n\nSome prose.\n"), ("a.json", '{"a": 1}\n'), ("r.csv", "a,b\n1,2\n")):
+        (tmp_path / name).write_text(text)
+        status, err = check(tmp_path / name)
+        assert status == 2 and err == (f"{tmp_path / name}: neither a tree, a scenario nor a grammar (abte check "
+                                       "reads trees and scenarios (.xml) and grammars (.bnf))\n")
+
+
+def test_every_error_of_a_file_is_reported(tmp_path):
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    text = text.replace('speed="10" energy="500"', 'speed="-1" energy="500"', 1)
+    text = text.replace('x="16" y="3"', 'x="16" y="99"').replace('type="Search"         x', 'type="Serch" x')
+    (tmp_path / "s.xml").write_text(text)
+    status, err = check(tmp_path / "s.xml")
+    lines = err.splitlines()
+    assert status == 2 and len(lines) == 3, err
+    assert [line.split(": ", 1)[1] for line in lines] == [
+        "robot type 'R1': speed must be positive, got -1",
+        "unknown task type 'Serch' (did you mean 'Search'?)",
+        "task 'T3' at (16, 99) lies outside the 20 x 20 map (coordinates run 0..20 and 0..20)"] or err
+    (tmp_path / "g.bnf").write_text('<root> ::= <a> | <b>\n<a> ::= "<Nope/>"\n<a> ::= "x"\n<c> ::= <c>\n')
+    status, err = check(tmp_path / "g.bnf")
+    assert status == 2 and [line.split(": ", 1)[1] for line in err.splitlines()] == [
+        "rule <b> is used but never defined (did you mean <a>?)",
+        "rule <a> is defined twice (first defined at line 2; join the alternatives with |)"] or err
+
+
+def test_a_compiler_caps_what_it_shows(tmp_path):
+    rules = "".join(f'<r{i}> ::= <u{i}>\n' for i in range(30))
+    (tmp_path / "g.bnf").write_text('<root> ::= "x"\n' + rules)
+    status, err = check(tmp_path / "g.bnf")
+    assert status == 2 and len(err.splitlines()) == 21 and err.endswith("10 more errors not shown\n")
+
+
+# ---------------------------------------------------------------------------------------------- special files
+
+COMMANDS = [["check"], ["fmt"], ["grammar", "check"], ["run", "--out", "never"],
+            ["splice", str(ROOT / "trees" / "command.xml")]]
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: c[0] + (c[1] if c[0] == "grammar" else ""))
+def test_special_files_are_refused_without_reading_them(tmp_path, command):
+    fifo = tmp_path / "f.xml"
+    os.mkfifo(fifo)
+    for path, kind in (("/dev/zero", "a character device"), (str(fifo), "a FIFO"), (str(tmp_path), "a folder")):
+        proc = subprocess.run([sys.executable, "-m", "abte_dsl", *command, path], capture_output=True, text=True,
+                              timeout=60, cwd=tmp_path)
+        assert proc.returncode == 2, proc.stderr
+        assert f"{path}: not a regular file ({kind})" in proc.stderr or "is a directory" in proc.stderr, proc.stderr
+        assert "Traceback" not in proc.stderr
+
+
+def test_reading_stops_at_the_size_limit(tmp_path):
+    from abte_dsl.bt.xmlsafe import MAX_BYTES
+    from abte_dsl.ge.grammar import MAX_GRAMMAR_BYTES
+
+    (tmp_path / "big.xml").write_bytes(b"<root>" + b" " * MAX_BYTES + b"</root>")
+    (tmp_path / "big.bnf").write_bytes(b'<root> ::= "x"' + b" " * MAX_GRAMMAR_BYTES)
+    for name, limit in (("big.xml", MAX_BYTES), ("big.bnf", MAX_GRAMMAR_BYTES)):
+        status, err = check(tmp_path / name)
+        assert status == 2 and f"over the {limit}-byte limit" in err
+
+
+# ---------------------------------------------------------------------------------------------- limits
+
+def test_includes_are_parsed_once_and_their_expansion_is_bounded(tmp_path, monkeypatch):
+    from abte_dsl.bt import xml as btxml
+
+    for k in range(7):
+        includes = "".join(f'<include path="f{k + 1}.xml"/>' for _ in range(10)) if k < 6 else ""
+        (tmp_path / f"f{k}.xml").write_text(f'<root BTCPP_format="4">{includes}'
+                                            f'<BehaviorTree ID="T{k}"><AlwaysSuccess/></BehaviorTree></root>')
+    parsed = []
+    real = btxml.read_xml
+    monkeypatch.setattr(btxml, "read_xml", lambda path: parsed.append(path) or real(path))
+    status, err = check(tmp_path / "f0.xml")
+    assert status == 2 and "includes expand to more than 1000 documents" in err
+    assert len(parsed) == len(set(parsed))  # no file parsed twice
+    for k in range(20):
+        (tmp_path / f"d{k}.xml").write_text(f'<root BTCPP_format="4"><include path="d{k + 1}.xml"/></root>')
+    (tmp_path / "d20.xml").write_text('<root BTCPP_format="4"/>')
+    status, err = check(tmp_path / "d0.xml")
+    assert status == 2 and "includes nested deeper than 16 files" in err
+
+
+def test_a_huge_map_is_refused_before_it_is_built(tmp_path):
+    text = (ROOT / "scenarios" / "disaster_rescue.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    text = text.replace('width="100" height="100"', 'width="10000" height="10000"')
+    (tmp_path / "s.xml").write_text(text)
+    status, err = check(tmp_path / "s.xml")
+    assert status == 2 and "the 10000 x 10000 map has 100,020,001 points, over the limit of 1,000,000" in err
+
+
+def test_grammar_size_is_bounded(tmp_path):
+    from abte_dsl.ge.grammar import MAX_RULES
+
+    (tmp_path / "g.bnf").write_text('<root> ::= "x"\n' + "".join(f'<r{i}> ::= "x"\n' for i in range(MAX_RULES)))
+    status, err = check(tmp_path / "g.bnf")
+    assert status == 2 and f"rules, over the limit of {MAX_RULES}" in err
+
+
+def test_grammar_analysis_is_linear_in_the_rules():
+    """A chain of rules, written start first, settled in one sweep: the measure runs a few times per
+    alternative, where repeated passes over every rule ran it rules-squared times (29 s for 1,200)."""
+    from abte_dsl.ge import grammar as ge
+
+    for n in (300, 1200):
+        text = "".join(f'<r{i}> ::= <r{i + 1}> | "a" <r{i + 1}>\n' for i in range(n)) + f'<r{n}> ::= "x"\n'
+        g = ge.parse_grammar(text)
+        calls = []
+        table = ge._fixpoint(g, lambda *args: calls.append(1) or ge._depth_of_alternative(*args))
+        assert table["r0"] == n + 1 and len(calls) <= 3 * 2 * (n + 1)
+        assert g.cyclic == frozenset()
+
+
+@pytest.mark.parametrize("name", ["grammar_repeated_alternative.bnf", "grammar_empty_phenotype.bnf"])
+def test_grammar_check_refuses_what_run_cannot_use(name):
+    result = CliRunner().invoke(main, ["grammar", "check", str(BAD / name), "--samples", "3"])
+    assert result.exit_code == 2 and f"{BAD / name}:{expected(BAD / name)}" in result.stderr
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+# ---------------------------------------------------------------------------------------------- scenarios
+
+def test_y_without_x_is_an_error(tmp_path):
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    (tmp_path / "s.xml").write_text(text.replace('<robot id="R4-1" type="R4"/>', '<robot id="R4-1" type="R4" y="3"/>'))
+    status, err = check(tmp_path / "s.xml")
+    assert status == 2 and "robot 'R4-1' has y but no x (give both coordinates" in err
+
+
+def test_a_walled_in_task_is_a_warning(tmp_path):
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'
+                    for a, b, c, d in ((15, 17, 15, 15), (15, 17, 17, 17), (15, 15, 16, 16), (17, 17, 16, 16)))
+    (tmp_path / "s.xml").write_text(text.replace("</world>", walls + "</world>"))
+    (tmp_path / "trees").symlink_to(ROOT / "trees")  # the project's palette, which the grammar is checked against
+    status, err = check(tmp_path / "s.xml")
+    assert status == 0 and err.count("walled in") == 1, err
+    assert "s.xml:28:5: warning: task 'T2' at (16, 16) is walled in by obstacles: no robot can reach it" in err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--tasks", "-5"], "Invalid value for '--tasks': -5 is not in the range 1<=x<=20000"),
+    (["--tasks", "0"], "Invalid value for '--tasks': 0 is not in the range 1<=x<=20000"),
+    (["--tasks", "9"], "--tasks: asks for 9 tasks, more than the 4 tasks listed in"),
+    (["--groups", "20000"], "Invalid value for '--groups': 20000 is not in the range 1<=x<=1000"),
+    (["--energy", "nan"], "Invalid value for '--energy': 'nan' is not a finite number"),
+    (["--tick-delay", "nan"], "Invalid value for '--tick-delay': 'nan' is not a finite number"),
+    (["--tick-delay", "inf"], "Invalid value for '--tick-delay': inf is not in the range"),
+    (["--fail", "R1-1@nan"], "Invalid value for '--fail': 'nan' in 'R1-1@nan' must be a finite time >= 0 "
+                             "(write ROBOT@TIME, e.g. R1-1@20)"),
+    (["--fail", "R1-1@-inf"], "must be a finite time >= 0"),
+    (["--fail", "R1-1"], "Invalid value for '--fail': 'R1-1' has no time (write ROBOT@TIME, e.g. R1-1@20)"),
+    (["--fail", "R1-2@3"], "--fail: no robot 'R1-2' in"),
+])
+def test_options_are_checked_and_blamed_on_the_option(tmp_path, args, message):
+    result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--out", str(tmp_path / "o"), *args])
+    assert result.exit_code == 2 and message in result.stderr, result.stderr
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert "tiny.xml:" not in result.stderr and not (tmp_path / "o").exists()
+
+
+def test_the_limits_page_shows_what_abte_says(root, monkeypatch):
+    """Each ``$ abte …`` line of docs/limits.md's ``sh`` blocks, run from the project root, prints the line after it."""
+    import shlex
+
+    monkeypatch.chdir(root)
+    blocks = re.findall(r"```sh\n(.*?)```", (root / "docs" / "limits.md").read_text(), re.S)
+    examples = re.findall(r"^\$ (abte .*)\n(.*)$", "".join(blocks), re.M)
+    assert len(examples) == 2
+    for command, shown in examples:
+        result = CliRunner().invoke(main, shlex.split(command)[1:])
+        assert result.exit_code == 2 and shown in result.stderr.splitlines(), (command, result.stderr)

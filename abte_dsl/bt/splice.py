@@ -10,11 +10,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .. import atomic
 from ..errors import AbteError, Position
 from . import xml as btxml
 from .nodes import BUILTINS, Palette
 from .tree import Node
 from .xml import Document
+from .xmlsafe import MAX_BYTES
 
 SLOT = "ExecutionBehaviors"
 
@@ -50,7 +52,7 @@ def splice(command: Document, subtree: Node, palette: Palette = BUILTINS, slot: 
 def read_subtree(path: str | Path, palette: Palette = BUILTINS) -> Node:
     """An execution subtree from a file: a bare node element (as ``abte evolve`` prints) or a BT.CPP
     document, whose main tree is taken."""
-    text = Path(path).read_bytes()
+    text = atomic.read_bytes(path, MAX_BYTES)
     if b"<root" in text[:4096]:
         return btxml.read_tree(path, palette).main_tree
     return btxml.parse_fragment(text, palette, str(path))

@@ -28,6 +28,8 @@ ROOT_CHILDREN = ("BehaviorTree", "TreeNodesModel", "include")
 # BT.CPP's pre- and post-condition attributes, in the order it tries them, and the script ports of built-ins
 CONDITIONS = ("_failureIf", "_successIf", "_skipIf", "_while", "_onSuccess", "_onFailure", "_post", "_onHalted")
 SCRIPT_PORTS = {("Script", "code"), ("ScriptCondition", "code"), ("Precondition", "if")}
+MAX_INCLUDE_DEPTH = 16  # files including files
+MAX_EXPANDED = 1000  # documents once every include is expanded (each file is parsed once)
 GROOT_METADATA = ("editable",)
 
 
@@ -121,6 +123,7 @@ class _Reader:
     def __init__(self, palette: Palette, root_dir: Path):
         self.base_palette = palette
         self.root_dir = root_dir
+        self.loaded: dict[Path, tuple[Document, int]] = {}  # each included file, parsed once, and its expanded size
 
     def document(self, source: Source, base: Path, chain: tuple[Path, ...]) -> Document:
         root = source.root
@@ -139,6 +142,7 @@ class _Reader:
             raise AbteError("a second <TreeNodesModel>", source.pos(sections[1]),
                             "BT.CPP reads only one; merge their models into the first")
         includes = tuple(self._include(e, source, base, chain) for e in elems if e.tag == "include")
+        self._size(includes, base, source.pos(root))
         models = [m for e in sections for m in models_from_element(e, source)]
         doc = Document((), "", tuple(models), includes, source.path)
         palette = doc.palette(self.base_palette)
@@ -180,8 +184,20 @@ class _Reader:
             raise AbteError(f"include '{rel}' includes itself", source.pos(elem, "path"))
         if not target.is_file():
             raise AbteError(f"included file '{rel}' does not exist", source.pos(elem, "path"))
-        included = self.document(read_xml(target), target.parent, chain + (target,))
-        return rel, included
+        if len(chain) >= MAX_INCLUDE_DEPTH:
+            raise AbteError(f"includes nested deeper than {MAX_INCLUDE_DEPTH} files", source.pos(elem, "path"))
+        if target not in self.loaded:
+            doc = self.document(read_xml(target), target.parent, chain + (target,))
+            self.loaded[target] = doc, self._size(doc.includes, target.parent, source.pos(elem, "path"))
+        return rel, self.loaded[target][0]
+
+    def _size(self, includes, base: Path, pos) -> int:
+        """How many documents a document with these includes expands to (each counted as often as included)."""
+        size = 1 + sum(self.loaded[(base / rel).resolve()][1] for rel, _ in includes)
+        if size > MAX_EXPANDED:
+            raise AbteError(f"includes expand to more than {MAX_EXPANDED} documents", pos,
+                            "include each file once, from one place")
+        return size
 
     def _behavior_tree(self, elem, source: Source, palette: Palette, named: bool) -> Node:
         pos = source.pos(elem)

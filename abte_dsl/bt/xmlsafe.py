@@ -15,6 +15,7 @@ from pathlib import Path
 
 from lxml import etree
 
+from .. import atomic
 from ..errors import AbteError, Position
 
 MAX_BYTES = 16 * 1024 * 1024
@@ -111,15 +112,8 @@ def parse_xml(text: str | bytes, path: str = "<string>") -> Source:
 
 
 def read_xml(path: str | Path) -> Source:
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise AbteError(f"file is {size} bytes, over the {MAX_BYTES}-byte limit", Position(str(path), 1, 1))
-        data = path.read_bytes()
-    except OSError as err:
-        raise AbteError(f"cannot read file: {err.strerror}", Position(str(path), 0, 0)) from None
-    return parse_xml(data, str(path))
+    """Parse the file ``path`` (a regular file of at most :data:`MAX_BYTES`; FIFOs and devices are refused)."""
+    return parse_xml(atomic.read_bytes(path, MAX_BYTES), str(path))
 
 
 def _syntax_error(err: etree.XMLSyntaxError, path: str) -> AbteError:

@@ -5,30 +5,43 @@ None of them needs a scenario; each finds its node palette near the file it is g
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
 import click
 
+from .. import atomic
 from ..bt import xml as btxml
 from ..bt.nodes import Palette
 from ..errors import AbteError, Position
 from .project import load_palette, palette_option
 
 
+GRAMMAR_START = re.compile(rb"\A\s*(?:#[^\n]*\s*)*<[^<>|\s\"']+>\s*::=")
+XML_TOP = re.compile(rb"(?:\s+|<\?.*?\?>|<!--.*?-->)*<([A-Za-z_][\w.:-]*)", re.S)
+
+
 def file_kind(path: Path) -> str:
-    """What a file holds, judged by its content: ``grammar``, ``scenario`` or ``tree``."""
-    try:
-        head = path.read_bytes()[:4096].lstrip()
-    except OSError as err:
-        raise AbteError(f"cannot read file: {err.strerror}", Position(str(path))) from None
-    if not head.startswith(b"<"):
+    """What a file holds: ``grammar`` for ``.bnf``, ``scenario`` or ``tree`` for ``.xml`` (by its top
+    element); for any other name, judged by its content, and refused when it is none of these."""
+    from ..bt.xmlsafe import MAX_BYTES
+
+    suffix = path.suffix.lower()
+    if suffix == ".bnf":
         return "grammar"
-    return "scenario" if b"<scenario" in head else "tree"
+    head = atomic.read_bytes(path, MAX_BYTES)[:4096].removeprefix(b"\xef\xbb\xbf")
+    if suffix != ".xml" and GRAMMAR_START.match(head):
+        return "grammar"
+    top = XML_TOP.match(head)
+    if suffix == ".xml" or top or head.startswith(b"<?xml"):
+        return "scenario" if top and top[1] == b"scenario" else "tree"
+    raise AbteError("neither a tree, a scenario nor a grammar", Position(str(path)),
+                    "abte check reads trees and scenarios (.xml) and grammars (.bnf)")
 
 
 def check_file(path: Path, palette: Palette) -> list[str]:
-    """Check one file; return its warnings, raise :class:`AbteError` on its first error."""
+    """Check one file; return its warnings, raise :class:`AbteError` with every error found."""
     kind = file_kind(path)
     if kind == "grammar":
         from ..ge import grammar
@@ -43,7 +56,7 @@ def check_file(path: Path, palette: Palette) -> list[str]:
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @palette_option
 def check(files: tuple[str, ...], palettes: tuple[str, ...]) -> None:
-    """Validate trees, scenarios and grammars (each judged by its content)."""
+    """Validate trees and scenarios (.xml) and grammars (.bnf); other names are judged by their content."""
     failed = False
     for name in files:
         path = Path(name)
@@ -114,16 +127,21 @@ def grammar_group() -> None:
     """Check execution-layer grammars and sample their phenotypes."""
 
 
+MAX_SAMPLES = 100_000
+
+
 def _limit_options(command):
-    command = click.option("--max-tree-depth", type=click.IntRange(1), default=7, show_default=True,
+    from ..ge.grammar import DERIVATION_DEPTH_LIMIT, TREE_DEPTH_LIMIT
+
+    command = click.option("--max-tree-depth", type=click.IntRange(1, TREE_DEPTH_LIMIT), default=7, show_default=True,
                            help="Deepest behavior tree a phenotype may be.")(command)
-    return click.option("--max-derivation-depth", type=click.IntRange(1), default=17, show_default=True,
-                        help="Deepest derivation tree.")(command)
+    return click.option("--max-derivation-depth", type=click.IntRange(1, DERIVATION_DEPTH_LIMIT), default=17,
+                        show_default=True, help="Deepest derivation tree.")(command)
 
 
 @grammar_group.command("check")
 @click.argument("path", type=click.Path(dir_okay=False))
-@click.option("--samples", type=click.IntRange(0), default=100, show_default=True,
+@click.option("--samples", type=click.IntRange(0, MAX_SAMPLES), default=100, show_default=True,
               help="Phenotypes to sample and check after the static checks.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @_limit_options
@@ -155,7 +173,7 @@ def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_d
 
 @grammar_group.command("sample")
 @click.argument("path", type=click.Path(dir_okay=False))
-@click.option("-n", "count", type=click.IntRange(0), default=10, show_default=True, help="How many phenotypes.")
+@click.option("-n", "count", type=click.IntRange(0, MAX_SAMPLES), default=10, show_default=True, help="How many phenotypes.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @_limit_options
 def grammar_sample(path: str, count: int, seed: int, max_tree_depth: int, max_derivation_depth: int) -> None:

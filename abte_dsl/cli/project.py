@@ -7,6 +7,7 @@ Shared by the command modules, so it imports none of them.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import click
@@ -33,11 +34,27 @@ command_option = click.option("--command", "command_path", type=click.Path(dir_o
                               help="The command tree (default: the nearest trees/command.xml).")
 
 
+class Finite(click.FloatRange):
+    """A :class:`click.FloatRange` that also refuses NaN and the infinities (NaN passes every range test)."""
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return number
+
+
 def scenario_options(command):
-    """``--tasks/--groups/--energy``: override the scenario (applied by ``read_scenario``)."""
-    command = click.option("--energy", type=float, help="Every robot's initial energy E0.")(command)
-    command = click.option("--groups", type=int, help="Replace the team by G generated groups.")(command)
-    return click.option("--tasks", type=int, help="The first N listed tasks, or N generated ones.")(command)
+    """``--tasks/--groups/--energy``: override the scenario (applied by ``read_scenario``), in the limits
+    of docs/limits.md."""
+    from ..world.scenario.limits import MAX_NUMBER, MAX_ROBOTS, MAX_TASKS
+
+    command = click.option("--energy", type=Finite(0, MAX_NUMBER, min_open=True),
+                           help="Every robot's initial energy E0.")(command)
+    command = click.option("--groups", type=click.IntRange(1, MAX_ROBOTS),
+                           help="Replace the team by G generated groups.")(command)
+    return click.option("--tasks", type=click.IntRange(1, MAX_TASKS),
+                        help="The first N listed tasks, or N generated ones.")(command)
 
 
 def find_upwards(start: str | Path, relative: str) -> Path | None:

@@ -7,7 +7,9 @@ stage that does the work; what is here is option parsing and the tables and prog
 from __future__ import annotations
 
 import shutil
+import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
@@ -19,6 +21,7 @@ from ..command.auction import Order
 from ..errors import AbteError, Position, check_choice
 from ..world.options import Runtime, SimulationOptions
 from .project import (
+    Finite,
     choice,
     command_option,
     find_upwards,
@@ -32,7 +35,7 @@ from .project import (
 
 def runtime_options(command):
     """``--runtime/--groot/--tick-delay``: which runtime ticks the trees in the world, and Groot2."""
-    command = click.option("--tick-delay", type=click.FloatRange(0), default=0.0, metavar="SECONDS",
+    command = click.option("--tick-delay", type=Finite(0, 60), default=0.0, metavar="SECONDS",
                            help="Pause after each root tick, so Groot2 can follow the run.")(command)
     command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
                            help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
@@ -197,10 +200,11 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.option("--method", type=choice(Method), default=Method.ABTE.value, show_default=True,
               help="ABTE, or a baseline: greedy (nearest task, fixed tree) or geese (one evolved tree for the team).")
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1), default=1, show_default=True,
+@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
 @runtime_options
-@click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME",
+@click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME", callback=lambda ctx, param, value:
+              tuple(failure_option(text) for text in value),
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
@@ -215,11 +219,13 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
 
     from rich.console import Console
 
+    from .. import atomic
     from ..pipeline import RunOptions, run
-    from ..report import metrics_json, write_run
+    from ..report import metrics_json, write_files
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
-    failures = tuple(parse_failure(text, scenario) for text in fail)
+    failures = known_failures(fail, scenario)
+    inputs = run_inputs(scenario_path, scenario, command_path, palettes)
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
@@ -227,26 +233,75 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
                          simulation=simulation_options(runtime, groot_port, tick_delay, failures=failures))
     err = Console(stderr=True)
     try:
-        with progress_bars(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
-            result = run(scenario, project, options, progress)
-        write_run(result, out_dir, project.command, project.palette, images=not no_images)
-    except KeyboardInterrupt:
+        # the folder is checked (or refused) before any work, swapped in on success, removed on any failure
+        with terminated_as_interrupt(), atomic.OutputFolder(out_dir, inputs) as staging:
+            with progress_bars(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
+                result = run(scenario, project, options, progress)
+            write_files(result, staging, project.command, project.palette, images=not no_images)
+    except KeyboardInterrupt as stop:
         err.print(f"interrupted: nothing was written to {out_dir}")
-        sys.exit(130)
+        sys.exit(143 if isinstance(stop, Terminated) else 130)
     if as_json:
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
     Console(width=160).print(summary_table(result, out_dir))
 
 
-def parse_failure(text: str, scenario) -> tuple[str, float]:
-    """``R1-1@20`` -> (robot, time)."""
-    robot, _, at = text.partition("@")
+def run_inputs(scenario_path: str, scenario, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
+    """Every file a run reads, which its output folder may therefore not hold."""
+    palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
+    return (scenario_path, scenario.grammar, *palette_files, command, *([greedy] if greedy else []))
+
+
+def known_failures(fail: tuple[tuple[str, float], ...], scenario) -> tuple[tuple[str, float], ...]:
+    """``--fail`` after :func:`failure_option`, each robot one of the scenario's."""
+    from ..errors import did_you_mean
+
+    ids = [r.id for r in scenario.robots]
+    for robot, _ in fail:
+        if robot not in ids:
+            raise AbteError(f"no robot '{robot}' in {scenario.path}", Position("--fail"),
+                            did_you_mean(robot, ids, lambda s: f"'{s}'"))
+    return tuple(fail)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program stands so that it cleans up as after Ctrl-C."""
+
+
+@contextmanager
+def terminated_as_interrupt():
+    """While a run works, SIGTERM unwinds like Ctrl-C (the staging folder is removed, exit 143)."""
+    def stop(signum, frame):
+        raise Terminated()
+
     try:
-        scenario.robot(robot)
-        return robot, float(at)
+        previous = signal.signal(signal.SIGTERM, stop)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def failure_option(text: str) -> tuple[str, float]:
+    """``R1-1@20`` -> (robot, time), the time finite and not negative; a usage error naming ``--fail``."""
+    import math
+
+    robot, at, time = text.partition("@")
+    hint = "write ROBOT@TIME, e.g. R1-1@20"
+    if not robot or not at:
+        raise click.BadParameter(f"{text!r} has no time ({hint})", param_hint="'--fail'")
+    try:
+        value = float(time)
     except ValueError:
-        raise AbteError(f"--fail {text}: '{at}' is not a time", hint="write ROBOT@TIME, e.g. R1-1@20") from None
+        raise click.BadParameter(f"{time!r} in {text!r} is not a time ({hint})", param_hint="'--fail'") from None
+    if not math.isfinite(value) or value < 0:
+        raise click.BadParameter(f"{time!r} in {text!r} must be a finite time >= 0 ({hint})",
+                                 param_hint="'--fail'")
+    return robot, value
 
 
 def progress_bars(console, robots: int):
@@ -323,15 +378,15 @@ def methods_option(ctx, param, value):
 @click.option("--methods", callback=methods_option,
               help=f"Comma-separated methods (default: the figure's; {Method.ABTE},{Method.GREEDY} for the paper's, "
                    f"{','.join(experiment.BOUND_METHODS)} for coverage-bound).")
-@click.option("--seeds", type=click.IntRange(1), default=1, show_default=True, help="Seeds 1..K per cell.")
+@click.option("--seeds", type=click.IntRange(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
               help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
                    "the groups sweep runs at the largest.")
 @click.option("--groups-range", callback=range_option,
               help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
-@click.option("--energy", type=click.FloatRange(min=0, min_open=True), help="Every robot's E0 (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1), default=1, show_default=True, help="Local worker processes.")
-@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,
+@click.option("--energy", type=Finite(min=0, max=1e12, min_open=True), help="Every robot's E0 (default: the scenario's).")
+@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True, help="Local worker processes.")
+@click.option("--time-limit", type=Finite(min=0, max=1e6, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="The bound's solver time per cell.")
 @click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")
 @order_option

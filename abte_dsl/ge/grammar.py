@@ -17,6 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import re
+from collections import deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib.resources import files
@@ -26,14 +27,22 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ..bt.nodes import Palette
-from ..errors import AbteError, Position, did_you_mean
+from ..errors import AbteError, Position, did_you_mean, raise_all
 
 INFINITE = math.inf
 MAX_TREE_DEPTH = 7          # Table 1: the behavior tree's depth (Node.depth() of the phenotype)
 MAX_DERIVATION_DEPTH = 17   # the derivation tree's own bound, as in the authors' code
+DERIVATION_DEPTH_LIMIT = 250  # the largest bound a user may set: derivations are expanded recursively
+TREE_DEPTH_LIMIT = 200        # the largest tree depth bound: XML nesting stops at 256 (xmlsafe)
+
+MAX_GRAMMAR_BYTES = 1024 * 1024  # a grammar file, read no further
+MAX_RULES = 5000
+MAX_ALTERNATIVES = 100_000  # over all rules, GE_RANGE:n counting n
+MAX_RANGE = 10_000  # the n of GE_RANGE:n
 
 ESCAPES = {"n": "\n", "t": "\t", '"': '"', "'": "'", "\\": "\\"}
 GE_RANGE = re.compile(r"GE_RANGE:(\d+)")
+NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")  # not XML 1.0 text
 XML_TAG = re.compile(r"<(/?)([A-Za-z_][\w.:-]*)(?:\s[^<>]*?)?(/?)>")
 
 
@@ -97,6 +106,14 @@ class Grammar:
         """The shallowest behavior tree (XML nesting) each rule can derive; 0 for non-tree grammars."""
         return _fixpoint(self, lambda g, alt, table: alternative_levels(alt, table)[1])
 
+    @functools.cached_property
+    def cyclic(self) -> frozenset[str]:
+        """The rules that can derive themselves again (on a cycle of rule uses), in linear time."""
+        uses = {r.name: sorted({s.text for alt in r.alternatives for s in alt if s.rule and s.text in self.by_name})
+                for r in self.rules}
+        return frozenset(n for group in _components(uses) for n in group
+                         if len(group) > 1 or n in uses[n])
+
     def alternative_depth(self, alt: tuple[Symbol, ...]) -> float:
         return _depth_of_alternative(self, alt, self.min_depth)
 
@@ -117,17 +134,70 @@ def _depth_of_alternative(grammar: Grammar, alt: tuple[Symbol, ...], table: dict
     return 1 + max((table[s.text] for s in alt if s.rule), default=0)
 
 
+def _components(graph: dict[str, list[str]]) -> list[list[str]]:
+    """The strongly connected components of ``graph`` (Tarjan's algorithm, iterative so that a chain of
+    thousands of rules needs no deep recursion)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    groups: list[list[str]] = []
+    for root in graph:
+        if root in index:
+            continue
+        work = [(root, iter(graph[root]))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, edges = work[-1]
+            nxt = next(edges, None)
+            if nxt is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[node])
+                if low[node] == index[node]:
+                    group = []
+                    while True:
+                        member = stack.pop()
+                        on_stack.discard(member)
+                        group.append(member)
+                        if member == node:
+                            break
+                    groups.append(group)
+            elif nxt not in index:
+                index[nxt] = low[nxt] = len(index)
+                stack.append(nxt)
+                on_stack.add(nxt)
+                work.append((nxt, iter(graph[nxt])))
+            elif nxt in on_stack:
+                low[node] = min(low[node], index[nxt])
+    return groups
+
+
 def _fixpoint(grammar: Grammar, measure) -> dict[str, float]:
-    """Least ``min over alternatives of measure(alt)`` per rule, by iteration from infinity (Bellman-Ford
-    style: a measure only ever decreases, and each pass settles at least one more level)."""
+    """Least ``min over alternatives of measure(alt)`` per rule, by chaotic iteration from infinity: a rule
+    is measured again only when a rule it uses got smaller (a worklist), so a chain of rules settles in
+    one sweep, in time linear in the grammar's size, where repeated passes over every rule take quadratic
+    time. Measures only ever decrease and are integers, so it ends; the result is Bellman-Ford's."""
     table = {r.name: INFINITE for r in grammar.rules}
-    changed = True
-    while changed:
-        changed = False
-        for rule in grammar.rules:
-            best = min(measure(grammar, alt, table) for alt in rule.alternatives)
-            if best < table[rule.name]:
-                table[rule.name], changed = best, True
+    users: dict[str, set[str]] = {r.name: set() for r in grammar.rules}
+    for rule in grammar.rules:
+        for alt in rule.alternatives:
+            for s in alt:
+                if s.rule and s.text in users:
+                    users[s.text].add(rule.name)
+    todo = deque(reversed([r.name for r in grammar.rules]))  # rules of terminals tend to come last
+    queued = set(todo)
+    while todo:
+        name = todo.popleft()
+        queued.discard(name)
+        best = min((measure(grammar, alt, table) for alt in grammar.rule(name).alternatives), default=INFINITE)
+        if best < table[name]:
+            table[name] = best
+            fresh = users[name] - queued
+            todo.extend(sorted(fresh))
+            queued |= fresh
     return table
 
 
@@ -167,11 +237,17 @@ def _bnf_parser() -> Lark:
 
 
 def read_grammar(path: str | Path) -> Grammar:
-    """Read and check a BNF file (see :func:`parse_grammar`)."""
+    """Read and check a BNF file (see :func:`parse_grammar`): a regular UTF-8 file (a byte-order mark is
+    skipped) of at most :data:`MAX_GRAMMAR_BYTES`."""
+    from ..atomic import read_bytes
+
+    data = read_bytes(path, MAX_GRAMMAR_BYTES)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise AbteError(f"cannot read grammar: {err}", Position(str(path))) from None
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        raise AbteError("grammar is not UTF-8 text", Position(str(path), line, err.start - data.rfind(b"\n", 0, err.start)),
+                        "save it as UTF-8") from None
     return parse_grammar(text, str(path))
 
 
@@ -183,13 +259,23 @@ def parse_grammar(text: str, path: str = "<string>") -> Grammar:
     except UnexpectedInput as err:
         raise _syntax_error(err, text, path) from None
     ponyge = any(t.type == "BARE" for t in tree.scan_values(lambda v: isinstance(v, Token)))
-    rules = tuple(_rule(node, text, path, ponyge) for node in tree.children)
+    if len(tree.children) > MAX_RULES:
+        raise AbteError(f"grammar has {len(tree.children)} rules, over the limit of {MAX_RULES}", Position(path, 1, 1))
+    rules, errors = [], []
+    for node in tree.children:
+        try:
+            rules.append(_rule(node, text, path, ponyge))
+        except AbteError as err:
+            errors.append(err)
+    raise_all(errors)
     if not rules:
         raise AbteError("grammar has no rules", Position(path, 1, 1), 'write one as <start> ::= "text" | <other>')
-    _check_duplicates(rules)
-    grammar = Grammar(rules, path)
-    _check_undefined(grammar)
-    _check_finite(grammar)
+    if sum(len(r.alternatives) for r in rules) > MAX_ALTERNATIVES:
+        raise AbteError(f"grammar has more than {MAX_ALTERNATIVES} alternatives", Position(path, 1, 1))
+    raise_all([*_duplicates(rules), *_repeated_alternatives(rules)])
+    grammar = Grammar(tuple(rules), path)
+    raise_all(_undefined(grammar))
+    raise_all(_infinite(grammar))
     return grammar
 
 
@@ -234,7 +320,13 @@ def _alternatives(tokens: list[Token], text: str, path: str, ponyge: bool) -> li
     is text of the phenotype (``if <c>:``). A grammar of quoted terminals says all its text in quotes."""
     if len(tokens) == 1 and tokens[0].type == "BARE" and GE_RANGE.fullmatch(tokens[0]):
         pos = Position(path, tokens[0].line, tokens[0].column)
-        return [(Symbol(str(k), False, pos),) for k in range(int(GE_RANGE.fullmatch(tokens[0])[1]))]
+        digits = GE_RANGE.fullmatch(tokens[0])[1]
+        n = int(digits) if len(digits) <= len(str(MAX_RANGE)) else MAX_RANGE + 1
+        if not 1 <= n <= MAX_RANGE:
+            shown = digits if len(digits) <= 12 else f"{digits[:9]}…"
+            raise AbteError(f"GE_RANGE:{shown} must give 1 to {MAX_RANGE} alternatives", pos,
+                            "the limits are listed in docs/limits.md")
+        return [(Symbol(str(k), False, pos),) for k in range(n)]
     symbols: list[Symbol] = []
     for before, token in zip([None, *tokens], tokens):
         if ponyge and before is not None:
@@ -259,35 +351,48 @@ def unescape(body: str) -> str:
     return re.sub(r"\\(.)", lambda m: ESCAPES.get(m[1], m[0]), body)
 
 
-def _check_duplicates(rules: tuple[Rule, ...]) -> None:
+def _duplicates(rules: list[Rule]) -> Iterator[AbteError]:
     first: dict[str, Rule] = {}
     for rule in rules:
         if rule.name in first:
-            raise AbteError(f"rule <{rule.name}> is defined twice", rule.pos,
+            yield AbteError(f"rule <{rule.name}> is defined twice", rule.pos,
                             f"first defined at line {first[rule.name].pos.line}; join the alternatives with |")
-        first[rule.name] = rule
+        first.setdefault(rule.name, rule)
 
 
-def _check_undefined(grammar: Grammar) -> None:
+def _repeated_alternatives(rules: list[Rule]) -> Iterator[AbteError]:
+    """An alternative written twice in one rule doubles its chance of being chosen, silently: say so."""
+    for rule in rules:
+        seen: set[tuple] = set()
+        for alt in rule.alternatives:
+            key = tuple((s.text, s.rule) for s in alt)
+            if key in seen:
+                yield AbteError(f"rule <{rule.name}> has the alternative {' '.join(map(str, alt))} twice",
+                                alt[0].pos if alt else rule.pos, "remove one; GE already chooses among distinct ones")
+            seen.add(key)
+
+
+def _undefined(grammar: Grammar) -> Iterator[AbteError]:
     for rule in grammar.rules:
         for alt in rule.alternatives:
             for s in alt:
                 if s.rule and s.text not in grammar.by_name:
-                    raise AbteError(f"rule <{s.text}> is used but never defined", s.pos,
+                    yield AbteError(f"rule <{s.text}> is used but never defined", s.pos,
                                     did_you_mean(s.text, grammar.by_name, lambda n: f"<{n}>"))
 
 
-def _check_finite(grammar: Grammar) -> None:
+def _infinite(grammar: Grammar) -> Iterator[AbteError]:
     depth = grammar.min_depth
     for rule in grammar.rules:
         if depth[rule.name] < INFINITE:
             continue
         if all(any(s.rule and s.text == rule.name for s in alt) for alt in rule.alternatives):
-            raise AbteError(f"rule <{rule.name}> never stops expanding: every alternative uses <{rule.name}> again",
+            yield AbteError(f"rule <{rule.name}> never stops expanding: every alternative uses <{rule.name}> again",
                             rule.pos, f"add an alternative without <{rule.name}>")
+            continue
         stuck = sorted({s.text for alt in rule.alternatives for s in alt if s.rule and depth[s.text] == INFINITE})
         names = ", ".join(f"<{n}>" for n in stuck)
-        raise AbteError(f"rule <{rule.name}> has no finite derivation", rule.pos,
+        yield AbteError(f"rule <{rule.name}> has no finite derivation", rule.pos,
                         f"every alternative needs {names}, which never stops expanding" if len(stuck) == 1
                         else f"every alternative needs one of {names}, which never stop expanding")
 
@@ -299,10 +404,15 @@ def check_grammar(grammar: Grammar, palette: Palette | None = None,
     """Check ``grammar`` against the depth limits of a run and, for a tree grammar, against ``palette``.
 
     Returns the warnings (unreachable rules) as ``path:line:col: warning: …`` lines; raises
-    :class:`AbteError` on the first error."""
-    _check_depths(grammar, max_derivation_depth, max_tree_depth)
+    :class:`AbteError` with every error found."""
+    errors = list(_depth_errors(grammar, max_derivation_depth, max_tree_depth))
     if grammar.is_tree:
-        _check_tags(grammar, palette)
+        errors += _tag_errors(grammar, palette)
+    start = grammar.rule(grammar.start)
+    if _fixpoint(grammar, _silence)[start.name]:
+        errors.append(AbteError(f"every phenotype of <{start.name}> is empty", start.pos,
+                                "a phenotype is the text of the terminals derived; give it a non-empty one"))
+    raise_all(errors)
     used = grammar.reachable()
     return [f"{r.pos}: warning: rule <{r.name}> is never used (unreachable from <{grammar.start}>)"
             for r in grammar.rules if r.name not in used]
@@ -313,24 +423,34 @@ def check_file(path: str | Path, palette: Palette | None = None) -> list[str]:
     return check_grammar(read_grammar(path), palette)
 
 
-def _check_depths(grammar: Grammar, max_derivation_depth: int, max_tree_depth: int) -> None:
+def _silence(grammar: Grammar, alt: tuple[Symbol, ...], table: dict[str, float]) -> int:
+    """0 when ``alt`` can derive some text, 1 when it derives only the empty string (for :func:`_fixpoint`)."""
+    return 0 if any(table[s.text] == 0 if s.rule else s.text for s in alt) else 1
+
+
+def _depth_errors(grammar: Grammar, max_derivation_depth: int, max_tree_depth: int) -> Iterator[AbteError]:
     start = grammar.rule(grammar.start)
     need = grammar.min_depth[start.name]
     if need > max_derivation_depth:
-        raise AbteError(f"rule <{start.name}> needs derivation depth {need}, more than the max derivation "
+        yield AbteError(f"rule <{start.name}> needs derivation depth {need}, more than the max derivation "
                         f"depth {max_derivation_depth}", start.pos,
                         "shorten the chain of rules or raise max_derivation_depth")
     tree = grammar.min_tree_depth[start.name]
     if grammar.is_tree and tree > max_tree_depth:
-        raise AbteError(f"the shallowest tree <{start.name}> derives has depth {tree}, more than the max tree "
+        yield AbteError(f"the shallowest tree <{start.name}> derives has depth {tree}, more than the max tree "
                         f"depth {max_tree_depth}", start.pos, "nest fewer control nodes or raise max_tree_depth")
 
 
-def _check_tags(grammar: Grammar, palette: Palette | None) -> None:
+def _tag_errors(grammar: Grammar, palette: Palette | None) -> list[AbteError]:
     """Each alternative of a tree grammar is balanced XML (so every phenotype is), naming palette nodes."""
+    errors = []
     for rule in grammar.rules:
         for alt in rule.alternatives:
-            _check_balanced(rule, alt, palette)
+            try:
+                _check_balanced(rule, alt, palette)
+            except AbteError as err:
+                errors.append(err)
+    return errors
 
 
 def _check_balanced(rule: Rule, alt: tuple[Symbol, ...], palette: Palette | None) -> None:
@@ -338,6 +458,11 @@ def _check_balanced(rule: Rule, alt: tuple[Symbol, ...], palette: Palette | None
     for s in alt:
         if s.rule:
             continue
+        stray = re.search(r"[^ \t\r\n]", XML_TAG.sub("", s.text)) or NOT_XML.search(s.text)
+        if stray:
+            raise AbteError(f"terminal {s.text!r} of rule <{rule.name}> holds {stray[0]!r} outside a whole XML tag",
+                            s.pos, "in a tree grammar a terminal holds whole tags, such as \"<Sequence>\", "
+                            "and spaces between them")
         for m in XML_TAG.finditer(s.text):
             closing, name, empty = m.groups()
             pos = Position(s.pos.path, s.pos.line, s.pos.col + m.start())

@@ -83,6 +83,7 @@ class Tables:
             self.offsets.append([self._offsets(c) for c in codes])
         self.counts = [len(c) for c in self.choices]
         self.start = index[grammar.start]
+        self.cyclic = grammar.cyclic
         self.recursive = self._recursive()
 
     def _terminal(self, text: str, known: dict[str, int]) -> int:
@@ -104,18 +105,8 @@ class Tables:
 
     def _recursive(self) -> list[list[bool]]:
         """``recursive[r][k]``: alternative k of rule r uses a rule that can derive itself again."""
-        succ = [{c for alt in alts for c in alt if c < self.rules} for alts in self.alt_symbols]
-        cyclic = [r in self._closure(succ, succ[r]) for r in range(self.rules)]
+        cyclic = [name in self.cyclic for name in self.names]
         return [[any(c < self.rules and cyclic[c] for c in alt) for alt in alts] for alts in self.alt_symbols]
-
-    @staticmethod
-    def _closure(succ: list[set[int]], start: set[int]) -> set[int]:
-        seen, todo = set(start), list(start)
-        while todo:
-            for nxt in succ[todo.pop()] - seen:
-                seen.add(nxt)
-                todo.append(nxt)
-        return seen
 
 
 class Mapper:

@@ -36,6 +36,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .. import runtime
+from ..atomic import read_bytes
 from ..bt.nodes import BUILTINS, Palette
 from ..bt.tree import Node
 from ..bt.xml import Document
@@ -253,12 +254,14 @@ def read_allocation(path: str | Path, scenario: Scenario) -> dict[str, list[str]
     """The allocation of ``abte auction --json``: ``{"allocation": [{"robot": {"id"}, "tasks": [{"id"}…]}…]}``."""
     where = Position(str(path), 1, 1)
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
+        data = json.loads(read_bytes(path, 16 * 1024 * 1024))
         plan = {entry["robot"]["id"]: [t["id"] for t in entry["tasks"]] for entry in data["allocation"]}
     except OSError as err:
         raise AbteError(f"cannot read file: {err.strerror}", where) from None
     except json.JSONDecodeError as err:
         raise AbteError(f"malformed JSON: {err.msg}", Position(str(path), err.lineno, err.colno)) from None
+    except UnicodeDecodeError:
+        raise AbteError("malformed JSON: not UTF-8 text", where) from None
     except (KeyError, TypeError):
         raise AbteError("not an allocation", where,
                         'expected {"allocation": [{"robot": {"id": …}, "tasks": [{"id": …}, …]}, …]}') from None

@@ -10,7 +10,8 @@ obstacles, known names, unique ids, an existing grammar file), each error at ``p
 overrides already applied, so every later stage sees one consistent scenario.
 
 The records are in :mod:`.records`, the schema pass in :mod:`.xsd`, the reader and its semantic
-checks in :mod:`.reader`; every name is imported from here.
+checks in :mod:`.reader`, the bounds on what a scenario may ask for in :mod:`.limits`; every name is
+imported from here.
 """
 
 from .reader import EVOLUTION_NAMES, check_file, generate_tasks, generate_team, read_scenario

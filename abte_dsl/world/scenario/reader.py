@@ -4,13 +4,30 @@ was written, and the generation of a team or task list the file asks for instead
 
 from __future__ import annotations
 
+import math
 import random
+import unicodedata
 from dataclasses import replace
 from pathlib import Path
 
+from ...bt.nodes import check_name
 from ...bt.xmlsafe import Source, read_xml
-from ...errors import AbteError, did_you_mean
+from ...errors import AbteError, Position, did_you_mean, raise_all
 from ...ge.evolution import EvolutionConfig
+from .limits import (
+    EVOLUTION_LIMITS,
+    LIMITS_HINT,
+    MAX_INT,
+    MAX_NUMBER,
+    MAX_OBSTACLES,
+    MAX_POINTS,
+    MAX_ROBOTS,
+    MAX_SEED,
+    MAX_SIDE,
+    MAX_TASKS,
+    MAX_TYPES,
+    check_overrides,
+)
 from .records import (
     AuctionConfig,
     FitnessConfig,
@@ -29,18 +46,23 @@ from .xsd import schema, schema_error
 EVOLUTION_NAMES = {"max_depth": "max_tree_depth", "wraps": "max_wraps", "initialisation": "init"}
 
 
+
 def read_scenario(path: str | Path, *, tasks: int | None = None, groups: int | None = None,
                   energy: float | None = None) -> Scenario:
     """Read and check a scenario; ``tasks`` keeps the first N of an explicit list (or generates N),
-    ``groups`` replaces the team by that many generated groups, ``energy`` sets every robot's E0."""
+    ``groups`` replaces the team by that many generated groups, ``energy`` sets every robot's E0.
+    Raises :class:`AbteError` with every error found."""
+    check_overrides(tasks, groups, energy)
     return _Reader(read_xml(path)).scenario(tasks, groups, energy)[0]
 
 
 def check_file(path: str | Path, palette=None) -> list[str]:
-    """``abte check`` for a scenario: its warnings; raises :class:`AbteError` at the first error.
+    """``abte check`` for a scenario: its warnings; raises :class:`AbteError` with every error found.
     With a palette, a task type whose ``Is<Type>``/``Execute<Type>`` leaves it lacks is a warning:
-    trees checked against that palette could never execute such tasks."""
+    trees checked against that palette could never execute such tasks. The scenario's grammar is checked
+    too, against the palette and the evolution's depth bounds, so that what passes here also runs."""
     scenario, warnings = _Reader(read_xml(path)).scenario(None, None, None)
+    _check_grammar(scenario, palette)
     if palette is not None:
         for t in scenario.task_types:
             missing = [n for n in (f"Is{t.name}", f"Execute{t.name}") if n not in palette]
@@ -50,6 +72,20 @@ def check_file(path: str | Path, palette=None) -> list[str]:
     return warnings
 
 
+def _check_grammar(scenario: Scenario, palette) -> None:
+    from ...ge.grammar import check_grammar, read_grammar
+
+    grammar = read_grammar(scenario.grammar)
+    if not grammar.is_tree:
+        raise AbteError("the grammar derives no behavior tree (none of its terminals holds an XML tag)",
+                        Position(str(scenario.grammar)), 'an execution grammar writes "<Sequence>" … "</Sequence>"')
+    check_grammar(grammar, palette, scenario.evolution.max_derivation_depth, scenario.evolution.max_tree_depth)
+
+
+class _Skip(Exception):
+    """A check that cannot be made because something it depends on was already reported."""
+
+
 class _Reader:
     """One scenario file: the schema pass, then each semantic check where the value was written."""
 
@@ -57,44 +93,88 @@ class _Reader:
         self.src = source
         self.folder = Path(source.path).resolve().parent
         self.warnings: list[str] = []
+        self.errors: list[AbteError] = []
+        self.broken: set[str] = set()  # names whose definition had an error (not reported again where used)
+
+    def attempt(self, check, *args, default=None):
+        """``check(*args)``, or ``default`` with the error kept, so that one file reports all its errors."""
+        try:
+            return check(*args)
+        except AbteError as err:
+            self.errors.append(err)
+        except _Skip:
+            pass
+        return default
 
     def scenario(self, n_tasks, n_groups, energy) -> tuple[Scenario, list[str]]:
         root = self.src.root
         if root.tag != "scenario":
             raise AbteError(f"<{root.tag}> is not a scenario", self.src.pos(root), "the top element is <scenario>")
         if not schema().validate(root.getroottree()):
-            raise schema_error(self.src, schema().error_log[0])
-        world = self.world(root.find("world"))
+            raise_all([schema_error(self.src, entry) for entry in schema().error_log])
+        world = self.attempt(self.world, root.find("world"))
         task_types = self.task_types(root.findall("task_type"))
         robot_types = self.robot_types(root.findall("robot_type"), task_types, energy)
-        robots, groups = self.team(root, robot_types, world, n_groups)
-        tasks, seed = self.tasks(root, task_types, world, n_tasks)
+        team = self.attempt(self.team, root, robot_types, world, n_groups, default=((), None)) if world else None
+        tasks = self.attempt(self.tasks, root, task_types, world, n_tasks, default=((), None)) if world else None
+        evolution = root.find("evolution")
+        sections = dict(auction=self.attempt(self.auction, root.find("auction")),
+                        grammar=self.attempt(self.grammar, evolution), evolution=self.attempt(self.evolution, evolution),
+                        fitness=self.attempt(self.fitness, root.find("fitness")),
+                        simulation=self.attempt(self.simulation, root.find("simulation")))
+        raise_all(self.errors)
         scenario = Scenario(
             name=root.get("name"), path=self.src.path, world=world, task_types=tuple(task_types.values()),
-            robot_types=tuple(robot_types.values()), robots=robots, tasks=tasks,
-            auction=self.auction(root.find("auction")), grammar=self.grammar(root.find("evolution")),
-            evolution=self.evolution(root.find("evolution")),
-            fitness=self.fitness(root.find("fitness")), simulation=self.simulation(root.find("simulation")),
-            groups=groups, task_seed=seed)
+            robot_types=tuple(robot_types.values()), robots=team[0], tasks=tasks[0], **sections,
+            groups=team[1], task_seed=tasks[1])
         self.warn_unserved(scenario)
+        self.warn_walled_in(scenario, root)
         return scenario, self.warnings
 
     # -- numbers -------------------------------------------------------------------------------
 
-    def number(self, elem, attr: str, default=None, kind=float, rule: str | None = None, what: str = ""):
-        """``elem``'s ``attr`` as ``kind``; ``rule`` is ``positive``, ``nonneg`` or ``fraction``."""
+    def number(self, elem, attr: str, default=None, kind=float, rule: str | None = None, what: str = "",
+               high: float | None = None):
+        """``elem``'s ``attr`` as ``kind``, finite and at most ``high`` in size (:data:`MAX_INT` or
+        :data:`MAX_NUMBER` by default); ``rule`` is ``positive``, ``nonneg`` or ``fraction``."""
         raw = elem.get(attr) if elem is not None else None
         if raw is None:
             return default
-        value = kind(raw) if kind is int else float(raw)
+        high = high if high is not None else (MAX_INT if kind is int else MAX_NUMBER)
+        shown = raw if len(raw) <= 24 else f"{raw[:20]}… ({len(raw)} characters)"
+        try:
+            value = int(raw) if kind is int else float(raw)
+        except ValueError:  # Python refuses integers of over 4300 digits
+            value = math.inf
+        if (kind is not int and not math.isfinite(value)) or abs(value) > high:
+            raise AbteError(f"{what}{attr} is out of range, got {shown}", self.src.pos(elem, attr),
+                            f"at most {high:,}; {LIMITS_HINT}" if kind is int else f"at most {high:g}; {LIMITS_HINT}")
         ok = {"positive": value > 0, "nonneg": value >= 0, "fraction": 0 <= value <= 1, None: True}[rule]
         if not ok:
             need = {"positive": "positive", "nonneg": ">= 0", "fraction": "between 0 and 1"}[rule]
-            raise AbteError(f"{what}{attr} must be {need}, got {raw}", self.src.pos(elem, attr))
+            raise AbteError(f"{what}{attr} must be {need}, got {shown}", self.src.pos(elem, attr))
         return value
 
+    def identifier(self, elem, attr: str, what: str) -> str:
+        """A name the project uses as a node name or a file name: BT.CPP's rules, no control characters."""
+        name = elem.get(attr)
+        bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp")]
+        if bad:
+            raise AbteError(f"{what} {name!r} contains the control character {bad[0]!r}", self.src.pos(elem, attr),
+                            "names are printable text")
+        check_name(name, what, self.src.pos(elem, attr))
+        return name
+
+    def limit(self, count: int, most: int, what: str, elem) -> None:
+        if count > most:
+            raise AbteError(f"{count} {what}, over the limit of {most}", self.src.pos(elem), LIMITS_HINT)
+
     def point(self, elem, world: WorldMap, what: str) -> tuple[int, int]:
-        x, y = int(elem.get("x")), int(elem.get("y"))
+        if (elem.get("x") is None) != (elem.get("y") is None):
+            given, missing = ("x", "y") if elem.get("y") is None else ("y", "x")
+            raise AbteError(f"{what} has {given} but no {missing}", self.src.pos(elem, given),
+                            "give both coordinates, or neither to start at the world's start")
+        x, y = (self.number(elem, k, kind=int, high=MAX_SIDE, what=f"{what}: ") for k in ("x", "y"))
         if not world.inside(x, y):
             raise AbteError(f"{what} at ({x}, {y}) lies outside the {world.width} x {world.height} map",
                             self.src.pos(elem), f"coordinates run 0..{world.width} and 0..{world.height}")
@@ -115,9 +195,13 @@ class _Reader:
     # -- sections ------------------------------------------------------------------------------
 
     def world(self, elem) -> WorldMap:
-        width = self.number(elem, "width", kind=int, rule="positive", what="world ")
-        height = self.number(elem, "height", kind=int, rule="positive", what="world ")
+        width = self.number(elem, "width", kind=int, rule="positive", what="world ", high=MAX_SIDE)
+        height = self.number(elem, "height", kind=int, rule="positive", what="world ", high=MAX_SIDE)
+        if (width + 1) * (height + 1) > MAX_POINTS:
+            raise AbteError(f"the {width} x {height} map has {(width + 1) * (height + 1):,} points, over the limit "
+                            f"of {MAX_POINTS:,}", self.src.pos(elem), LIMITS_HINT)
         factor = self.number(elem, "energy_factor", rule="nonneg", what="world ")
+        self.limit(len(elem.findall("obstacle")), MAX_OBSTACLES, "obstacles", elem)
         obstacles = tuple(self.obstacle(o) for o in elem.findall("obstacle"))
         world = WorldMap(width, height, factor, (width // 2, height // 2), obstacles)
         start = elem.find("start")
@@ -129,7 +213,7 @@ class _Reader:
         return world
 
     def obstacle(self, elem) -> Obstacle:
-        o = Obstacle(*(int(elem.get(k)) for k in ("x_min", "x_max", "y_min", "y_max")))
+        o = Obstacle(*(self.number(elem, k, kind=int, what="obstacle ") for k in ("x_min", "x_max", "y_min", "y_max")))
         for low, high in (("x_min", "x_max"), ("y_min", "y_max")):
             if getattr(o, low) > getattr(o, high):
                 raise AbteError(f"obstacle {low} {getattr(o, low)} exceeds {high} {getattr(o, high)}",
@@ -137,32 +221,46 @@ class _Reader:
         return o
 
     def task_types(self, elems) -> dict[str, TaskType]:
-        self.unique(elems, "name", "task type")
+        self.attempt(self.limit, len(elems), MAX_TYPES, "task types", elems[0])
+        self.attempt(self.unique, elems, "name", "task type")
         types = {}
         for e in elems:
-            what = f"task type '{e.get('name')}': "
-            types[e.get("name")] = TaskType(
-                e.get("name"), int(e.get("priority")),
-                self.number(e, "time_limit", rule="positive", what=what),
-                self.number(e, "energy_rate", rule="nonneg", what=what),
-                self.number(e, "workload", rule="positive", what=what))
+            kind = self.attempt(self.task_type, e)
+            if kind is None:
+                self.broken.add(e.get("name"))
+            else:
+                types.setdefault(kind.name, kind)
         return types
 
+    def task_type(self, e) -> TaskType:
+        what = f"task type '{e.get('name')}': "
+        return TaskType(self.identifier(e, "name", "task type name"), self.number(e, "priority", kind=int, what=what),
+                        self.number(e, "time_limit", rule="positive", what=what),
+                        self.number(e, "energy_rate", rule="nonneg", what=what),
+                        self.number(e, "workload", rule="positive", what=what))
+
     def robot_types(self, elems, task_types: dict[str, TaskType], energy: float | None) -> dict[str, RobotType]:
-        self.unique(elems, "name", "robot type")
-        if energy is not None and energy <= 0:
-            raise AbteError(f"--energy must be positive, got {energy:g}", self.src.pos(elems[0], "energy"))
+        self.attempt(self.limit, len(elems), MAX_TYPES, "robot types", elems[0])
+        self.attempt(self.unique, elems, "name", "robot type")
         types = {}
         for e in elems:
-            what = f"robot type '{e.get('name')}': "
-            caps = self.capabilities(e, task_types, what)
-            if not any(value > 0 for _, value in caps):
-                raise AbteError(f"robot type '{e.get('name')}' can do no task", self.src.pos(e),
-                                "give it a positive <capability> for at least one task type")
-            e0 = self.number(e, "energy", rule="positive", what=what)
-            types[e.get("name")] = RobotType(e.get("name"), self.number(e, "speed", rule="positive", what=what),
-                                             e0 if energy is None else float(energy), caps)
+            kind = self.attempt(self.robot_type, e, task_types, energy)
+            if kind is None:
+                self.broken.add(e.get("name"))
+            else:
+                types.setdefault(kind.name, kind)
         return types
+
+    def robot_type(self, e, task_types: dict[str, TaskType], energy: float | None) -> RobotType:
+        what = f"robot type '{e.get('name')}': "
+        name = self.identifier(e, "name", "robot type name")
+        caps = self.capabilities(e, task_types, what)
+        if not any(value > 0 for _, value in caps):
+            raise AbteError(f"robot type '{name}' can do no task", self.src.pos(e),
+                            "give it a positive <capability> for at least one task type")
+        e0 = self.number(e, "energy", rule="positive", what=what)
+        return RobotType(name, self.number(e, "speed", rule="positive", what=what),
+                         e0 if energy is None else float(energy), caps)
 
     def capabilities(self, elem, task_types, what: str) -> tuple[tuple[str, float], ...]:
         caps = elem.findall("capability")
@@ -171,7 +269,7 @@ class _Reader:
             self.known(c, "task", task_types, "task type")
         values = []
         for c in caps:
-            value = float(c.get("value"))
+            value = self.number(c, "value", what=f"{what}capability for {c.get('task')}: ")
             if value < 0:
                 raise AbteError(f"{what}capability for {c.get('task')} must be >= 0, got {c.get('value')}",
                                 self.src.pos(c, "value"), "0 means the robot cannot do that task type")
@@ -180,6 +278,8 @@ class _Reader:
 
     def known(self, elem, attr: str, names, what: str) -> None:
         name = elem.get(attr)
+        if name in self.broken:
+            raise _Skip()
         if name not in names:
             raise AbteError(f"unknown {what} '{name}'", self.src.pos(elem, attr),
                             did_you_mean(name, names, lambda s: f"'{s}'") or f"{what}s here: " + ", ".join(names))
@@ -188,7 +288,7 @@ class _Reader:
              n_groups: int | None) -> tuple[tuple[Robot, ...], int | None]:
         team = root.find("team")
         elems = root.findall("robot") if team is None else team.findall("robot")
-        groups = self.number(team, "groups", kind=int, rule="positive", what="team ")
+        groups = self.number(team, "groups", kind=int, rule="positive", what="team ", high=MAX_ROBOTS)
         if groups is not None and elems:
             raise AbteError("<team groups=…> cannot also list robots", self.src.pos(elems[0]),
                             "either generate groups or list <robot> elements")
@@ -198,30 +298,33 @@ class _Reader:
                                 self.src.pos(team if team is not None else root))
             groups = n_groups
         if groups is not None:
+            self.limit(groups * len(robot_types), MAX_ROBOTS, f"robots ({groups} groups of {len(robot_types)})",
+                       team if team is not None else root)
             return generate_team(robot_types.values(), groups, world.start), groups
         if not elems:
             raise AbteError("the team has no robots", self.src.pos(team), 'add groups="3" or <robot> elements')
-        self.unique(elems, "id", "robot id")
-        robots = []
-        for e in elems:
-            self.known(e, "type", robot_types, "robot type")
-            where = self.point(e, world, f"robot '{e.get('id')}'") if e.get("x") is not None else world.start
-            robots.append(Robot(e.get("id"), robot_types[e.get("type")], *where))
-        return tuple(robots), None
+        self.limit(len(elems), MAX_ROBOTS, "robots", elems[0])
+        self.attempt(self.unique, elems, "id", "robot id")
+        robots = [self.attempt(self.robot, e, robot_types, world) for e in elems]
+        return tuple(r for r in robots if r is not None), None
+
+    def robot(self, e, robot_types: dict[str, RobotType], world: WorldMap) -> Robot:
+        rid = self.identifier(e, "id", "robot id")
+        self.known(e, "type", robot_types, "robot type")
+        placed = e.get("x") is not None or e.get("y") is not None
+        where = self.point(e, world, f"robot '{rid}'") if placed else world.start
+        return Robot(rid, robot_types[e.get("type")], *where)
 
     def tasks(self, root, task_types: dict[str, TaskType], world: WorldMap,
               n_tasks: int | None) -> tuple[tuple[Task, ...], int | None]:
         holder = root.find("tasks")
         elems = root.findall("task") if holder is None else holder.findall("task")
-        count = self.number(holder, "generate", kind=int, rule="nonneg", what="tasks ")
+        count = self.number(holder, "generate", kind=int, rule="nonneg", what="tasks ", high=MAX_TASKS)
         if count is not None and elems:
             raise AbteError("<tasks generate=…> cannot also list tasks", self.src.pos(elems[0]),
                             "either generate tasks or list <task> elements")
-        if n_tasks is not None and n_tasks < 0:
-            raise AbteError(f"--tasks must be >= 0, got {n_tasks}",
-                            self.src.pos(holder if holder is not None else root))
         if count is not None:
-            seed = self.number(holder, "seed", 0, kind=int)
+            seed = self.number(holder, "seed", 0, kind=int, high=MAX_SEED)
             count = count if n_tasks is None else n_tasks
             free = world.free_cells()
             if count > len(free):
@@ -231,15 +334,18 @@ class _Reader:
         if not elems:
             raise AbteError("the scenario has no tasks", self.src.pos(holder), 'add generate="…" or <task> elements')
         if n_tasks is not None and n_tasks > len(elems):
-            raise AbteError(f"--tasks {n_tasks} asks for more than the {len(elems)} tasks listed",
-                            self.src.pos(holder if holder is not None else elems[0]))
-        self.unique(elems, "id", "task id")
+            raise AbteError(f"asks for {n_tasks} tasks, more than the {len(elems)} tasks listed in {self.src.path}",
+                            Position("--tasks"), f"give at most {len(elems)}, or let the scenario generate tasks")
+        self.limit(len(elems), MAX_TASKS, "tasks", elems[0])
+        self.attempt(self.unique, elems, "id", "task id")
         chosen = elems if n_tasks is None else elems[:n_tasks]
-        tasks = []
-        for e in chosen:
-            self.known(e, "type", task_types, "task type")
-            tasks.append(Task(e.get("id"), task_types[e.get("type")], *self.point(e, world, f"task '{e.get('id')}'")))
-        return tuple(tasks), None
+        tasks = [self.attempt(self.task, e, task_types, world) for e in chosen]
+        return tuple(t for t in tasks if t is not None), None
+
+    def task(self, e, task_types: dict[str, TaskType], world: WorldMap) -> Task:
+        tid = self.identifier(e, "id", "task id")
+        self.known(e, "type", task_types, "task type")
+        return Task(tid, task_types[e.get("type")], *self.point(e, world, f"task '{tid}'"))
 
     def auction(self, elem) -> AuctionConfig:
         d = AuctionConfig()
@@ -247,8 +353,12 @@ class _Reader:
                              self.number(elem, "reply_timeout", d.reply_timeout, rule="positive", what="auction "))
 
     def grammar(self, elem) -> Path:
-        grammar = (self.folder / elem.get("grammar")).resolve()
-        if not grammar.is_file():
+        try:
+            grammar = (self.folder / elem.get("grammar")).resolve()
+            found = grammar.is_file()
+        except (OSError, ValueError):
+            found = False
+        if not found:
             raise AbteError(f"grammar file '{elem.get('grammar')}' does not exist", self.src.pos(elem, "grammar"),
                             "a relative path is resolved against the scenario file's folder")
         return grammar
@@ -261,7 +371,8 @@ class _Reader:
                 "codon_size": "positive", "genome_length": "positive", "wraps": "nonneg", "seed": None,
                 "max_init_depth": "positive"}
         values = {EVOLUTION_NAMES.get(k, k): self.number(elem, k, getattr(d, EVOLUTION_NAMES.get(k, k)), kind=int,
-                                                         rule=r, what="evolution ") for k, r in ints.items()}
+                                                         rule=r, what="evolution ", high=EVOLUTION_LIMITS.get(k))
+                  for k, r in ints.items()}
         for k in ("crossover_probability", "mutation_probability"):
             values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
         for k in ("initialisation", "crossover", "mutation", "replacement"):
@@ -288,6 +399,18 @@ class _Reader:
             self.number(elem, "max_ticks", d.max_ticks, kind=int, rule="positive", what="simulation "),
             self.number(elem, "max_root_failures", d.max_root_failures, kind=int, rule="positive", what="simulation "),
             self.number(elem, "stop_energy", d.stop_energy, rule="fraction", what="simulation "))
+
+    def warn_walled_in(self, scenario: Scenario, root) -> None:
+        """A task no robot can reach (obstacles wall it in) is legal (it stays undone) but worth a warning."""
+        if not scenario.world.obstacles or not scenario.tasks:
+            return
+        reached = scenario.world.reachable({(r.x, r.y) for r in scenario.robots})
+        listed = {e.get("id"): e for e in root.iter("task")}
+        for t in scenario.tasks:
+            if not reached(t.x, t.y):
+                where = self.src.pos(listed.get(t.id, root.find("tasks") if root.find("tasks") is not None else root))
+                self.warnings.append(f"{where}: warning: task '{t.id}' at ({t.x}, {t.y}) is walled in by obstacles: "
+                                     "no robot can reach it, so it stays undone")
 
     def warn_unserved(self, scenario: Scenario) -> None:
         """A task type no robot type can do is legal (its tasks stay undone) but almost always a slip."""

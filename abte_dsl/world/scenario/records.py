@@ -6,6 +6,7 @@ They know nothing of XML, so every later stage (auction, evolution, simulation) 
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,6 +88,29 @@ class WorldMap:
 
     def free_cells(self) -> list[tuple[int, int]]:
         return [(x, y) for y in range(self.height + 1) for x in range(self.width + 1) if self.free(x, y)]
+
+    def reachable(self, starts):
+        """Whether a point is free and 4-connected to one of ``starts``, as a function of ``(x, y)``: one
+        breadth-first search of the grid, which the reader bounds (:mod:`.limits`)."""
+        cols = self.width + 1
+        free = bytearray(b"\1") * (cols * (self.height + 1))
+        for o in self.obstacles:
+            for y in range(max(o.y_min, 0), min(o.y_max, self.height) + 1):
+                lo, hi = max(o.x_min, 0), min(o.x_max, self.width)
+                if lo <= hi:
+                    free[y * cols + lo:y * cols + hi + 1] = bytes(hi - lo + 1)
+        seen = bytearray(len(free))
+        todo = deque(y * cols + x for x, y in starts if self.free(x, y))
+        for i in todo:
+            seen[i] = 1
+        while todo:
+            i = todo.popleft()
+            x = i % cols
+            for j in (i - cols, i + cols, i - 1 if x > 0 else -1, i + 1 if x < cols - 1 else -1):
+                if 0 <= j < len(free) and free[j] and not seen[j]:
+                    seen[j] = 1
+                    todo.append(j)
+        return lambda x, y: self.inside(x, y) and bool(seen[y * cols + x])
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,242 @@
+"""Nothing escapes the output folder and nothing of the user's is deleted (docs/limits.md).
+
+Ids from a scenario become file names only when they are names; ``abte run --out`` replaces only a folder
+that is empty or that abte wrote, and refuses others before any work; files get the umask's mode; an
+interrupted, killed or failed run leaves nothing that the next run does not clean. The full-disk and
+read-only cases mount a small tmpfs, which needs root: elsewhere they skip and say so.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from abte_dsl import atomic
+from abte_dsl.cli import main
+from abte_dsl.errors import AbteError
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def project(tmp_path) -> Path:
+    """A copy of the project's trees, grammars and scenarios."""
+    for folder in ("trees", "grammars", "scenarios"):
+        shutil.copytree(ROOT / folder, tmp_path / folder)
+    return tmp_path
+
+
+def abte(*args: str):
+    result = CliRunner().invoke(main, list(args))
+    if result.exception and not isinstance(result.exception, SystemExit):
+        raise result.exception
+    return result
+
+
+def leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if ".partial-" in p.name or ".old-" in p.name
+                  or p.name.endswith(".tmp"))
+
+
+# ---------------------------------------------------------------------------------------------- finding 1
+
+@pytest.mark.parametrize("rid, message", [
+    ("../../scenarios/victim", "contains forbidden character(s) . /"),
+    ("a/b", "contains forbidden character(s) /"),
+    ("R1&#10;x", "contains the control character '\\n'"),
+    ("R1&#9;", "contains the control character '\\t'"),
+])
+def test_a_robot_id_that_is_no_name_is_refused(project, rid, message):
+    victim = project / "scenarios" / "victim.xml"
+    victim.write_text("mine")
+    text = (project / "scenarios" / "tiny.xml").read_text().replace('id="R1-1"', f'id="{rid}"')
+    (project / "scenarios" / "s.xml").write_text(text)
+    for command in (["check"], ["run", "--out", str(project / "out")]):
+        result = abte(*command, str(project / "scenarios" / "s.xml"))
+        assert result.exit_code == 2 and message in result.stderr, result.stderr
+        assert "robot id" in result.stderr and ":23:" in result.stderr  # the line of the robot's id
+    assert victim.read_text() == "mine" and not (project / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["../x", "a/b", "..", ".", "", "a\\b", "x\0"])
+def test_output_paths_stay_inside_their_folder(tmp_path, name):
+    with pytest.raises(AbteError, match="cannot be used as a file name"):
+        atomic.child(tmp_path, name, ".xml")
+    assert atomic.child(tmp_path, "R1-1", ".xml") == tmp_path / "R1-1.xml"
+
+
+# ---------------------------------------------------------------------------------------------- finding 2
+
+def test_out_never_replaces_the_folder_of_its_inputs(project):
+    (project / "s2").mkdir()
+    text = (project / "scenarios" / "tiny.xml").read_text()
+    (project / "s2" / "tiny.xml").write_text(text)
+    result = abte("run", str(project / "s2" / "tiny.xml"), "--out", str(project / "s2"))
+    assert result.exit_code == 2 and "the output folder holds the input" in result.stderr
+    assert (project / "s2" / "tiny.xml").read_text() == text
+    result = abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(project))
+    assert result.exit_code == 2 and "holds the input" in result.stderr
+
+
+def test_out_refuses_a_folder_abte_did_not_write(project):
+    (project / "mine").mkdir()
+    (project / "mine" / "notes.txt").write_text("keep me")
+    result = abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(project / "mine"))
+    assert result.exit_code == 2 and "holds files abte did not write" in result.stderr
+    assert "choose a new or empty folder" in result.stderr and "evolving" not in result.stderr  # before any work
+    assert (project / "mine" / "notes.txt").read_text() == "keep me" and leftovers(project) == []
+
+
+def test_out_refuses_the_current_folder_and_files_before_any_work(project, monkeypatch):
+    monkeypatch.chdir(project / "scenarios")
+    result = abte("run", "tiny.xml", "--out", ".")
+    assert result.exit_code == 2 and "may not be the current folder" in result.stderr
+    result = abte("run", "tiny.xml", "--out", "..")
+    assert result.exit_code == 2 and "may not be the current folder or one above it" in result.stderr
+    Path("afile").write_text("x")
+    result = abte("run", "tiny.xml", "--out", "afile/sub")
+    assert result.exit_code == 2 and "afile is a file, not a folder" in result.stderr
+    assert "Traceback" not in result.stderr and Path("afile").read_text() == "x"
+
+
+def test_out_replaces_its_own_output_and_an_empty_folder(project):
+    out = project / "out"
+    out.mkdir()
+    scenario = str(project / "scenarios" / "tiny.xml")
+    assert abte("run", scenario, "--out", str(out), "--no-images").exit_code == 0
+    assert (out / atomic.MARKER).is_file() and (out / "metrics.json").is_file()
+    (out / "stale.txt").write_text("from an earlier run")  # inside abte's own folder: replaced with it
+    assert abte("run", scenario, "--out", str(out), "--no-images").exit_code == 0
+    assert not (out / "stale.txt").exists() and leftovers(project) == []
+
+
+@pytest.fixture
+def tmpfs(tmp_path):
+    """A 40 KiB tmpfs (root only), unmounted afterwards."""
+    mount = tmp_path / "mnt"
+    mount.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root and mount(8)")
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=40k", "tmpfs", str(mount)], capture_output=True)
+    if done.returncode:
+        pytest.skip(f"cannot mount a tmpfs here: {done.stderr.decode().strip()}")
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=True)
+
+
+def test_a_full_disk_is_a_clear_error_and_keeps_the_previous_output(project, tmpfs):
+    (tmpfs / "out").mkdir()
+    (tmpfs / "out" / atomic.MARKER).write_text(atomic.MARKER_TEXT)
+    (tmpfs / "out" / "metrics.json").write_text("previous")
+    result = abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(tmpfs / "out"), "--no-images")
+    assert result.exit_code == 2, result.stderr
+    assert "cannot write: No space left on device" in result.stderr and "Traceback" not in result.stderr
+    assert (tmpfs / "out" / "metrics.json").read_text() == "previous" and leftovers(tmpfs) == []
+
+
+def test_a_read_only_file_system_is_refused_before_any_work(project, tmpfs):
+    subprocess.run(["mount", "-o", "remount,ro", str(tmpfs)], check=True)
+    result = abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(tmpfs / "out"))
+    assert result.exit_code == 2 and "read-only file system" in result.stderr, result.stderr
+    assert "evolving" not in result.stderr
+
+
+# ---------------------------------------------------------------------------------------------- finding 3
+
+def test_files_get_the_umask_mode(project):
+    tree = project / "trees" / "command.xml"
+    tree.chmod(0o644)
+    previous = os.umask(0o022)
+    try:
+        assert abte("fmt", str(tree), "-o", str(tree)).exit_code == 0
+        assert tree.stat().st_mode & 0o777 == 0o644
+        os.umask(0o027)
+        atomic.write_text(project / "new.txt", "x")
+        assert (project / "new.txt").stat().st_mode & 0o777 == 0o640
+        os.umask(0o022)
+        out = project / "out"
+        assert abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(out)).exit_code == 0
+    finally:
+        os.umask(previous)
+    modes = {p.relative_to(out).as_posix(): p.stat().st_mode & 0o777 for p in out.rglob("*") if p.is_file()}
+    assert set(modes.values()) == {0o644}, modes
+    assert any(name.endswith((".svg", ".dot")) for name in modes)  # the drawings too
+
+
+# ---------------------------------------------------------------------------------------------- finding 4
+
+def dead_pid() -> int:
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
+
+
+def test_what_a_killed_run_leaves_is_cleaned_next_time(project):
+    pid = dead_pid()
+    out = project / "out"
+    for name in (f".out.partial-{pid}", f".out.old-{pid}"):
+        (project / name / "robots").mkdir(parents=True)
+        (project / name / atomic.MARKER).write_text(atomic.MARKER_TEXT)
+    (project / "notmine.partial-1").mkdir()  # not ours by name: left alone
+    (project / f".out.partial-{pid}-user").mkdir()
+    (project / f".x.xml.{pid}-abcd.tmp").write_text("half")
+    assert abte("run", str(project / "scenarios" / "tiny.xml"), "--out", str(out), "--no-images").exit_code == 0
+    atomic.write_text(project / "x.xml", "whole")
+    assert leftovers(project) == [f".out.partial-{pid}-user", "notmine.partial-1"]
+
+
+def test_a_run_killed_during_the_swap_gets_its_previous_output_back(project):
+    pid = dead_pid()
+    old = project / f".out.old-{pid}"
+    old.mkdir()
+    (old / atomic.MARKER).write_text(atomic.MARKER_TEXT)
+    (old / "metrics.json").write_text("previous")
+    atomic.check_folder(project / "out")
+    assert (project / "out" / "metrics.json").read_text() == "previous" and not old.exists()
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
+    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "run", "scenarios/tiny.xml", "--out", "out"],
+                            cwd=project, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    staging = project / f".out.partial-{proc.pid}"
+    deadline = time.monotonic() + 60
+    while not staging.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert staging.exists(), proc.communicate()
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert "interrupted: nothing was written to out" in err and "Traceback" not in err
+    assert not (project / "out").exists() and leftovers(project) == []
+
+
+def test_an_interrupt_while_drawing_writes_no_drawing_afterwards(tmp_path, monkeypatch, palette):
+    from abte_dsl import report
+    from abte_dsl.bt import render
+    from abte_dsl.bt.xml import read_tree
+
+    doc = read_tree(ROOT / "trees" / "greedy.xml", palette)
+    slow = []
+
+    def draw(doc, output, palette, evolved="ExecutionBehaviors"):
+        if Path(output).stem == "A":
+            raise KeyboardInterrupt
+        time.sleep(0.2)
+        slow.append(output)
+        atomic.write_text(output, "drawing")
+
+    monkeypatch.setattr(render, "render", draw)
+    with pytest.raises(KeyboardInterrupt):
+        report.draw_all({"A": doc, **{f"R{k}": doc for k in range(6)}}, tmp_path, palette)
+    written = sorted(p.name for p in tmp_path.iterdir())
+    time.sleep(0.5)
+    assert sorted(p.name for p in tmp_path.iterdir()) == written  # nothing lands after draw_all returned
