@@ -212,6 +212,7 @@ def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
     while not staging.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
     assert staging.exists(), proc.communicate()
+    time.sleep(0.3)  # into the pipeline's work
     proc.send_signal(signum)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
