@@ -44,7 +44,7 @@ def write_run(result: RunResult, out: str | Path | atomic.OutputFolder, command:
     folder = out if isinstance(out, atomic.OutputFolder) else atomic.OutputFolder(out)
     with folder as staging:
         write_files(result, staging, command, palette, images)
-    return folder.out
+    return Path(folder.given)
 
 
 def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True) -> None:

@@ -218,7 +218,7 @@ def test_a_walled_in_task_is_a_warning(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--tasks", "-5"], "Invalid value for '--tasks': -5 is not in the range 1<=x<=20000"),
     (["--tasks", "0"], "Invalid value for '--tasks': 0 is not in the range 1<=x<=20000"),
-    (["--tasks", "9"], "--tasks: asks for 9 tasks, more than the 4 tasks listed in"),
+    (["--tasks", "9"], "tiny.xml: --tasks 9 asks for more than the 4 tasks listed (give at most 4"),
     (["--groups", "20000"], "Invalid value for '--groups': 20000 is not in the range 1<=x<=1000"),
     (["--energy", "nan"], "Invalid value for '--energy': 'nan' is not a finite number"),
     (["--tick-delay", "nan"], "Invalid value for '--tick-delay': 'nan' is not a finite number"),
@@ -233,7 +233,7 @@ def test_options_are_checked_and_blamed_on_the_option(tmp_path, args, message):
     result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--out", str(tmp_path / "o"), *args])
     assert result.exit_code == 2 and message in result.stderr, result.stderr
     assert result.exception is None or isinstance(result.exception, SystemExit)
-    assert "tiny.xml:" not in result.stderr and not (tmp_path / "o").exists()
+    assert not re.search(r"tiny\.xml:\d", result.stderr) and not (tmp_path / "o").exists()  # no line blamed
 
 
 def test_the_limits_page_shows_what_abte_says(root, monkeypatch):

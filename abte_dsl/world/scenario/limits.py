@@ -28,8 +28,8 @@ LIMITS_HINT = "the limits are listed in docs/limits.md"
 
 def check_overrides(tasks, groups, energy) -> None:
     """The command line's ``--tasks/--groups/--energy``, blamed on the option, not on the file."""
-    for name, value, high in (("--tasks", tasks, MAX_TASKS), ("--groups", groups, MAX_ROBOTS)):
-        if value is not None and not 1 <= value <= high:
-            raise AbteError(f"must be between 1 and {high}, got {value}", Position(name), LIMITS_HINT)
+    for name, value, low, high in (("--tasks", tasks, 0, MAX_TASKS), ("--groups", groups, 1, MAX_ROBOTS)):
+        if value is not None and not low <= value <= high:
+            raise AbteError(f"must be between {low} and {high}, got {value}", Position(name), LIMITS_HINT)
     if energy is not None and not (math.isfinite(energy) and 0 < energy <= MAX_NUMBER):
         raise AbteError(f"must be a positive number up to {MAX_NUMBER:g}, got {energy}", Position("--energy"))

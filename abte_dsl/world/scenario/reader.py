@@ -334,8 +334,8 @@ class _Reader:
         if not elems:
             raise AbteError("the scenario has no tasks", self.src.pos(holder), 'add generate="…" or <task> elements')
         if n_tasks is not None and n_tasks > len(elems):
-            raise AbteError(f"asks for {n_tasks} tasks, more than the {len(elems)} tasks listed in {self.src.path}",
-                            Position("--tasks"), f"give at most {len(elems)}, or let the scenario generate tasks")
+            raise AbteError(f"--tasks {n_tasks} asks for more than the {len(elems)} tasks listed", Position(self.src.path),
+                            f"give at most {len(elems)}, or let the scenario generate tasks")
         self.limit(len(elems), MAX_TASKS, "tasks", elems[0])
         self.attempt(self.unique, elems, "id", "task id")
         chosen = elems if n_tasks is None else elems[:n_tasks]
