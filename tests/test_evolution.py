@@ -172,3 +172,53 @@ def test_table_1_defaults():
             c.mutation, c.mutation_probability, c.max_derivation_depth, c.init) == \
         (100, 100, 7, "variable_onepoint", 0.75, "int_flip_per_codon", 0.01, 17, "sensible")
     assert Individual((1,), None, 1).invalid
+
+
+def test_duplicates_replace_keeps_every_generation_distinct():
+    keep = evolve(PAPER, tree_shape, replace(SMALL, duplicates="keep"))
+    distinct = evolve(PAPER, tree_shape, SMALL)
+    assert all(s.unique == SMALL.population and s.invalids == 0 for s in distinct.history)
+    assert keep.history[-1].unique < SMALL.population / 2  # without it the population collapses
+    assert stats_csv(distinct.history).splitlines()[0].endswith(",best_phenotype,unique")
+    with pytest.raises(AbteError, match="unknown duplicates 'drop'"):
+        EvolutionConfig(duplicates="drop")
+
+
+# ------------------------------------------------------------------------- the paper's grammar, for real
+# The allocation of scenarios/disaster_rescue.xml and of paper_tasks.xml at 120 tasks, as the auction
+# gives it (it does not depend on the GE). R2-3's five Communication tasks begin behind an obstacle, so
+# only a tree that detours executes anything; R3-1 holds one Excavation task and nine Transportation ones.
+# The engine before the fix (initialisation ramp to derivation depth 10, repeated phenotypes kept) found
+# neither within this budget on these seeds: it collapsed onto <Sequence><GetTasks/></Sequence> and
+# <Sequence><GetTasks/><MoveToTask/><ExecuteExcavation/></Sequence>.
+HARD_ROBOTS = {
+    "walled": ("disaster_rescue.xml", {}, "R2-3", ("T10", "T17", "T22", "T38", "T54")),
+    "mixed": ("paper_tasks.xml", {"tasks": 120}, "R3-1",
+              ("T104", "T2", "T14", "T22", "T44", "T47", "T61", "T68", "T87", "T118")),
+}
+BUDGET = EvolutionConfig(generations=20)  # Table 1 but 20 generations, so that each test takes about a second
+BEFORE = replace(BUDGET, max_init_depth=10, duplicates="keep")
+
+
+def hard_fitness(case: str):
+    from abte_dsl.world.fitness import Fitness
+    from abte_dsl.world.scenario import read_scenario
+
+    name, overrides, robot, tasks = HARD_ROBOTS[case]
+    return Fitness(read_scenario(ROOT / "scenarios" / name, **overrides), robot, tasks), len(tasks)
+
+
+@pytest.mark.parametrize("seed", [2, 3, 4])
+@pytest.mark.parametrize("case", sorted(HARD_ROBOTS))
+def test_paper_grammar_evolves_a_tree_that_executes_every_task(case, seed):
+    fitness, tasks = hard_fitness(case)
+    run = evolve(PAPER, fitness, BUDGET, rng=random.Random(seed))
+    assert fitness.evaluate_phenotype(run.best.phenotype).finished == tasks
+
+
+@pytest.mark.parametrize("case", sorted(HARD_ROBOTS))
+def test_the_engine_before_the_fix_misses_tasks_there(case):
+    fitness, tasks = hard_fitness(case)
+    missed = [fitness.evaluate_phenotype(evolve(PAPER, fitness, BEFORE, rng=random.Random(s)).best.phenotype).finished
+              < tasks for s in (2, 3, 4)]
+    assert all(missed)

@@ -34,6 +34,7 @@ INITIALISERS = ("sensible", "pi_grow", "random")
 CROSSOVERS = ("variable_onepoint", "fixed_onepoint")
 MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
 REPLACEMENTS = ("generational", "steady_state")
+DUPLICATES = ("keep", "replace")
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ class EvolutionConfig:
     max_derivation_depth: int = MAX_DERIVATION_DEPTH
     max_wraps: int = 0
     init: str = "sensible"
-    max_init_depth: int = 10
+    max_init_depth: int = MAX_DERIVATION_DEPTH
     genome_length: int = 100
     codon_size: int = CODON_SIZE
     tail: float = 0.5
@@ -63,11 +64,13 @@ class EvolutionConfig:
     tournament_size: int = 2
     elite: int = 1
     replacement: str = "generational"
+    duplicates: str = "replace"
     seed: int = 1
 
     def __post_init__(self) -> None:
         for name, allowed in (("init", INITIALISERS), ("crossover", CROSSOVERS),
-                              ("mutation", MUTATIONS), ("replacement", REPLACEMENTS)):
+                              ("mutation", MUTATIONS), ("replacement", REPLACEMENTS),
+                              ("duplicates", DUPLICATES)):
             if getattr(self, name) not in allowed:
                 raise AbteError(f"unknown {name} '{getattr(self, name)}'", hint="use one of " + ", ".join(allowed))
         if self.population < 2 or self.generations < 0 or not 0 <= self.elite < self.population:
@@ -97,7 +100,8 @@ class Individual:
 @dataclass(frozen=True)
 class GenerationStats:
     """One generation's record. ``mean`` is over valid individuals; ``size`` is the mean number of tree
-    nodes (characters for a grammar that is not a tree grammar); ``evaluations`` are fitness calls."""
+    nodes (characters for a grammar that is not a tree grammar); ``evaluations`` are fitness calls;
+    ``unique`` the distinct valid phenotypes (the population's diversity)."""
 
     generation: int
     best: float
@@ -110,6 +114,7 @@ class GenerationStats:
     size: float
     seconds: float
     best_phenotype: str
+    unique: int = 0
 
 
 @dataclass(frozen=True)
@@ -178,12 +183,17 @@ class _Engine:
 
     def ramped(self, genomes: list[tuple[int, ...]]) -> list[tuple[tuple[int, ...], tuple]]:
         """Ramped half-and-half (or PI grow): each depth of the ramp in turn, retrying for unique phenotypes."""
+        out = [(g, self.mapper.map(g)) for g in genomes]
+        return out + self.fresh(self.config.population - len(out), {m[0] for _, m in out})
+
+    def fresh(self, count: int, seen: set, offset: int = 0) -> list[tuple[tuple[int, ...], tuple]]:
+        """``count`` new derivations over the ramp of depths (from step ``offset``), each unlike ``seen``
+        if 50 attempts allow (``seen`` grows with them)."""
         cfg, tables = self.config, self.mapper.tables
         low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
         depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth)) + 1))
-        out = [(g, self.mapper.map(g)) for g in genomes]
-        seen = {m[0] for _, m in out}
-        for i in range(cfg.population - len(out)):
+        out = []
+        for i in range(offset, offset + count):
             method = "pi_grow" if cfg.init == "pi_grow" else ("grow", "full")[i % 2]
             target = depths[(i // 2) % len(depths)]
             for attempt in range(50):
@@ -275,7 +285,22 @@ class _Engine:
     def generational(self, population: list[Individual]) -> list[Individual]:
         """elites ∪ (pop − elite children from tournament selection, crossover and mutation)"""
         elite = sorted(population, key=_key)[:self.config.elite]
-        return elite + self.evaluate(self.breed(population, len(population) - len(elite)))
+        children = self.breed(population, len(population) - len(elite))
+        if self.config.duplicates == "replace":
+            children = self.distinct(children, {i.phenotype for i in elite})
+        return elite + self.evaluate(children)
+
+    def distinct(self, children, seen: set) -> list[tuple[tuple[int, ...], tuple]]:
+        """The children with each phenotype once (``seen``'s not again), invalids and repeats replaced by
+        new random derivations: a population that has converged keeps searching instead of re-scoring
+        copies of its best."""
+        kept = []
+        for genome, mapping in children:
+            mapping = mapping if mapping is not None else self.mapper.map(genome)
+            if mapping[0] is not None and mapping[0] not in seen:
+                seen.add(mapping[0])
+                kept.append((genome, mapping))
+        return kept + self.fresh(len(children) - len(kept), seen, self.rng.randrange(1 << 16))
 
     def steady_state(self, population: list[Individual]) -> list[Individual]:
         """pop/2 times: breed two children, which replace the two worst individuals if they are better"""
@@ -295,7 +320,8 @@ class _Engine:
             generation, best.fitness, sum(scores) / len(scores) if scores else WORST,
             len(population) - len(valid), evals, hits,
             _mean(len(i.genome) for i in population), _mean(i.used for i in population),
-            _mean(size(i.phenotype) for i in valid), time.perf_counter() - clock, best.phenotype or "")
+            _mean(size(i.phenotype) for i in valid), time.perf_counter() - clock, best.phenotype or "",
+            len({i.phenotype for i in valid}))
 
     def _size(self, phenotype: str) -> int:
         return phenotype.count("<") - phenotype.count("</") if self.tree else len(phenotype)

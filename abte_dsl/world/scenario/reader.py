@@ -375,7 +375,7 @@ class _Reader:
                   for k, r in ints.items()}
         for k in ("crossover_probability", "mutation_probability"):
             values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
-        for k in ("initialisation", "crossover", "mutation", "replacement"):
+        for k in ("initialisation", "crossover", "mutation", "replacement", "duplicates"):
             name = EVOLUTION_NAMES.get(k, k)
             values[name] = elem.get(k, getattr(d, name))
         try:
