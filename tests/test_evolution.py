@@ -222,3 +222,29 @@ def test_the_engine_before_the_fix_misses_tasks_there(case):
     missed = [fitness.evaluate_phenotype(evolve(PAPER, fitness, BEFORE, rng=random.Random(s)).best.phenotype).finished
               < tasks for s in (2, 3, 4)]
     assert all(missed)
+
+
+def test_docs_evolution_example_runs_and_prints_what_it_says(monkeypatch, capsys):
+    import re
+
+    (example,) = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "evolution.md").read_text(), re.S)
+    monkeypatch.chdir(ROOT)
+    exec(compile(example, "docs/evolution.md", "exec"), {})
+    shown = [line[2:] for line in example.splitlines() if line.startswith("# ")]
+    assert capsys.readouterr().out.split() == shown
+
+
+def test_the_scenario_selects_the_engine_variant(tmp_path):
+    import re
+
+    from abte_dsl.world.scenario import read_scenario
+
+    text = (ROOT / "scenarios" / "disaster_rescue.xml").read_text()
+    text = re.sub(r'grammar="[^"]*"', f'grammar="{ROOT / "grammars" / "disaster_rescue.bnf"}"', text)
+    (tmp_path / "old.xml").write_text(text.replace("<evolution ", '<evolution duplicates="keep" max_init_depth="10" '))
+    assert read_scenario(tmp_path / "old.xml").evolution == replace(EvolutionConfig(), max_init_depth=10,
+                                                                     duplicates="keep")
+    (tmp_path / "bad.xml").write_text(text.replace("<evolution ", '<evolution duplicates="drop" '))
+    with pytest.raises(AbteError, match="unknown duplicates 'drop'") as err:
+        read_scenario(tmp_path / "bad.xml")
+    assert err.value.pos.line > 1
