@@ -36,6 +36,7 @@ from abte_dsl.command.layer import auction_scenario
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.pipeline import evolve_robot, with_seed
 from abte_dsl.world.fitness import Fitness
+from abte_dsl.world.options import SimulationOptions
 from abte_dsl.world.simulate import simulate
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -96,7 +97,7 @@ def team_run(scenario: str, variant: str, seed: int, robots: list[dict]) -> dict
     loaded, project = setup(scenario, variant, seed)
     plan = auction_scenario(loaded, project.command, project.palette).allocation.plan()
     trees = {r["robot"]: btxml.parse_fragment(r["phenotype"], project.palette) for r in robots}
-    sim = simulate(loaded, trees, plan, palette=project.palette, trace=False)
+    sim = simulate(loaded, trees, plan, palette=project.palette, options=SimulationOptions(trace=False))
     return {"coverage": sim.metrics.coverage_pct, "done": sum(r.stop == "done" for r in sim.robots),
             "team": len(sim.robots)}
 
