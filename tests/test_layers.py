@@ -21,7 +21,7 @@ STAGES = [
     ("command",),
     ("world",),
     ("baselines", "bound"),
-    ("pipeline",),
+    ("pipeline", "team"),
     ("report", "experiment", "executors"),
     ("cli",),
     ("__init__", "__main__"),

@@ -29,6 +29,7 @@ from .project import (
     scenario_options,
 )
 from .runs import auction_command, evolve_command, experiment_command, order_option, run_command, simulate_command
+from .team import robot_command, team_command
 
 __all__ = [
     "AbteGroup", "main",
@@ -57,5 +58,6 @@ def main() -> None:
 
 
 for _command in (check, fmt, render, splice_command, grammar_group,
-                 simulate_command, auction_command, evolve_command, run_command, experiment_command, bound_command):
+                 simulate_command, auction_command, evolve_command, run_command, experiment_command, bound_command,
+                 robot_command, team_command):
     main.add_command(_command)

@@ -227,12 +227,16 @@ class Bus:
         """Encode once, apply the faults per recipient, and hand the copies to :meth:`schedule`."""
         data = encode(packet)
         for to in recipients:
-            if to not in self._mailboxes:
+            if not self.reaches(to):
                 self._count("sent")
                 self._count("dropped")
                 continue
             for delay in self._fate(sender, to, packet.kind):
                 self.schedule(to, data, self.latency + delay)
+
+    def reaches(self, robot: str) -> bool:
+        """Whether a packet sent to ``robot`` can arrive (a network bus reaches robots in other processes)."""
+        return robot in self._mailboxes
 
     def inject(self, to: str, data: bytes, delay: float = 0.0) -> None:
         """Put raw bytes on the wire to ``to``, past the fault model: how tests forge bad packets."""
