@@ -128,9 +128,10 @@ def read_parts(parts: Path, scenario: Scenario) -> dict[str, dict]:
 def gather(scenario: Scenario, project: Project, parts: Path, records: Mapping[str, dict]) -> RunResult:
     """The run ``abte run`` would write, from the robots' parts."""
     chief = next((r for r in records.values() if r["allocation"]), None)
-    if chief is None:
+    heard = next((r["appointed"] for r in records.values() if r["appointed"]), None)
+    if chief is None and heard is None:
         raise AbteError("no robot reported the allocation", hint="the auctioneer's process failed: see its log")
-    allocation = allocation_from_json(scenario, chief["allocation"])
+    allocation = allocation_from_json(scenario, chief["allocation"]) if chief else appointed(scenario, heard)
     for _, again in sorted(reauctions(scenario, records).items(), key=lambda kv: int(kv[0][1:])):
         allocation = allocation.extended(again)
     evolved = {rid: evolved_from_json(rid, r["evolved"]) for rid, r in records.items() if r["evolved"]}
@@ -155,6 +156,14 @@ def allocation_from_json(scenario: Scenario, obj: dict) -> Allocation:
     rounds = tuple(Round(specs[r["task"]], r["winner"], tuple(Bid(b["robot"], b["task"], b["value"]) for b in r["bids"]))
                    for r in obj.get("rounds", ()))
     return Allocation(obj["order"], assignments, tuple(specs[t["id"]] for t in obj["unallocated"]), rounds)
+
+
+def appointed(scenario: Scenario, heard: dict) -> Allocation:
+    """The allocation as a bidder heard it in the appointment (the auctioneer died: no bids are known)."""
+    specs = {t.id: t for t in task_specs(scenario)}
+    assignments = tuple(Assignment(r.id, r.type.name, tuple(specs[t] for t in heard["assignments"].get(r.id, ())))
+                        for r in scenario.robots)
+    return Allocation(scenario.auction.order, assignments, tuple(specs[t] for t in heard["unallocated"]))
 
 
 def evolved_from_json(robot: str, obj: dict) -> Evolved:

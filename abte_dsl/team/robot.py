@@ -85,23 +85,36 @@ class Pulse:
 
     def __init__(self, bus: NetBus):
         self.bus, self.phase, self.done, self.late = bus, "joining", [], []
+        self.seq, self._lock = 0, threading.Lock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name=f"pulse-{bus.robot}")
         self._thread.start()
 
     def _run(self) -> None:
-        seq = 0
         while not self._stop.is_set():
-            self.bus.beat(seq, self.phase, self.done, self.late)
-            seq += 1
+            self.beat()
             self._stop.wait(self.bus.deadline / 4)
+
+    def beat(self) -> None:
+        with self._lock:
+            self.seq += 1
+            self.bus.beat(self.seq, self.phase, self.done, self.late)
+
+    def announce(self, task: str, state: str) -> bool:
+        """Add a finished task and beat at once, so the team hears it before anything else can happen."""
+        announced = self.done if state == "accomplished" else self.late
+        if task in announced:
+            return False
+        announced.append(task)
+        self.beat()
+        return True
 
     def stop(self, farewells: int = 3) -> None:
         """Stop beating, after a few last beats (one may be lost) with the final phase."""
         self._stop.set()
         self._thread.join(self.bus.deadline)
-        for seq in range(farewells):
-            self.bus.beat((1 << 30) + seq, self.phase, self.done, self.late)
+        for _ in range(farewells):
+            self.beat()
 
 
 @dataclass
@@ -118,6 +131,7 @@ class Robot:
     allocation: Allocation | None = None  # the auctioneer's confirmed allocation of A1
     absent: tuple[str, ...] = ()
     held: dict[str, list[str]] = field(default_factory=dict)  # every robot's appointed tasks, as heard
+    appointed: dict = field(default_factory=dict)  # the appointment of A1 as this robot received it
     deaths: dict[str, list[str]] = field(default_factory=dict)  # dead robot -> the tasks re-auctioned
     taken: dict[str, list[str]] = field(default_factory=dict)  # auction id -> the tasks this robot won
     world: SimulationResult | None = None
@@ -193,6 +207,9 @@ class Robot:
         """Who holds what, from the appointment this robot received (every robot hears all of it)."""
         if bidder.appointment is None:
             return
+        if not self.appointed:
+            self.appointed = {"assignments": dict(bidder.appointment.assignments),
+                              "unallocated": list(bidder.appointment.unallocated)}
         for robot, ids in bidder.appointment.assignments:
             self.held.setdefault(robot, []).extend(ids)
         for robot in self.deaths:
@@ -209,12 +226,12 @@ class Robot:
         self.world = simulate(self.scenario, trees, {self.id: self.tasks}, palette=self.project.palette,
                               options=self.simulation_options())
         begun = self.bus.now()
+        log.info("%s: mission starts: %s", self.id, " ".join(self.tasks) or "nothing to do")
         for at, task, state in finished_tasks(self.world, self.id):
             if at >= since:
                 time.sleep(max(0.0, begun + (at - since) * self.settings.pace - self.bus.now()))
-            announced = self.pulse.done if state == "accomplished" else self.pulse.late
-            if task not in announced:
-                announced.append(task)
+            if self.pulse.announce(task, state):
+                log.info("%s: %s %s at %.6g", self.id, state, task, at)
         log.info("%s: mission done, finished %s", self.id, " ".join(self.pulse.done) or "nothing")
 
     def simulation_options(self) -> SimulationOptions:
@@ -288,7 +305,7 @@ class Robot:
         states = dict(world.tasks) if world else {}
         stats = self.bus.stats()
         return {"robot": self.id, "tasks": list(self.tasks), "absent": list(self.absent),
-                "allocation": self.allocation.to_json() if self.allocation else None,
+                "allocation": self.allocation.to_json() if self.allocation else None, "appointed": self.appointed,
                 "evolved": evolved_json(self.evolved),
                 "outcome": dataclasses.asdict(outcome) if outcome else None,
                 "task_states": {t: states[t] for t in self.tasks if t in states},

@@ -1,0 +1,78 @@
+"""A real team: one process per robot over the ZeroMQ bus on 127.0.0.1, every process reaped."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("zmq")
+
+from abte_dsl.cli import main  # noqa: E402
+from abte_dsl.pipeline import read_project  # noqa: E402
+from abte_dsl.team.launch import commands, free_addresses, gather, read_parts, reap, start, write_hosts  # noqa: E402
+from abte_dsl.world.scenario import read_scenario  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = str(ROOT / "scenarios" / "tiny.xml")
+
+
+def test_a_team_of_processes_allocates_and_measures_as_abte_run(tmp_path):
+    runner = CliRunner()
+    team = runner.invoke(main, ["team", TINY, "--out", str(tmp_path / "team"), "--no-images", "--json",
+                                "--timeout", "60"])
+    assert team.exit_code == 0, team.output
+    run = runner.invoke(main, ["run", TINY, "--out", str(tmp_path / "run"), "--no-images", "--json"])
+    assert json.loads(team.stdout) == json.loads(run.stdout)
+    for name in ("allocation.json", "metrics.json", "robots/R1-1.xml", "robots/R4-1.xml"):
+        assert (tmp_path / "team" / name).read_text() == (tmp_path / "run" / name).read_text(), name
+    trace = lambda folder: sorted((tmp_path / folder / "trace.csv").read_text().splitlines())
+    assert trace("team") == trace("run")  # the same records; merged by time, not in one world's tick order
+    assert "R1-1: pid" in (tmp_path / "team" / "team.log").read_text()
+    assert not list(tmp_path.glob(".team.team-*"))
+
+
+def wait_for(path: Path, text: str, procs, timeout: float = 60.0) -> None:
+    end = time.monotonic() + timeout
+    while not (path.exists() and text in path.read_text()):
+        assert time.monotonic() < end, f"{path.name} never said {text!r}"
+        assert all(p.poll() is None for p in procs.values()), "a robot ended early"
+        time.sleep(0.05)
+
+
+def test_a_robot_killed_mid_mission_has_its_tasks_reauctioned_and_done_once(tmp_path):
+    scenario = read_scenario(TINY)
+    team = [r.id for r in scenario.robots]
+    write_hosts(tmp_path / "hosts", free_addresses(team))
+    # R1-1 carries its mission out slowly (0.5 s per simulated second), so it can die in the middle of it
+    lines = commands(TINY, tmp_path / "hosts", tmp_path, team, ["--deadline", "1", "--timeout", "60"],
+                     {"R1-1": ["--pace", "0.5"]})
+    procs = start(lines, tmp_path)
+    try:
+        wait_for(tmp_path / "R1-1.log", "accomplished", procs)
+        time.sleep(0.2)  # the heartbeat announcing it is on the wire (a robot killed sooner may lose it)
+        os.kill(procs["R1-1"].pid, signal.SIGKILL)
+        codes = reap(procs, 60.0)
+    finally:
+        reap(procs, 0.0)
+    assert codes == {"R1-1": -signal.SIGKILL, "R4-1": 0}, (tmp_path / "R4-1.out").read_text()
+    records = read_parts(tmp_path, scenario)
+    assert set(records) == {"R4-1"}
+    survivor = records["R4-1"]
+    died = survivor["deaths"]["R1-1"]
+    assert died["finished"] and died["left"], died  # killed after one task and before the last
+    assert survivor["taken"] == {"A2": died["left"]}
+    done_by_survivor = {t for t, s in survivor["task_states"].items() if s in ("accomplished", "timed_out")}
+    assert set(died["left"]) <= done_by_survivor
+    assert not done_by_survivor & set(died["finished"])  # nothing done twice
+    assert done_by_survivor | set(died["finished"]) == {t.id for t in scenario.tasks}  # nothing lost
+    result = gather(scenario, read_project((str(ROOT / "trees" / "nodes.xml"),), str(ROOT / "trees" / "command.xml")),
+                    tmp_path, records)
+    assert result.simulation.metrics.tasks_accomplished + result.simulation.metrics.tasks_timed_out == 4
+    assert dict(result.simulation.tasks) == {t: s for t, s in {**survivor["task_states"], **died["finished"]}.items()}
+    assert {r.id: r.stop for r in result.simulation.robots}["R1-1"] == "killed"
