@@ -147,31 +147,34 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_jso
     scenario = with_seed(scenario, given["seed"])
     team = [r.id for r in scenario.robots]
     addresses = read_hosts(hosts_path, scenario, remote) if hosts_path else free_addresses(team)
-    options = pass_on(given, overrides, command_path, palettes, runtime, groot_port, tick_delay, remote)
+    options = pass_on(given, overrides, command_path, palettes, runtime, tick_delay, remote)
+    ports = {r: ["--groot", str(groot_port + 2 * k)] for k, r in enumerate(team)} if groot_port else {}
     out = Path(out_dir)
+    if print_only:
+        out.mkdir(parents=True, exist_ok=True)
+        write_hosts(out / "hosts", addresses)
+        print_commands(scenario_path, out / "hosts", team, options, ports)
+        return
     parts = out.parent / f".{out.name}.team-{time.time_ns()}"
     parts.mkdir(parents=True)
     try:
         write_hosts(parts / "hosts", addresses)
-        if print_only:
-            print_commands(scenario_path, parts, team, options)
-            return
-        result, log_lines = run_parts(scenario, project, scenario_path, parts, team, options, given["timeout"])
+        result, log_lines = run_parts(scenario, project, scenario_path, parts, team, options, ports,
+                                      given["timeout"])
         write_outputs(result, out, parts, project, log_lines, not no_images)
     finally:
-        if not print_only:
-            shutil.rmtree(parts, ignore_errors=True)
+        shutil.rmtree(parts, ignore_errors=True)
     if as_json:
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
     Console(width=160).print(summary_table(result, out_dir))
 
 
-def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, groot_port, tick_delay, remote) -> list[str]:
-    """The robots' command-line options, from the team's."""
+def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, tick_delay, remote) -> list[str]:
+    """The robots' command-line options, from the team's (each robot's own ``--groot`` port aside)."""
     line = []
     for key, value in [*given.items(), *overrides.items(), ("command", command_path), ("runtime", runtime),
-                       ("groot", groot_port), ("tick-delay", tick_delay or None)]:
+                       ("tick-delay", tick_delay or None)]:
         if value is not None:
             line += [f"--{key.replace('_', '-')}", str(value)]
     for path in palettes:
@@ -179,22 +182,22 @@ def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, groot
     return line + (["--remote"] if remote else [])
 
 
-def print_commands(scenario_path, parts: Path, team, options) -> None:
+def print_commands(scenario_path, hosts: Path, team, options, ports) -> None:
     import shlex
 
     from ..team.launch import commands
 
-    click.echo(f"# hosts file: {parts / 'hosts'} (copy it to every machine; start each robot on its host)", err=True)
-    for line in commands(scenario_path, parts / "hosts", Path("."), team, options).values():
+    click.echo(f"# hosts file: {hosts} (copy it to every machine; start each robot on its host)", err=True)
+    for line in commands(scenario_path, hosts, Path("."), team, options, ports).values():
         click.echo(shlex.join(["abte", *line[3:]]))
 
 
-def run_parts(scenario, project, scenario_path, parts: Path, team, options, timeout: float):
+def run_parts(scenario, project, scenario_path, parts: Path, team, options, ports, timeout: float):
     """Start every robot, reap them all (at the robots' own deadline and a grace period), gather the parts."""
     from ..team.launch import commands, gather, read_parts, reap, start
 
     began = time.monotonic()
-    procs = start(commands(scenario_path, parts / "hosts", parts, team, options), parts)
+    procs = start(commands(scenario_path, parts / "hosts", parts, team, options, ports), parts)
     try:
         codes = reap(procs, timeout + 30.0)
     finally:

@@ -7,5 +7,6 @@
 - :mod:`.launch`: the team (``abte team``): one process per robot on this machine (or the commands to start
   them elsewhere), every process reaped, and the parts gathered into the run folder ``abte run`` writes.
 
-This stage runs robots end to end, so it sits beside :mod:`abte_dsl.pipeline`, whose GE it calls.
+This stage runs robots end to end, so it sits beside :mod:`abte_dsl.pipeline`, whose GE it calls: it may
+import the pipeline and every stage below it, never the report or the command line.
 """

@@ -19,6 +19,7 @@ import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from .. import atomic
 from ..baselines import Method
 from ..bt import xml as btxml
 from ..command.auction import Allocation, Assignment, Bid, Round
@@ -72,7 +73,7 @@ def read_hosts(path: str | Path, scenario: Scenario, remote: bool = False) -> di
 
 
 def write_hosts(path: Path, addresses: Mapping[str, str]) -> None:
-    path.write_text("".join(f"{r} {a}\n" for r, a in addresses.items()))
+    atomic.write_text(path, "".join(f"{r} {a}\n" for r, a in addresses.items()))
 
 
 # ---------------------------------------------------------------------------------------------- processes

@@ -267,7 +267,8 @@ class Robot:
 
     def reauction(self, auction: str, left: list[str]) -> None:
         """The command tree again among the live robots, bidding from where their missions leave them."""
-        live = [r for r in self.team if r in self.bus.members]
+        heard = self.bus.heard()  # who bids: the robots in standby (one still on its mission is busy)
+        live = [r for r in self.team if r == self.id or (r in self.bus.members and heard[r]["phase"] == STANDBY)]
         box, chief = self.bus.mailbox(self.id), live[0]
         config = self.config(slack=self.settings.deadline)
         bidder = Bidder(box, self.state_now(), self.bus.now() + config.reply_timeout + config.appoint_timeout)
