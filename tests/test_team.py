@@ -76,3 +76,42 @@ def test_a_robot_killed_mid_mission_has_its_tasks_reauctioned_and_done_once(tmp_
     assert result.simulation.metrics.tasks_accomplished + result.simulation.metrics.tasks_timed_out == 4
     assert dict(result.simulation.tasks) == {t: s for t, s in {**survivor["task_states"], **died["finished"]}.items()}
     assert {r.id: r.stop for r in result.simulation.robots}["R1-1"] == "killed"
+
+
+def run_alone(tmp_path, robot: str, options=()) -> dict:
+    """One robot of tiny.xml by itself; its part."""
+    scenario = read_scenario(TINY)
+    if not (tmp_path / "hosts").exists():
+        write_hosts(tmp_path / "hosts", free_addresses([r.id for r in scenario.robots]))
+    lines = commands(TINY, tmp_path / "hosts", tmp_path, [robot],
+                     ["--join-timeout", "1", "--deadline", "0.5", "--timeout", "60", *options])
+    procs = start(lines, tmp_path)
+    try:
+        assert reap(procs, 60.0) == {robot: 0}, (tmp_path / f"{robot}.out").read_text()
+    finally:
+        reap(procs, 0.0)
+    return read_parts(tmp_path, scenario)[robot]
+
+
+def test_a_robot_that_never_starts_is_absent_and_one_that_starts_late_gets_nothing(tmp_path):
+    chief = run_alone(tmp_path, "R1-1")
+    assert chief["absent"] == ["R4-1"]
+    assert [a["robot"]["id"] for a in chief["allocation"]["allocation"]] == ["R1-1"]  # sold to who was there
+    assert set(chief["tasks"]) | {t["id"] for t in chief["allocation"]["unallocated"]} == {"T1", "T2", "T3", "T4"}
+    late = run_alone(tmp_path, "R4-1")  # after the auction: no task list comes, it ends with nothing
+    assert late["tasks"] == [] and late["allocation"] is None
+    scenario = read_scenario(TINY)
+    project = read_project((str(ROOT / "trees" / "nodes.xml"),), str(ROOT / "trees" / "command.xml"))
+    result = gather(scenario, project, tmp_path, {"R1-1": chief})
+    assert {r.id: r.stop for r in result.simulation.robots}["R4-1"] == "absent"
+
+
+def test_an_address_off_this_machine_needs_remote(tmp_path):
+    (tmp_path / "hosts").write_text("R1-1 tcp://10.1.2.3:5601\nR4-1 tcp://127.0.0.1:5602\n")
+    result = CliRunner().invoke(main, ["robot", TINY, "--id", "R1-1", "--hosts", str(tmp_path / "hosts"),
+                                       "--part", str(tmp_path)])
+    assert result.exit_code == 2
+    assert f"{tmp_path / 'hosts'}:1:1: bus address tcp://10.1.2.3:5601 is not on this machine" in result.output
+    (tmp_path / "hosts").write_text("R1-1 tcp://127.0.0.1:5601\n")
+    result = CliRunner().invoke(main, ["team", TINY, "--hosts", str(tmp_path / "hosts")])
+    assert result.exit_code == 2 and "no address for R4-1" in result.output

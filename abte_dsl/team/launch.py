@@ -33,6 +33,7 @@ from ..world.scenario import Scenario
 from ..world.simulate import RobotOutcome, SimulationResult, TraceRecord, metrics
 
 KILLED = "killed"  # the stop of a robot whose process died: what it did is known only from its heartbeats
+ABSENT = "absent"  # the stop of a robot the auctioneer never heard from
 
 
 # ---------------------------------------------------------------------------------------------- addresses
@@ -174,11 +175,13 @@ def evolved_from_json(robot: str, obj: dict) -> Evolved:
 def world_from(scenario: Scenario, records: Mapping[str, dict]) -> SimulationResult:
     """The team's world from each robot's copy: its pose, energy and clock, its tasks' states."""
     world = World(scenario.world, scenario.robots, scenario.tasks, type_names=[t.name for t in scenario.task_types])
+    absent = {r for record in records.values() for r in record["absent"]}
     outcomes = []
     for agent in world.agents:
         record = records.get(agent.robot.id)
         outcome = RobotOutcome(**record["outcome"]) if record else RobotOutcome(
-            agent.robot.id, agent.x, agent.y, agent.energy, 0.0, 0.0, 0, 0, KILLED)
+            agent.robot.id, agent.x, agent.y, agent.energy, 0.0, 0.0, 0, 0,
+            ABSENT if agent.robot.id in absent else KILLED)
         agent.x, agent.y, agent.energy, agent.clock, agent.distance = (
             outcome.x, outcome.y, outcome.energy, outcome.clock, outcome.distance)
         outcomes.append(outcome)

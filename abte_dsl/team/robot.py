@@ -132,7 +132,7 @@ class Robot:
     absent: tuple[str, ...] = ()
     held: dict[str, list[str]] = field(default_factory=dict)  # every robot's appointed tasks, as heard
     appointed: dict = field(default_factory=dict)  # the appointment of A1 as this robot received it
-    deaths: dict[str, list[str]] = field(default_factory=dict)  # dead robot -> the tasks re-auctioned
+    deaths: dict[str, dict] = field(default_factory=dict)  # dead robot -> what it finished, what was re-auctioned
     taken: dict[str, list[str]] = field(default_factory=dict)  # auction id -> the tasks this robot won
     world: SimulationResult | None = None
 
