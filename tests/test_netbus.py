@@ -115,3 +115,20 @@ def test_addresses_are_loopback_unless_told_otherwise():
                                   b"{" * 100_000])
 def test_a_bad_heartbeat_is_refused(data):
     assert isinstance(read_beat(data), str)
+
+
+def test_corrupted_packets_are_refused_on_receipt():
+    from abte_dsl.command.protocol import AppointmentAck
+
+    addresses = free_addresses(["A", "B"])
+    with NetBus("A", addresses) as a, NetBus("B", addresses, corrupt=1.0) as b:
+        a.mailbox("A").expect(AppointmentAck.kind, "A1", ["B"])
+        for attempt in range(1, 21):
+            b.mailbox("B").send("A", AppointmentAck("A1", "B", attempt))
+        box, deadline, admitted = a.mailbox("A"), a.now() + 5.0, []
+        while sum(box.rejected.values()) + len(admitted) < 20 and a.now() < deadline:
+            admitted += box.take_all(AppointmentAck.kind)
+            threading.Event().wait(0.02)
+        assert sum(box.rejected.values()) + len(admitted) == 20  # every copy arrived and was judged
+        assert box.rejected["malformed"] >= 10, box.rejected  # most changed bytes break the JSON or a field
+        assert b.stats().sent == 20
