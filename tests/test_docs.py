@@ -172,7 +172,7 @@ def test_the_cli_choices_and_the_scenario_schema_are_the_enums():
     choices = {p.name: tuple(p.type.choices) for c in main.commands.values() for p in c.params
                if isinstance(p.type, click.Choice)}
     assert choices == {"method": words["Method"], "order": words["Order"], "runtime": words["Runtime"],
-                       "name": (*words["EXPERIMENTS"], *SUITES)}
+                       "name": (*words["EXPERIMENTS"], *SUITES), "bus_kind": ("zmq",)}
     xsd = etree.parse(str(ROOT / "abte_dsl" / "world" / "scenario" / "scenario.xsd"))
     ns = {"xs": "http://www.w3.org/2001/XMLSchema"}
     orders = xsd.xpath("//xs:attribute[@name='order']//xs:enumeration/@value", namespaces=ns)
