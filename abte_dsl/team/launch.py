@@ -30,7 +30,8 @@ from ..ge.evolution import GenerationStats
 from ..pipeline import Evolved, Project, RunResult
 from ..world.rescue import TaskState, World
 from ..world.scenario import Scenario
-from ..world.simulate import RobotOutcome, SimulationResult, TraceRecord, metrics
+from ..world.simulate import RobotOutcome, SimulationResult, metrics
+from .robot import record_from_json
 
 KILLED = "killed"  # the stop of a robot whose process died: what it did is known only from its heartbeats
 ABSENT = "absent"  # the stop of a robot the auctioneer never heard from
@@ -192,7 +193,7 @@ def world_from(scenario: Scenario, records: Mapping[str, dict]) -> SimulationRes
             for task, state in died["finished"].items():
                 world.state[world.task_index[task]] = TaskState[state.upper()]
     team = [r.id for r in scenario.robots]
-    trace = sorted((TraceRecord(*row) for r in records.values() for row in r["trace"]),
+    trace = sorted((record_from_json(row) for r in records.values() for row in r["trace"]),
                    key=lambda rec: (rec.time, team.index(rec.robot)))
     return SimulationResult(metrics(world), tuple(outcomes),
                             tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)), tuple(trace))

@@ -42,6 +42,7 @@ from ..errors import AbteError
 from ..ge.grammar import read_grammar
 from ..pipeline import Evolved, Project, evolve_robot
 from ..runtime import Status
+from ..world.events import EXECUTED, Event, Kind, TraceRecord
 from ..world.options import SimulationOptions
 from ..world.scenario import Scenario
 from ..world.simulate import SimulationResult, simulate
@@ -310,19 +311,26 @@ class Robot:
                 "evolved": evolved_json(self.evolved),
                 "outcome": dataclasses.asdict(outcome) if outcome else None,
                 "task_states": {t: states[t] for t in self.tasks if t in states},
-                "trace": [dataclasses.astuple(r) for r in world.trace if r.robot == self.id] if world else [],
+                "trace": [record_json(r) for r in world.trace if r.robot == self.id] if world else [],
                 "deaths": self.deaths, "taken": self.taken, "bus": dataclasses.asdict(stats)}
 
 
 def finished_tasks(world: SimulationResult, robot: str) -> list[tuple[float, str, str]]:
-    """(time, task, state) of each task ``robot`` accomplished or saw time out, read from the trace."""
-    out = []
-    for record in world.trace:
-        for event in record.event.split("; ") if record.robot == robot and record.event else ():
-            words = event.split()
-            if len(words) == 2 and words[0] in ("accomplished", "timed_out"):
-                out.append((record.time, words[1], words[0]))
-    return out
+    """(time, task, state) of each task ``robot`` executed (accomplished, or timed_out: late), from the trace."""
+    return [(e.time, e.task, "accomplished" if e.kind is Kind.ACCOMPLISH else "timed_out")
+            for record in world.trace if record.robot == robot for e in record.events if e.kind in EXECUTED]
+
+
+def record_json(record: TraceRecord) -> dict:
+    """A trace record as JSON (an event's kind by its value)."""
+    events = [dataclasses.asdict(e) | {"kind": e.kind.value} for e in record.events]
+    return {"time": record.time, "robot": record.robot, "node": record.node, "status": record.status,
+            "events": events}
+
+
+def record_from_json(obj: dict) -> TraceRecord:
+    events = tuple(Event(**(e | {"kind": Kind(e["kind"])})) for e in obj["events"])
+    return TraceRecord(obj["time"], obj["robot"], obj["node"], obj["status"], events)
 
 
 def evolved_json(evolved: Evolved | None) -> dict | None:
