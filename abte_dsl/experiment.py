@@ -201,7 +201,7 @@ def read_settings(path: Path) -> dict:
 # ------------------------------------------------------------------------------------------- executors
 
 def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path, workers: int = 1,
-              scheduler: str | None = None, progress: Callable[[Cell, int, int], None] | None = None,
+              scheduler: str | None = None, progress: Callable[[Cell, int, int, dict], None] | None = None,
               settings: Mapping | None = None, no_worker_deadline: float = NO_WORKER_DEADLINE) -> dict[Cell, dict]:
     """Run the cells not yet in ``results``, rewriting the file after each one; return every row in it.
     ``settings`` (see :meth:`CellJob.settings`) guard the folder against resuming from other inputs; they
@@ -215,7 +215,7 @@ def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path
             rows[cell] = format_row(metrics, wall)
             write_results(results, rows)
             if progress:
-                progress(cell, done, len(todo))
+                progress(cell, done, len(todo), rows[cell])
     return rows
 
 

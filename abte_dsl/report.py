@@ -10,56 +10,70 @@ no half files, and a folder abte did not write is never replaced (see docs/limit
     metrics.json      SPEC's metrics, per-robot outcomes, GE fitness per robot
     trace.csv         time, robot, node, status, event, and the events' fields (kind, task, x, y, …)
     evolution.csv     per robot, per generation
-    report.html       the allocation, a map of the world, each robot's tree, the metrics
+    run.json          the settings (the scenario as read, the options) and the versions of the tools
+    timings.json      wall time per stage (the one file besides report.html that differs between runs)
+    compare/<method>/ the same files (no drawings) for each baseline run on the same scenario
+    report.html       the page a reader opens, built from the files above alone (:mod:`abte_dsl.pages`)
     .abte-output      the marker that lets a later run replace this folder
 """
 
 from __future__ import annotations
 
 import csv
-import html
 import io
 import json
 import os
 import shutil
+from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
 from pathlib import Path
 
-from . import atomic
+from . import atomic, pages
 from .bt import render
 from .bt import xml as btxml
 from .bt.nodes import Palette
-from .bt.splice import SLOT
 from .ge.evolution import GenerationStats
-from .pipeline import RunResult
-from .world.events import WAYPOINTS
+from .pipeline import RunOptions, RunResult
 from .world.simulate import trace_csv
 
 
 def write_run(result: RunResult, out: str | Path | atomic.OutputFolder, command: btxml.Document, palette: Palette,
-              images: bool = True) -> Path:
+              images: bool = True, options: RunOptions | None = None,
+              compare: Mapping[str, RunResult] | None = None) -> Path:
     """Write the whole output folder ``out`` atomically (staging folder, then one swap); ``out`` may be an
     :class:`~abte_dsl.atomic.OutputFolder` checked before the run started."""
     folder = out if isinstance(out, atomic.OutputFolder) else atomic.OutputFolder(out)
     with folder as staging:
-        write_files(result, staging, command, palette, images)
+        write_files(result, staging, command, palette, images, options, compare)
     return Path(folder.given)
 
 
-def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True) -> None:
-    """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`)."""
+def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True,
+                options: RunOptions | None = None, compare: Mapping[str, RunResult] | None = None) -> None:
+    """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`); ``compare``
+    holds the baselines' results by method, written into ``compare/<method>/``, then the page from them all."""
+    _write_all(result, folder, command, palette, images, options)
+    for method, other in (compare or {}).items():
+        _write_all(other, folder / "compare" / str(method), command, palette, False, options)
+    (folder / "report.html").write_text(pages.report_html(folder))
+
+
+def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool,
+               options: RunOptions | None = None) -> None:
     robots = folder / "robots"
     robots.mkdir(parents=True)
     docs = {robot.id: result.trees.get(robot.id, command) for robot in result.scenario.robots}
     for rid, doc in docs.items():
         atomic.child(robots, rid, ".xml").write_text(btxml.to_xml(doc, palette))
-    drawings = draw_all(docs, robots, palette) if images else {}
+    if images:
+        draw_all(docs, robots, palette)
     (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
     (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))
     (folder / "evolution.csv").write_text(evolution_csv(result))
-    (folder / "report.html").write_text(report_html(result, drawings))
+    (folder / "run.json").write_text(json.dumps(run_json(result, options), indent=2, default=str) + "\n")
+    (folder / "timings.json").write_text(json.dumps(result.timings, indent=2) + "\n")
 
 
 def draw_all(docs: dict[str, btxml.Document], folder: Path, palette: Palette) -> dict[str, str]:
@@ -87,6 +101,30 @@ def metrics_json(result: RunResult) -> dict:
             "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())}}
 
 
+def run_json(result: RunResult, options: RunOptions | None = None) -> dict:
+    """What the run was: the method, the options, the scenario as read (overrides and seed applied), and
+    the versions of the tools that made it."""
+    return {"method": result.method, "options": asdict(options) if options else None,
+            "scenario": asdict(result.scenario), "versions": versions()}
+
+
+def versions() -> dict[str, str]:
+    """This package's, Python's, and the libraries' and programs' that shape the outputs."""
+    import platform
+    import subprocess
+    from importlib import metadata
+
+    found = {"abte_dsl": metadata.version("abte_dsl"), "python": platform.python_version()}
+    for name in ("lxml", "lark", "matplotlib", "graphviz", "behaviortreepy"):
+        try:
+            found[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            found[name] = "not installed"
+    dot = shutil.which("dot")
+    found["dot"] = subprocess.run([dot, "-V"], capture_output=True, text=True).stderr.strip() if dot else "not installed"
+    return found
+
+
 def evolution_csv(result: RunResult) -> str:
     """Per evolved tree (each robot in team order, or the team's one tree for geese), per generation."""
     out = io.StringIO()
@@ -97,98 +135,3 @@ def evolution_csv(result: RunResult) -> str:
         for record in result.evolved[who].history:
             writer.writerow([who, *astuple(record)])
     return out.getvalue()
-
-
-# ---------------------------------------------------------------------------------------------- report
-
-def paths(result: RunResult) -> dict[str, list[tuple[int, int]]]:
-    """Each robot's way points, read from the trace's events: blocked points, detour ends and executed tasks.
-
-    Moves between them follow the Manhattan route (x first), so the drawing is schematic between points."""
-    points = {r.id: [(r.x, r.y)] for r in result.scenario.robots}
-    for event in result.simulation.events():
-        if event.kind in WAYPOINTS:
-            points[event.robot].append((event.x, event.y))
-    return points
-
-
-def world_map(result: RunResult) -> str:
-    """An SVG map: obstacles, tasks by type (filled when accomplished), each robot's path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
-
-    plt.rcParams["svg.hashsalt"] = "abte"
-    scenario, state = result.scenario, dict(result.simulation.tasks)
-    fig, ax = plt.subplots(figsize=(6.5, 6.5))
-    for o in scenario.world.obstacles:
-        ax.add_patch(Rectangle((o.x_min, o.y_min), o.x_max - o.x_min, o.y_max - o.y_min, color="#888888", alpha=0.6))
-    markers = "osD^v<>p"
-    for i, kind in enumerate(scenario.task_types):
-        tasks = [t for t in scenario.tasks if t.type.name == kind.name]
-        for done in (True, False):
-            chosen = [t for t in tasks if (state.get(t.id) == "accomplished") == done]
-            ax.scatter([t.x for t in chosen], [t.y for t in chosen], marker=markers[i % len(markers)], s=40,
-                       facecolors=f"C{i}" if done else "none", edgecolors=f"C{i}",
-                       label=f"{kind.name} ({'done' if done else 'not done'})")
-    for k, (robot, way) in enumerate(paths(result).items()):
-        xs, ys = _manhattan(way)
-        ax.plot(xs, ys, linewidth=0.8, alpha=0.7, color=f"C{k % 10}")
-    ax.scatter(*scenario.world.start, marker="*", s=150, color="black", label="start", zorder=5)
-    ax.set_xlim(-2, scenario.world.width + 2)
-    ax.set_ylim(-2, scenario.world.height + 2)
-    ax.set_aspect("equal")
-    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
-    plt.close(fig)
-    return buf.getvalue()
-
-
-def _manhattan(way: list[tuple[int, int]]) -> tuple[list[int], list[int]]:
-    xs, ys = [way[0][0]], [way[0][1]]
-    for x, y in way[1:]:
-        xs += [x, x]
-        ys += [ys[-1], y]
-    return xs, ys
-
-
-def report_html(result: RunResult, drawings: dict[str, str]) -> str:
-    """One self-contained page (inline SVG), readable without a server."""
-    esc = html.escape
-    state, outcome = dict(result.simulation.tasks), {r.id: r for r in result.simulation.robots}
-
-    def row(a) -> str:
-        done = sum(state.get(t.id) == "accomplished" for t in a.tasks)
-        fitness = f"{result.evolved[a.robot].fitness:.1f}" if a.robot in result.evolved else ""
-        return (f"<tr><td>{esc(a.robot)}</td><td>{esc(a.type)}</td><td>{len(a.tasks)}</td>"
-                f"<td>{esc(' '.join(t.id for t in a.tasks))}</td><td>{fitness}</td><td>{done}</td>"
-                f"<td>{esc(outcome[a.robot].stop) if a.robot in outcome else ''}</td></tr>")
-
-    rows = "".join(row(a) for a in result.allocation.assignments)
-    metrics = "".join(f"<tr><th>{esc(k)}</th><td>{v:.2f}</td></tr>" if isinstance(v, float) else
-                      f"<tr><th>{esc(k)}</th><td>{v}</td></tr>" for k, v in result.simulation.metrics.as_dict().items())
-    unallocated = ", ".join(t.id for t in result.allocation.unallocated) or "none"
-    trees = "".join(f"<h3>{esc(rid)}</h3><div class='tree'>{_inline(svg)}</div>" for rid, svg in drawings.items())
-    return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>ABTE run: {esc(result.scenario.name)}</title>
-<style>body{{font-family:sans-serif;margin:2em;max-width:1200px}}table{{border-collapse:collapse}}
-td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left}}.tree{{overflow-x:auto}}
-.tree svg{{max-width:100%;height:auto}}</style></head><body>
-<h1>ABTE run: {esc(result.scenario.name)}</h1>
-<p>{len(result.scenario.robots)} robots, {len(result.scenario.tasks)} tasks, seed {result.scenario.evolution.seed};
-the evolved part of each tree is the dashed cluster ({SLOT}).</p>
-<h2>Metrics</h2><table>{metrics}</table>
-<h2>Allocation</h2><table><tr><th>robot</th><th>type</th><th>tasks</th><th>in execution order</th>
-<th>GE fitness</th><th>accomplished in time</th><th>stopped</th></tr>{rows}</table><p>Unallocated: {esc(unallocated)}</p>
-<h2>World</h2><div>{_inline(world_map(result))}</div>
-<h2>Trees</h2>{trees}
-</body></html>
-"""
-
-
-def _inline(svg: str) -> str:
-    """An SVG document without its XML prolog, ready to sit inside HTML."""
-    return svg[svg.index("<svg"):]

@@ -131,7 +131,7 @@ def test_rerun_skips_finished_cells(tmp_path):
     run_sweep(cells[:3], fake_metrics, tmp_path / "results.csv", workers=2)
     first = (tmp_path / "results.csv").read_text().splitlines()
     seen = []
-    run_sweep(cells, fake_metrics, tmp_path / "results.csv", progress=lambda c, done, total: seen.append(c))
+    run_sweep(cells, fake_metrics, tmp_path / "results.csv", progress=lambda c, done, total, row: seen.append(c))
     assert seen == cells[3:]
     assert set(first) <= set((tmp_path / "results.csv").read_text().splitlines())
 

@@ -22,7 +22,7 @@ STAGES = [
     ("world",),
     ("baselines", "bound"),
     ("pipeline", "team"),
-    ("report", "experiment", "executors"),
+    ("pages", "report", "experiment", "executors"),
     ("cli",),
     ("__init__", "__main__"),
 ]

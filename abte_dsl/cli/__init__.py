@@ -11,7 +11,7 @@ import every other one.
 
 from __future__ import annotations
 
-import click
+import rich_click as click
 
 from ..errors import AbteError
 from .bound import bound_command
@@ -28,6 +28,7 @@ from .project import (
     project_paths,
     scenario_options,
 )
+from .report import report_command
 from .runs import auction_command, evolve_command, experiment_command, order_option, run_command, simulate_command
 from .team import robot_command, team_command
 
@@ -36,11 +37,11 @@ __all__ = [
     "COMMAND_FILE", "GREEDY_FILE", "PALETTE_FILE", "command_option", "find_upwards", "load_palette",
     "load_project", "order_option", "palette_option", "project_paths", "scenario_options",
     "check", "check_file", "file_kind", "fmt", "grammar_group", "render", "splice_command",
-    "auction_command", "evolve_command", "experiment_command", "run_command", "simulate_command",
+    "auction_command", "evolve_command", "experiment_command", "report_command", "run_command", "simulate_command",
 ]
 
 
-class AbteGroup(click.Group):
+class AbteGroup(click.RichGroup):
     """Turns every :class:`AbteError` into its message on stderr and exit status 2."""
 
     def invoke(self, ctx: click.Context):
@@ -51,13 +52,24 @@ class AbteGroup(click.Group):
             ctx.exit(2)
 
 
+# The commands as a user reaches for them: running and studying, the files one edits, one stage alone.
+HELP = click.RichHelpConfiguration(
+    command_groups={"abte": [
+        {"name": "Run and study", "commands": ["run", "report", "experiment"]},
+        {"name": "Edit and check files", "commands": ["check", "fmt", "render", "splice", "grammar"]},
+        {"name": "Inspect one stage", "commands": ["auction", "evolve", "simulate"]},
+    ]},
+    max_width=100, text_markup=None)
+
+
 @click.group(cls=AbteGroup)
+@click.rich_config(help_config=HELP)
 @click.version_option(package_name="abte_dsl")
 def main() -> None:
     """Auction-Based Behavior Tree Evolution: auction, evolve, splice, simulate."""
 
 
 for _command in (check, fmt, render, splice_command, grammar_group,
-                 simulate_command, auction_command, evolve_command, run_command, experiment_command, bound_command,
-                 robot_command, team_command):
+                 simulate_command, auction_command, evolve_command, run_command, report_command, experiment_command,
+                 bound_command, robot_command, team_command):
     main.add_command(_command)

@@ -9,7 +9,7 @@ import re
 import sys
 from pathlib import Path
 
-import click
+import rich_click as click
 
 from .. import atomic
 from ..bt import xml as btxml

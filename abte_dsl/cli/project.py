@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import click
+import rich_click as click
 
 from ..bt.nodes import BUILTINS, Palette, read_palette
 from ..errors import AbteError, Position

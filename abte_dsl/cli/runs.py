@@ -12,7 +12,7 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-import click
+import rich_click as click
 
 from .. import experiment
 from ..baselines import Method
@@ -31,6 +31,7 @@ from .project import (
     project_paths,
     scenario_options,
 )
+from .terminal import console, run_progress, summary_table, sweep_progress
 
 
 def runtime_options(command):
@@ -143,8 +144,6 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
     """Run the command layer's auction only: who won what, and by how much."""
     import json
 
-    from rich.console import Console
-
     from ..command.layer import auction_scenario
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
@@ -152,7 +151,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
     if as_json:
         click.echo(json.dumps(allocation.to_json(), indent=2))
         return
-    Console(width=160).print(auction_table(allocation))
+    console().print(auction_table(allocation))
     if allocation.unallocated:
         click.echo("unallocated (nobody can afford them): " + " ".join(t.id for t in allocation.unallocated))
 
@@ -208,16 +207,17 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
+@click.option("--compare", "compare", default="", metavar="METHODS", help="Also run these baselines (e.g. greedy,geese) on the same scenario and seed, into "
+                                 "OUT/compare/<method>/; the report sets them side by side.",
+              callback=lambda ctx, param, value: methods_option(ctx, param, value) if value else ())
 @order_option
 @command_option
 @scenario_options
 @palette_option
 def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_port, tick_delay, fail, no_images,
-                as_json, order, command_path, palettes, **overrides) -> None:
+                as_json, compare, order, command_path, palettes, **overrides) -> None:
     """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
     import json
-
-    from rich.console import Console
 
     from .. import atomic
     from ..pipeline import RunOptions, run
@@ -231,20 +231,33 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
                    "(apt-get install graphviz)", err=True)
     options = RunOptions(method=method, seed=seed, workers=workers, order=order,
                          simulation=simulation_options(runtime, groot_port, tick_delay, failures=failures))
-    err = Console(stderr=True)
+    err = console(stderr=True)
     try:
         # the folder is checked (or refused) before any work, swapped in on success, removed on any failure
         with terminated_as_interrupt(), atomic.OutputFolder(out_dir, inputs) as staging:
-            with progress_bars(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
+            with run_progress(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
                 result = run(scenario, project, options, progress)
-            write_files(result, staging, project.command, project.palette, images=not no_images)
+            others = {m: compared(scenario, project, options, m, err) for m in compare if m != method}
+            write_files(result, staging, project.command, project.palette, images=not no_images, options=options,
+                        compare=others)
     except KeyboardInterrupt as stop:
         err.print(f"interrupted: nothing was written to {out_dir}")
         sys.exit(143 if isinstance(stop, Terminated) else 130)
     if as_json:
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
-    Console(width=160).print(summary_table(result, out_dir))
+    console().print(summary_table(result, out_dir))
+
+
+def compared(scenario, project, options, method: str, err):
+    """A baseline's run on the same scenario, seed and simulation options, for ``--compare``."""
+    from dataclasses import replace
+
+    from ..pipeline import run
+
+    err.print(f"comparing: {method}")
+    with run_progress(err, {Method.GEESE: 1}.get(method, 0)) as progress:
+        return run(scenario, project, replace(options, method=method), progress)
 
 
 def run_inputs(scenario_path: str, scenario, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
@@ -304,45 +317,6 @@ def failure_option(text: str) -> tuple[str, float]:
     return robot, value
 
 
-def progress_bars(console, robots: int):
-    """Rich progress on stderr: robots evolved, then the simulation."""
-    from contextlib import contextmanager
-
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    @contextmanager
-    def bars():
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                      console=console, transient=False) as progress:
-            evolving = progress.add_task("evolving robots" if robots > 1 else "evolving", total=robots,
-                                         visible=robots > 0)
-            simulating = progress.add_task("simulating", total=1, visible=False)
-
-            def hear(stage: str, detail: str) -> None:
-                if stage == "evolved":
-                    progress.advance(evolving)
-                elif stage == "simulation":
-                    progress.update(evolving, completed=robots)
-                    progress.update(simulating, visible=True)
-            yield hear
-            progress.update(simulating, completed=1, visible=True)
-    return bars()
-
-
-def summary_table(result, out_dir: str):
-    from rich.table import Table
-
-    table = Table(title=f"{result.scenario.name}: {len(result.scenario.robots)} robots, "
-                        f"{len(result.scenario.tasks)} tasks -> {out_dir}/")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for key, value in result.simulation.metrics.as_dict().items():
-        table.add_row(key, f"{value:.2f}" if isinstance(value, float) else str(value))
-    for stage, seconds in result.timings.items():
-        table.add_row(f"time: {stage}", f"{seconds:.2f} s")
-    return table
-
-
 def range_option(ctx, param, value):
     """``--tasks-range``/``--groups-range`` parsed at the command line, so a bad range fails before any cell."""
     try:
@@ -397,8 +371,6 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots."""
     from dataclasses import replace
 
-    from rich.console import Console
-
     from ..world.scenario import read_scenario
 
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
@@ -418,10 +390,9 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     # Bad input shows here, once, as exit 2, rather than as a failure in every worker.
     read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy)
     out = Path(out_dir)
-    err = Console(stderr=True)
     try:
-        rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler,
-                                    lambda cell, done, total: err.print(f"[{done}/{total}] {cell}"), job.settings())
+        with sweep_progress(console(stderr=True), len(cells)) as progress:
+            rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler, progress, job.settings())
         swept = {c: rows[c] for c in cells}  # plots show this sweep's cells, not every row the folder holds
         for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen):
             click.echo(str(path))

@@ -1,0 +1,174 @@
+"""``report.html``: one self-contained page (inline SVG and CSS, no script, no server) drawn from a run
+folder's files alone, so :func:`report_html` of the same folder is the same page, and ``abte report DIR``
+gives an old run the current one.
+
+Top to bottom: what was run (settings, versions, seed, timings, every file of the folder), the robots
+that failed, the metrics (beside the baselines' in ``compare/``), the world map, the command layer once,
+then one card per robot: its tasks and how each ended, why it stopped, its GE curve and its evolved
+subtree.
+"""
+
+from __future__ import annotations
+
+from html import escape
+from pathlib import Path
+
+from . import plots, trees
+from .folder import RunFolder, files, read_folder
+from .metrics import METRICS, value
+from .trace import RobotTasks, robot_tasks
+
+__all__ = ["METRICS", "RunFolder", "read_folder", "report_html", "value"]
+
+STOPS = {"done": "all its tasks done", "idle": "nothing left to claim", "energy": "energy at the stop level",
+         "failures": "too many root failures", "ticks": "the root-tick limit", "failed": "a fault (--fail)"}
+FAILED = ("energy", "failures", "ticks", "failed")
+
+STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.4em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left;
+vertical-align:top}td.n{text-align:right;font-variant-numeric:tabular-nums}h2{border-bottom:1px solid #ddd;
+margin-top:1.6em}.settings{display:flex;flex-wrap:wrap;gap:1.5em}.flag{background:#fde8e8;border:1px solid
+#e0a0a0;padding:.5em 1em}.ok{background:#e8f5e8;border:1px solid #a0d0a0;padding:.5em 1em}.robot{border:1px
+solid #ccc;border-radius:6px;padding:.2em 1em 1em;margin:1em 0}.robot.failed{border-color:#d04040;
+border-width:2px}.cols{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}.tree{overflow-x:auto;
+max-width:100%}.swatch{display:inline-block;width:1em;height:1em;border-radius:2px;vertical-align:-2px}
+ul.files{columns:3;font-family:monospace;font-size:90%}svg{height:auto}"""
+
+
+def report_html(path: str | Path) -> str:
+    """The page for the run folder at ``path``."""
+    folder = read_folder(path)
+    tasks, colours = robot_tasks(folder), plots.robot_colours(folder.team)
+    title = f"ABTE run: {folder.metrics['scenario']} ({folder.method})"
+    body = [f"<h1>{escape(title)}</h1>", header(folder), flags(folder, tasks), metrics(folder),
+            world(folder, colours), command(folder), robots(folder, tasks, colours)]
+    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
+            f"<style>{STYLE}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
+
+
+def table(rows, head=()) -> str:
+    """Rows of already-escaped cells; a cell starting with a digit or sign is right-aligned."""
+    cell = lambda c: f'<td class="n">{c}</td>' if c[:1].isdigit() or c[:1] in "+-" else f"<td>{c}</td>"
+    top = "<tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>" if head else ""
+    return "<table>" + top + "".join("<tr>" + "".join(map(cell, r)) + "</tr>" for r in rows) + "</table>"
+
+
+# ---------------------------------------------------------------------------------------------- header
+
+def header(folder: RunFolder) -> str:
+    scenario = folder.scenario
+    lines = [f"<p>{len(folder.team)} robots, {folder.metrics['tasks_total']} tasks, seed {folder.metrics['seed']}, "
+             f"method <b>{escape(folder.method)}</b>.</p>"]
+    if not folder.run:
+        lines.append("<p class='flag'>This folder has no run.json (made before it existed): its settings, "
+                     "versions and map are not recorded; rerun to get them.</p>")
+    blocks = [f"<div><h3>Settings</h3>{table(settings(folder))}</div>"] if scenario else []
+    if folder.run.get("versions"):
+        blocks.append(f"<div><h3>Versions</h3>{table((escape(k), escape(v)) for k, v in folder.run['versions'].items())}</div>")
+    if folder.timings:
+        blocks.append("<div><h3>Time per stage</h3>" + table(
+            [(escape(k), f"{v:.2f} s") for k, v in folder.timings.items()]
+            + [("total", f"{sum(folder.timings.values()):.2f} s")]) + "</div>")
+    links = "".join(f'<li><a href="{escape(f)}">{escape(f)}</a></li>' for f in files(folder) if f != "report.html")
+    return "\n".join(lines + [f"<div class='settings'>{''.join(blocks)}</div>",
+                              f"<details><summary>Files of this run</summary><ul class='files'>{links}</ul></details>"])
+
+
+def settings(folder: RunFolder) -> list[tuple[str, str]]:
+    scenario, options = folder.scenario, folder.run.get("options") or {}
+    evolution = scenario["evolution"]
+    simulation = options.get("simulation") or {}
+    order = options.get("order") or scenario["auction"]["order"]
+    rows = [("scenario", scenario["path"]), ("seed", str(evolution["seed"])), ("auction order", order),
+            ("grammar", scenario["grammar"]), ("runtime", simulation.get("runtime", "ours")),
+            ("workers", str(options.get("workers", 1)))]
+    rows += [(f"GE {k.replace('_', ' ')}", str(v)) for k, v in evolution.items() if k != "seed"]
+    rows += [(f"fitness {k.replace('_', ' ')}", str(v)) for k, v in scenario["fitness"].items()]
+    rows += [(f"stop {k.replace('_', ' ')}", str(v)) for k, v in scenario["simulation"].items()]
+    rows += [("fault", f"{robot} at {at}") for robot, at in simulation.get("failures", ())]
+    return [(escape(k), escape(v)) for k, v in rows]
+
+
+# ---------------------------------------------------------------------------------------------- results
+
+def failed(outcome: dict, tasks: RobotTasks) -> bool:
+    return outcome["stop"] in FAILED or bool(tasks.not_done or tasks.late)
+
+
+def ended(outcome: dict, tasks: RobotTasks) -> str:
+    return (f"{len(tasks.in_time)} of {len(tasks.won)} tasks done in time, {len(tasks.late)} late, "
+            f"{len(tasks.not_done)} not done; stopped: {STOPS.get(outcome['stop'], outcome['stop'])}")
+
+
+def flags(folder: RunFolder, tasks: dict[str, RobotTasks]) -> str:
+    bad = [(r, tasks[r["id"]]) for r in folder.metrics["robots"] if failed(r, tasks[r["id"]])]
+    if not bad:
+        return "<p class='ok'>Every robot did all its tasks in time.</p>"
+    items = "".join(f"<li><a href='#robot-{escape(r['id'])}'>{escape(r['id'])}</a>: {escape(ended(r, t))}</li>"
+                    for r, t in bad)
+    unallocated = folder.metrics.get("unallocated") or []
+    extra = f"<li>unallocated (nobody could afford them): {escape(' '.join(unallocated))}</li>" if unallocated else ""
+    return f"<div class='flag'><b>{len(bad)} robots fell short</b><ul>{items}{extra}</ul></div>"
+
+
+def metrics(folder: RunFolder) -> str:
+    runs = {folder.method: folder} | {m: f for m, f in folder.compare.items()}
+    head = ["metric", "unit", *(escape(m) for m in runs)]
+    rows = [(escape(name), escape(unit), *(value(f.metrics, key) for f in runs.values()))
+            for key, (name, unit) in METRICS.items()]
+    note = ("<p>Beside it, the baselines on the same scenario and seed (their files are in "
+            "<code>compare/</code>).</p>" if folder.compare else "")
+    return f"<h2>Metrics</h2>{note}{table(rows, head)}"
+
+
+def world(folder: RunFolder, colours: dict[str, str]) -> str:
+    if not folder.scenario:
+        return "<h2>World</h2><p>No map: this folder has no run.json.</p>"
+    return ("<h2>World</h2><p>Each robot's path in its colour (schematic between its way points); tasks by "
+            "type, filled when done in time.</p>" + f"<div>{plots.world_map(folder, colours)}</div>")
+
+
+def command(folder: RunFolder) -> str:
+    docs = [d for d in folder.trees.values() if trees.has_slot(d)]
+    if not docs:
+        return ""
+    drawn = trees.drawings({"command": trees.command_layer(docs[0])}).get("command")
+    body = f"<div class='tree'>{drawn}</div>" if drawn else "<p>(graphviz is not installed: no drawing)</p>"
+    return ("<h2>Command layer</h2><p>Every robot runs this tree; the dashed cluster is the execution slot "
+            f"(<code>ExecutionBehaviors</code>), where each robot's evolved subtree, drawn below, goes.</p>{body}")
+
+
+def robots(folder: RunFolder, tasks: dict[str, RobotTasks], colours: dict[str, str]) -> str:
+    own = {rid: trees.subtree(d) for rid, d in folder.trees.items() if trees.has_slot(d)}
+    if not own and folder.trees:  # a baseline: one tree for the team
+        own = {"team": next(iter(folder.trees.values()))}
+    drawn = trees.drawings(own)
+    outcome = {r["id"]: r for r in folder.metrics["robots"]}
+    cards = [robot(folder, rid, outcome[rid], tasks[rid], colours[rid], drawn.get(rid)) for rid in folder.team]
+    team = ""
+    if "team" in drawn or "team" in folder.evolution:
+        team = "<div class='robot'><h3>The team's tree</h3><div class='cols'>" + _curve(folder, "team", "#333333") + (
+            f"<div class='tree'>{drawn['team']}</div>" if "team" in drawn else "") + "</div></div>"
+    return "<h2>Robots</h2>" + team + "\n".join(cards)
+
+
+def robot(folder: RunFolder, rid: str, outcome: dict, tasks: RobotTasks, colour: str, drawing: str | None) -> str:
+    fitness = folder.metrics.get("fitness", {}).get(rid)
+    facts = [("type", escape(next((a["robot"]["type"] for a in folder.allocation["allocation"]
+                                   if a["robot"]["id"] == rid), ""))),
+             ("won", escape(" ".join(tasks.won) or "none")), ("done in time", escape(" ".join(tasks.in_time) or "none")),
+             ("late", escape(" ".join(tasks.late) or "none")), ("not done", escape(" ".join(tasks.not_done) or "none")),
+             ("stopped", escape(STOPS.get(outcome["stop"], outcome["stop"]))),
+             ("clock", f"{outcome['clock']:.2f} time"), ("distance", f"{outcome['distance']:.0f} steps"),
+             ("ticks", f"{outcome['ticks']}"), ("energy left", f"{outcome['energy']:.0f}")]
+    if fitness is not None:
+        facts.append(("GE fitness", f"{fitness:.2f}"))
+    css = "robot failed" if failed(outcome, tasks) else "robot"
+    tree = f"<div class='tree'>{drawing}</div>" if drawing else ""
+    return (f"<div class='{css}' id='robot-{escape(rid)}'><h3><span class='swatch' style='background:{colour}'></span> "
+            f"{escape(rid)}</h3><div class='cols'>{table(facts)}{_curve(folder, rid, colour)}{tree}</div></div>")
+
+
+def _curve(folder: RunFolder, rid: str, colour: str) -> str:
+    generations = folder.evolution.get(rid)
+    return f"<div>{plots.fitness_curve(generations, colour)}</div>" if generations else ""

@@ -1,0 +1,104 @@
+"""The page's plots, drawn by matplotlib as inline SVG so the page scales and prints: each robot's GE
+curve and the world map. SVG text is stable for the same input (fixed hash salt, no date)."""
+
+from __future__ import annotations
+
+import io
+
+from .folder import RunFolder
+from .trace import paths
+
+MARKERS = "osD^v<>phP*X"  # one per task type, in the scenario's order
+
+
+def robot_colours(team: list[str]) -> dict[str, str]:
+    """One colour per robot, stable for a team and distinct for any size (tab20, then evenly spaced hues)."""
+    from matplotlib import colormaps, colors
+
+    palette = colormaps["tab20"] if len(team) <= 20 else colormaps["hsv"].resampled(len(team) + 1)
+    return {rid: colors.to_hex(palette(i)) for i, rid in enumerate(team)}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams["svg.hashsalt"] = "abte"
+    return plt
+
+
+def _svg(fig) -> str:
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    _pyplot().close(fig)
+    text = buf.getvalue()
+    return text[text.index("<svg"):]
+
+
+def fitness_curve(generations: list[dict], colour: str) -> str:
+    """Best and mean fitness per generation (lower is better), and the invalid individuals on a second axis."""
+    plt = _pyplot()
+    x = [int(g["generation"]) for g in generations]
+    fig, ax = plt.subplots(figsize=(4.2, 2.4))
+    ax.plot(x, [float(g["best"]) for g in generations], color=colour, label="best")
+    ax.plot(x, [float(g["mean"]) for g in generations], color=colour, linestyle="--", alpha=0.7, label="mean (valid)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (lower is better)")
+    invalid = ax.twinx()
+    invalid.bar(x, [int(g["invalids"]) for g in generations], color="#bbbbbb", alpha=0.5, label="invalids")
+    invalid.set_ylabel("invalid individuals")
+    ax.set_zorder(invalid.get_zorder() + 1)
+    ax.patch.set_visible(False)
+    handles = ax.get_legend_handles_labels()[0] + invalid.get_legend_handles_labels()[0]
+    ax.legend(handles=handles, fontsize=7, loc="upper right")
+    ax.tick_params(labelsize=7)
+    invalid.tick_params(labelsize=7)
+    return _svg(fig)
+
+
+def world_map(folder: RunFolder, colours: dict[str, str]) -> str:
+    """Obstacles, tasks by type (marker shape; filled when accomplished), each robot's path in its colour."""
+    from matplotlib.patches import Rectangle
+
+    plt = _pyplot()
+    scenario, states = folder.scenario, _task_states(folder)
+    world = scenario["world"]
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for o in world["obstacles"]:
+        ax.add_patch(Rectangle((o["x_min"], o["y_min"]), o["x_max"] - o["x_min"], o["y_max"] - o["y_min"],
+                               color="#888888", alpha=0.5, label="obstacle" if o is world["obstacles"][0] else None))
+    for robot, way in paths(folder).items():
+        xs, ys = _manhattan(way)
+        ax.plot(xs, ys, linewidth=1.1, alpha=0.85, color=colours[robot], label=robot)
+    for i, kind in enumerate(scenario["task_types"]):
+        tasks = [t for t in scenario["tasks"] if t["type"]["name"] == kind["name"]]
+        for done in (True, False):
+            chosen = [t for t in tasks if (states.get(t["id"]) == "accomplished") == done]
+            ax.scatter([t["x"] for t in chosen], [t["y"] for t in chosen], marker=MARKERS[i % len(MARKERS)], s=36,
+                       facecolors="black" if done else "white", edgecolors="black", zorder=4,
+                       label=f"{kind['name']} ({'done in time' if done else 'not done in time'})" if chosen else None)
+    ax.scatter(*world["start"], marker="*", s=160, color="gold", edgecolors="black", label="start", zorder=5)
+    ax.set_xlim(-2, world["width"] + 2)
+    ax.set_ylim(-2, world["height"] + 2)
+    ax.set_aspect("equal")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=1 if len(colours) <= 16 else 2)
+    return _svg(fig)
+
+
+def _task_states(folder: RunFolder) -> dict[str, str]:
+    from .trace import robot_tasks
+
+    states = {}
+    for tasks in robot_tasks(folder).values():
+        states |= {t: "accomplished" for t in tasks.in_time} | {t: "timed_out" for t in tasks.late}
+    return states
+
+
+def _manhattan(way: list[tuple[int, int]]) -> tuple[list[int], list[int]]:
+    xs, ys = [way[0][0]], [way[0][1]]
+    for x, y in way[1:]:
+        xs += [x, x]
+        ys += [ys[-1], y]
+    return xs, ys
