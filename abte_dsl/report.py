@@ -104,8 +104,18 @@ def metrics_json(result: RunResult) -> dict:
 def run_json(result: RunResult, options: RunOptions | None = None) -> dict:
     """What the run was: the method, the options, the scenario as read (overrides and seed applied), and
     the versions of the tools that made it."""
+    scenario = asdict(result.scenario)
+    scenario["grammar"] = _relative(result.scenario.grammar)
     return {"method": result.method, "options": asdict(options) if options else None,
-            "scenario": asdict(result.scenario), "versions": versions()}
+            "scenario": scenario, "versions": versions()}
+
+
+def _relative(path: Path) -> str:
+    """``path`` from the current folder where it lies below it, as the scenario's path is written."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def versions() -> dict[str, str]:

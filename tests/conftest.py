@@ -16,7 +16,7 @@ settings.register_profile("suite", deadline=None, derandomize=True, database=Non
 settings.load_profile("suite")
 
 # Programs a test may need beyond Python, with the package that brings each (CI installs them all).
-PROGRAMS = {"dot": "graphviz"}
+PROGRAMS = {"dot": "graphviz", "chromium": "chromium"}
 
 
 def pytest_configure(config):

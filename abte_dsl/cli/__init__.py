@@ -52,18 +52,15 @@ class AbteGroup(click.RichGroup):
             ctx.exit(2)
 
 
-# The commands as a user reaches for them: running and studying, the files one edits, one stage alone.
-HELP = click.RichHelpConfiguration(
-    command_groups={"abte": [
-        {"name": "Run and study", "commands": ["run", "report", "experiment"]},
-        {"name": "Edit and check files", "commands": ["check", "fmt", "render", "splice", "grammar"]},
-        {"name": "Inspect one stage", "commands": ["auction", "evolve", "simulate"]},
-    ]},
-    max_width=100, text_markup=None)
+HELP = click.RichHelpConfiguration(max_width=100, text_markup=None)
 
 
 @click.group(cls=AbteGroup)
 @click.rich_config(help_config=HELP)
+# The commands as a user reaches for them: running and studying, the files one edits, one stage alone.
+@click.command_panel("Run and study", commands=["run", "report", "experiment"])
+@click.command_panel("Edit and check files", commands=["check", "fmt", "render", "splice", "grammar"])
+@click.command_panel("Inspect one stage", commands=["auction", "evolve", "simulate"])
 @click.version_option(package_name="abte_dsl")
 def main() -> None:
     """Auction-Based Behavior Tree Evolution: auction, evolve, splice, simulate."""

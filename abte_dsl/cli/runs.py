@@ -344,7 +344,7 @@ def methods_option(ctx, param, value):
 
 
 @click.command("experiment")
-@click.argument("name", type=click.Choice([*experiment.EXPERIMENTS, *experiment.SUITES]))
+@click.argument("name", metavar="NAME", type=click.Choice([*experiment.EXPERIMENTS, *experiment.SUITES]))
 @click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
               help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
 @click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
@@ -368,7 +368,9 @@ def methods_option(ctx, param, value):
 @palette_option
 def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, workers,
                        time_limit, scheduler, order, command_path, palettes) -> None:
-    """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots."""
+    """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots.
+
+    NAME is a figure's sweep or a suite of them (docs/cli.md lists them all)."""
     from dataclasses import replace
 
     from ..world.scenario import read_scenario

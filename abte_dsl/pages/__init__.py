@@ -31,7 +31,7 @@ margin-top:1.6em}.settings{display:flex;flex-wrap:wrap;gap:1.5em}.flag{backgroun
 #e0a0a0;padding:.5em 1em}.ok{background:#e8f5e8;border:1px solid #a0d0a0;padding:.5em 1em}.robot{border:1px
 solid #ccc;border-radius:6px;padding:.2em 1em 1em;margin:1em 0}.robot.failed{border-color:#d04040;
 border-width:2px}.cols{display:flex;flex-wrap:wrap;gap:1em;align-items:flex-start}.tree{overflow-x:auto;
-max-width:100%}.swatch{display:inline-block;width:1em;height:1em;border-radius:2px;vertical-align:-2px}
+max-width:100%}.fit svg{max-width:100%}.swatch{display:inline-block;width:1em;height:1em;border-radius:2px;vertical-align:-2px}
 ul.files{columns:3;font-family:monospace;font-size:90%}svg{height:auto}"""
 
 
@@ -62,7 +62,7 @@ def header(folder: RunFolder) -> str:
     if not folder.run:
         lines.append("<p class='flag'>This folder has no run.json (made before it existed): its settings, "
                      "versions and map are not recorded; rerun to get them.</p>")
-    blocks = [f"<div><h3>Settings</h3>{table(settings(folder))}</div>"] if scenario else []
+    blocks = [f"<div><h3>{name}</h3>{table(rows)}</div>" for name, rows in settings(folder).items()] if scenario else []
     if folder.run.get("versions"):
         blocks.append(f"<div><h3>Versions</h3>{table((escape(k), escape(v)) for k, v in folder.run['versions'].items())}</div>")
     if folder.timings:
@@ -74,19 +74,19 @@ def header(folder: RunFolder) -> str:
                               f"<details><summary>Files of this run</summary><ul class='files'>{links}</ul></details>"])
 
 
-def settings(folder: RunFolder) -> list[tuple[str, str]]:
+def settings(folder: RunFolder) -> dict[str, list[tuple[str, str]]]:
+    """The run's settings in three tables: the run, its GE, its fitness and stopping rules."""
     scenario, options = folder.scenario, folder.run.get("options") or {}
     evolution = scenario["evolution"]
     simulation = options.get("simulation") or {}
-    order = options.get("order") or scenario["auction"]["order"]
-    rows = [("scenario", scenario["path"]), ("seed", str(evolution["seed"])), ("auction order", order),
-            ("grammar", scenario["grammar"]), ("runtime", simulation.get("runtime", "ours")),
-            ("workers", str(options.get("workers", 1)))]
-    rows += [(f"GE {k.replace('_', ' ')}", str(v)) for k, v in evolution.items() if k != "seed"]
-    rows += [(f"fitness {k.replace('_', ' ')}", str(v)) for k, v in scenario["fitness"].items()]
-    rows += [(f"stop {k.replace('_', ' ')}", str(v)) for k, v in scenario["simulation"].items()]
-    rows += [("fault", f"{robot} at {at}") for robot, at in simulation.get("failures", ())]
-    return [(escape(k), escape(v)) for k, v in rows]
+    run = [("scenario", scenario["path"]), ("seed", evolution["seed"]),
+           ("auction order", options.get("order") or scenario["auction"]["order"]), ("grammar", scenario["grammar"]),
+           ("runtime", simulation.get("runtime", "ours")), ("workers", options.get("workers", 1))]
+    run += [("fault", f"{robot} at {at}") for robot, at in simulation.get("failures", ())]
+    words = lambda d, skip=(): [(k.replace("_", " "), v) for k, v in d.items() if k not in skip]
+    tables = {"Run": run, "Grammatical evolution": words(evolution, ("seed",)),
+              "Fitness and stopping": words(scenario["fitness"]) + words(scenario["simulation"])}
+    return {name: [(escape(k), escape(str(v))) for k, v in rows] for name, rows in tables.items()}
 
 
 # ---------------------------------------------------------------------------------------------- results
@@ -133,7 +133,7 @@ def command(folder: RunFolder) -> str:
     if not docs:
         return ""
     drawn = trees.drawings({"command": trees.command_layer(docs[0])}).get("command")
-    body = f"<div class='tree'>{drawn}</div>" if drawn else "<p>(graphviz is not installed: no drawing)</p>"
+    body = f"<div class='tree fit'>{drawn}</div>" if drawn else "<p>(graphviz is not installed: no drawing)</p>"
     return ("<h2>Command layer</h2><p>Every robot runs this tree; the dashed cluster is the execution slot "
             f"(<code>ExecutionBehaviors</code>), where each robot's evolved subtree, drawn below, goes.</p>{body}")
 

@@ -46,13 +46,15 @@ def fitness_curve(generations: list[dict], colour: str) -> str:
     ax.plot(x, [float(g["mean"]) for g in generations], color=colour, linestyle="--", alpha=0.7, label="mean (valid)")
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness (lower is better)")
+    if all(float(g["best"]) > 0 for g in generations):  # penalties put the mean orders of magnitude above
+        ax.set_yscale("log")
     invalid = ax.twinx()
     invalid.bar(x, [int(g["invalids"]) for g in generations], color="#bbbbbb", alpha=0.5, label="invalids")
     invalid.set_ylabel("invalid individuals")
     ax.set_zorder(invalid.get_zorder() + 1)
     ax.patch.set_visible(False)
     handles = ax.get_legend_handles_labels()[0] + invalid.get_legend_handles_labels()[0]
-    ax.legend(handles=handles, fontsize=7, loc="upper right")
+    ax.legend(handles=handles, fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=3, frameon=False)
     ax.tick_params(labelsize=7)
     invalid.tick_params(labelsize=7)
     return _svg(fig)

@@ -1,0 +1,51 @@
+"""A page opened in headless Chromium (Debian's ``chromium``, driven by Playwright): its console errors,
+the size each image and SVG rendered at, and a full-page screenshot.
+
+Run as a script, it remakes ``docs/report.png``, the screenshot of the disaster_rescue report in
+docs/report.md: ``python tests/browser.py`` from the project root (needs graphviz and chromium).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SIZES = "els => els.map(e => { const r = e.getBoundingClientRect(); return [e.tagName, r.width, r.height]; })"
+
+
+def open_page(page: Path, screenshot: Path, width: int = 1280) -> tuple[list[str], list[tuple[str, float, float]]]:
+    """Load ``page``; return its console errors and each top-level ``img``/``svg`` with its rendered size."""
+    from playwright.sync_api import sync_playwright
+
+    errors: list[str] = []
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=shutil.which("chromium"), args=["--no-sandbox"])
+        try:
+            tab = browser.new_page(viewport={"width": width, "height": 900})
+            tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            tab.on("pageerror", lambda e: errors.append(str(e)))
+            tab.goto(page.resolve().as_uri(), wait_until="load")
+            sizes = tab.eval_on_selector_all("img, svg:not(svg svg)", SIZES)
+            tab.screenshot(path=str(screenshot), full_page=True)
+        finally:
+            browser.close()
+    return errors, [tuple(s) for s in sizes]
+
+
+def main() -> None:
+    """``abte run scenarios/disaster_rescue.xml --compare greedy`` into a temporary folder, then its
+    report's screenshot into docs/report.png."""
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "abte_dsl", "run", "scenarios/disaster_rescue.xml", "--compare",
+                        "greedy", "--out", f"{tmp}/run"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+        errors, _ = open_page(Path(tmp) / "run" / "report.html", ROOT / "docs" / "report.png")
+    if errors:
+        sys.exit("console errors: " + "; ".join(errors))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,170 @@
+"""The run folder's page (``abte run``, ``abte report``) and what the terminal shows: help and tables
+that fit 80 columns, progress bars, plain text under NO_COLOR or off a terminal."""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+
+import pytest
+from click.testing import CliRunner
+from rich.console import Console
+
+from abte_dsl.cli import main, terminal
+from abte_dsl.experiment import Cell
+
+ESCAPE = "\x1b["
+
+
+def commands(group=main, path=()):
+    """Every command's argument path, the group's own included."""
+    yield path
+    for name, command in getattr(group, "commands", {}).items():
+        yield from commands(command, (*path, name))
+
+
+@pytest.mark.parametrize("path", list(commands()), ids=lambda p: " ".join(p) or "abte")
+def test_every_help_fits_80_columns_without_truncation(path):
+    result = CliRunner().invoke(main, [*path, "--help"], env={"COLUMNS": "80"}, prog_name="abte")
+    assert result.exit_code == 0, result.output
+    assert max(map(len, result.output.splitlines())) <= 80
+    text = "\n".join(line for line in result.output.splitlines() if "Usage:" not in line)
+    assert "..." not in text and "…" not in text  # only the usage line's ARGS... may end so
+
+
+def test_the_summary_groups_every_command_as_a_user_thinks():
+    text = CliRunner().invoke(main, ["--help"], prog_name="abte").output
+    groups = [text.index(title) for title in ("Run and study", "Edit and check files", "Inspect one stage")]
+    assert groups == sorted(groups)
+    for name in main.commands:
+        assert re.search(rf"│ {name} ", text), name
+    assert text.index("│ run ") < text.index("Edit and check files")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """``abte run scenarios/tiny.xml --compare greedy`` (no drawings), with its stdout and stderr."""
+    out = tmp_path_factory.mktemp("run") / "out"
+    result = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--out", str(out), "--no-images",
+                                       "--compare", "greedy"], env={"COLUMNS": "80"})
+    assert result.exit_code == 0, result.output
+    return out, result
+
+
+def test_the_summary_has_units_and_fits_80_columns(run_dir):
+    _, result = run_dir
+    assert max(map(len, result.stdout.splitlines())) <= 80
+    assert re.search(r"High-priority coverage\s+│\s+[\d.]+ │ %", result.stdout)
+    assert re.search(r"Distance travelled.*│ steps", result.stdout)
+
+
+def test_off_a_terminal_the_bars_are_plain_text(run_dir):
+    _, result = run_dir
+    assert ESCAPE not in result.stderr and ESCAPE not in result.stdout
+    assert re.search(r"evolving robots .* 2/2 0:00:\d\d", result.stderr)
+    assert "comparing: greedy" in result.stderr
+
+
+@pytest.mark.parametrize("env, tty, plain", [({}, True, False), ({"NO_COLOR": "1"}, True, True), ({}, False, True)])
+def test_no_color_or_a_pipe_gives_plain_text(monkeypatch, env, tty, plain):
+    monkeypatch.delenv("NO_COLOR", raising=False)
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    stream = io.StringIO()
+    stream.isatty = lambda: tty
+    monkeypatch.setattr("sys.stderr", stream)
+    err = terminal.console(stderr=True)
+    err.print("[red]red[/red]")
+    assert (ESCAPE not in stream.getvalue()) is plain
+
+
+def test_the_sweep_bar_shows_cells_time_left_and_the_last_result():
+    out = io.StringIO()
+    with terminal.sweep_progress(Console(file=out, width=80, color_system=None), 3) as hear:
+        hear(Cell("abte", 12, 1, 1), 1, 2, {"coverage_pct": "100.000000"})
+        hear(Cell("greedy", 120, 15, 2), 2, 2, {"coverage_pct": "24.400000"})
+    text = out.getvalue()
+    assert "3/3" in text and "greedy 120 tasks 15 groups seed 2: coverage 24 %" in text
+    assert max(map(len, text.splitlines())) <= 80
+
+
+def test_each_bar_counts_its_own_time():
+    """The simulation's bar starts when the simulation does, not with the run."""
+    clock = [0.0]
+    out = io.StringIO()
+    with terminal.run_progress(Console(file=out, width=80, color_system=None, get_time=lambda: clock[0]), 2) as hear:
+        clock[0] = 50.0
+        hear("evolved", "R1")
+        clock[0] = 100.0
+        hear("evolved", "R2")
+        hear("simulation", "2 robots")
+        clock[0] = 103.0
+    text = out.getvalue()
+    assert re.search(r"evolving robots .* 2/2 0:01:40", text) and re.search(r"simulating .* 1/1 +0:00:03", text)
+
+
+# ---------------------------------------------------------------------------------------------- the page
+
+def test_abte_report_rebuilds_the_page_abte_run_wrote(run_dir, tmp_path):
+    out, _ = run_dir
+    again = tmp_path / "again.html"
+    result = CliRunner().invoke(main, ["report", str(out), "-o", str(again)])
+    assert result.exit_code == 0, result.output
+    assert again.read_text() == (out / "report.html").read_text()
+
+
+def test_the_page_has_every_section(run_dir):
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    for heading in ("Run", "Grammatical evolution", "Versions", "Time per stage", "Metrics", "World", "Robots"):
+        assert heading in page
+    assert "<th>abte</th><th>greedy</th>" in page  # the baseline side by side
+    assert "High-priority coverage</td><td>%</td>" in page
+    for f in out.rglob("*"):
+        if f.is_file() and f.name != "report.html":
+            assert f'href="{f.relative_to(out)}"' in page
+    assert page.count("<svg") >= 3  # the map and both robots' GE curves (no graphviz drawings asked)
+    assert "<script" not in page and not re.search(r"""(src|href)=["']https?:""", page)  # nothing to fetch
+
+
+def test_a_baseline_in_compare_is_the_same_run_as_alone(run_dir, tmp_path):
+    out, _ = run_dir
+    alone = tmp_path / "greedy"
+    result = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--out", str(alone), "--no-images",
+                                       "--method", "greedy"])
+    assert result.exit_code == 0, result.output
+    for name in ("metrics.json", "allocation.json", "trace.csv"):
+        assert (alone / name).read_text() == (out / "compare" / "greedy" / name).read_text()
+
+
+def test_a_robot_that_fell_short_is_flagged_at_the_top(run_dir, tmp_path):
+    out, _ = run_dir
+    folder = tmp_path / "failed"
+    import shutil
+    shutil.copytree(out, folder)
+    metrics = json.loads((folder / "metrics.json").read_text())
+    metrics["robots"][0]["stop"] = "ticks"
+    (folder / "metrics.json").write_text(json.dumps(metrics))
+    result = CliRunner().invoke(main, ["report", str(folder)])
+    assert result.exit_code == 0, result.output
+    page = (folder / "report.html").read_text()
+    robot = metrics["robots"][0]["id"]
+    assert page.index("fell short") < page.index("<h2>Metrics")
+    assert f"<a href='#robot-{robot}'>{robot}</a>" in page and "stopped: the root-tick limit" in page
+
+
+def test_an_old_folder_without_run_json_still_gets_a_page(run_dir, tmp_path):
+    out, _ = run_dir
+    import shutil
+    folder = tmp_path / "old"
+    shutil.copytree(out, folder, ignore=shutil.ignore_patterns("run.json", "timings.json", "compare"))
+    result = CliRunner().invoke(main, ["report", str(folder)])
+    assert result.exit_code == 0, result.output
+    assert "has no run.json" in (folder / "report.html").read_text()
+
+
+def test_a_folder_that_is_not_a_run_is_refused(tmp_path):
+    result = CliRunner().invoke(main, ["report", str(tmp_path)])
+    assert result.exit_code == 2 and "not a run folder: no metrics.json" in result.output
+    assert not (tmp_path / "report.html").exists()
