@@ -94,6 +94,7 @@ class RunResult:
     simulation: SimulationResult
     timings: dict[str, float] = field(default_factory=dict)
     handshake: HandshakeResult | None = None
+    options: RunOptions | None = None  # how it was run (set by :func:`run`)
 
 
 def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions(),
@@ -101,7 +102,7 @@ def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions()
     """One run of ``options.method``; ``progress(stage, detail)`` hears each step."""
     scenario = with_seed(scenario, options.seed)
     method = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese}[options.method]
-    return method(scenario, project, options, progress)
+    return replace(method(scenario, project, options, progress), options=options)
 
 
 def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:

@@ -34,33 +34,31 @@ from .bt import render
 from .bt import xml as btxml
 from .bt.nodes import Palette
 from .ge.evolution import GenerationStats
-from .pipeline import RunOptions, RunResult
+from .pipeline import RunResult
 from .world.simulate import trace_csv
 
 
 def write_run(result: RunResult, out: str | Path | atomic.OutputFolder, command: btxml.Document, palette: Palette,
-              images: bool = True, options: RunOptions | None = None,
-              compare: Mapping[str, RunResult] | None = None) -> Path:
+              images: bool = True, compare: Mapping[str, RunResult] | None = None) -> Path:
     """Write the whole output folder ``out`` atomically (staging folder, then one swap); ``out`` may be an
     :class:`~abte_dsl.atomic.OutputFolder` checked before the run started."""
     folder = out if isinstance(out, atomic.OutputFolder) else atomic.OutputFolder(out)
     with folder as staging:
-        write_files(result, staging, command, palette, images, options, compare)
+        write_files(result, staging, command, palette, images, compare)
     return Path(folder.given)
 
 
 def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True,
-                options: RunOptions | None = None, compare: Mapping[str, RunResult] | None = None) -> None:
+                compare: Mapping[str, RunResult] | None = None) -> None:
     """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`); ``compare``
     holds the baselines' results by method, written into ``compare/<method>/``, then the page from them all."""
-    _write_all(result, folder, command, palette, images, options)
+    _write_all(result, folder, command, palette, images)
     for method, other in (compare or {}).items():
-        _write_all(other, folder / "compare" / str(method), command, palette, False, options)
+        _write_all(other, folder / "compare" / str(method), command, palette, False)
     (folder / "report.html").write_text(pages.report_html(folder))
 
 
-def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool,
-               options: RunOptions | None = None) -> None:
+def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool) -> None:
     robots = folder / "robots"
     robots.mkdir(parents=True)
     docs = {robot.id: result.trees.get(robot.id, command) for robot in result.scenario.robots}
@@ -72,7 +70,7 @@ def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
     (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))
     (folder / "evolution.csv").write_text(evolution_csv(result))
-    (folder / "run.json").write_text(json.dumps(run_json(result, options), indent=2, default=str) + "\n")
+    (folder / "run.json").write_text(json.dumps(run_json(result), indent=2, default=str) + "\n")
     (folder / "timings.json").write_text(json.dumps(result.timings, indent=2) + "\n")
 
 
@@ -101,12 +99,12 @@ def metrics_json(result: RunResult) -> dict:
             "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())}}
 
 
-def run_json(result: RunResult, options: RunOptions | None = None) -> dict:
+def run_json(result: RunResult) -> dict:
     """What the run was: the method, the options, the scenario as read (overrides and seed applied), and
     the versions of the tools that made it."""
     scenario = asdict(result.scenario)
     scenario["grammar"] = _relative(result.scenario.grammar)
-    return {"method": result.method, "options": asdict(options) if options else None,
+    return {"method": result.method, "options": asdict(result.options) if result.options else None,
             "scenario": scenario, "versions": versions()}
 
 

@@ -54,12 +54,15 @@ def test_api_script_writes_what_abte_run_writes(project):
 
 def folder(path: Path) -> dict[str, object]:
     """Every file of a run folder by its relative path: its bytes, or for evolution.csv its rows without
-    the wall-clock ``seconds`` column."""
+    the wall-clock ``seconds`` column; the wall times of timings.json and of the report's table of them
+    are left out."""
     import csv
 
     found = {}
-    for file in sorted(p for p in path.rglob("*") if p.is_file()):
-        if file.name == "evolution.csv":
+    for file in sorted(p for p in path.rglob("*") if p.is_file() and p.name != "timings.json"):
+        if file.name == "report.html":
+            found[file.name] = re.sub(r"<h3>Time per stage</h3>.*?</table>", "", file.read_text())
+        elif file.name == "evolution.csv":
             rows = list(csv.reader(file.open()))
             drop = rows[0].index("seconds")
             found[file.name] = [row[:drop] + row[drop + 1:] for row in rows]

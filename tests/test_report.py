@@ -168,3 +168,12 @@ def test_a_folder_that_is_not_a_run_is_refused(tmp_path):
     result = CliRunner().invoke(main, ["report", str(tmp_path)])
     assert result.exit_code == 2 and "not a run folder: no metrics.json" in result.output
     assert not (tmp_path / "report.html").exists()
+
+
+def test_every_robot_has_its_own_colour():
+    from abte_dsl.pages.plots import robot_colours
+
+    for size in (2, 12, 20, 45):
+        team = [f"R{i}" for i in range(size)]
+        assert len(set(robot_colours(team).values())) == size
+        assert robot_colours(team) == robot_colours(team)

@@ -238,8 +238,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
             with run_progress(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
                 result = run(scenario, project, options, progress)
             others = {m: compared(scenario, project, options, m, err) for m in compare if m != method}
-            write_files(result, staging, project.command, project.palette, images=not no_images, options=options,
-                        compare=others)
+            write_files(result, staging, project.command, project.palette, images=not no_images, compare=others)
     except KeyboardInterrupt as stop:
         err.print(f"interrupted: nothing was written to {out_dir}")
         sys.exit(143 if isinstance(stop, Terminated) else 130)

@@ -74,10 +74,11 @@ def sweep_progress(err: Console, total: int):
     """An experiment's cells: done of total, time left, and the last cell's result. Yields
     ``hear(cell, done, total, row)`` for :func:`abte_dsl.experiment.run_sweep`."""
     with _bars(err, TimeRemainingColumn(), TextColumn("{task.fields[last]}")) as progress:
-        cells = progress.add_task("cells", total=total, last="")
+        cells = progress.add_task("cells", total=total, last="", visible=False)  # shown from the first cell on,
+        # so a sweep refused before any cell prints no bar
 
         def hear(cell, done: int, todo: int, row: dict) -> None:
             last = (f"{cell.method} {cell.tasks} tasks {cell.groups} groups seed {cell.seed}: "
                     f"coverage {float(row['coverage_pct']):.0f} %")
-            progress.update(cells, completed=total - todo + done, last=last)
+            progress.update(cells, completed=total - todo + done, last=last, visible=True)
         yield hear

@@ -6,6 +6,9 @@ Top to bottom: what was run (settings, versions, seed, timings, every file of th
 that failed, the metrics (beside the baselines' in ``compare/``), the world map, the command layer once,
 then one card per robot: its tasks and how each ended, why it stopped, its GE curve and its evolved
 subtree.
+
+It reads files, not results, so it may import only :mod:`abte_dsl.bt` (to read and draw the trees) and
+:mod:`abte_dsl.errors`; :mod:`abte_dsl.report` and the command line import it.
 """
 
 from __future__ import annotations

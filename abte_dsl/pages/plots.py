@@ -12,11 +12,15 @@ MARKERS = "osD^v<>phP*X"  # one per task type, in the scenario's order
 
 
 def robot_colours(team: list[str]) -> dict[str, str]:
-    """One colour per robot, stable for a team and distinct for any size (tab20, then evenly spaced hues)."""
+    """One colour per robot, stable for a team and distinct for any size: tab20's ten strong colours, then
+    its ten light ones, then (past 20 robots) evenly spaced hues."""
     from matplotlib import colormaps, colors
 
-    palette = colormaps["tab20"] if len(team) <= 20 else colormaps["hsv"].resampled(len(team) + 1)
-    return {rid: colors.to_hex(palette(i)) for i, rid in enumerate(team)}
+    if len(team) > 20:
+        hues = colormaps["hsv"].resampled(len(team) + 1)
+        return {rid: colors.to_hex(hues(i)) for i, rid in enumerate(team)}
+    tab20 = colormaps["tab20"].colors
+    return {rid: colors.to_hex(tab20[2 * i % 20 + (i >= 10)]) for i, rid in enumerate(team)}
 
 
 def _pyplot():
