@@ -207,9 +207,10 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
-@click.option("--compare", "compare", default="", metavar="METHODS", help="Also run these baselines (e.g. greedy,geese) on the same scenario and seed, into "
-                                 "OUT/compare/<method>/; the report sets them side by side.",
-              callback=lambda ctx, param, value: methods_option(ctx, param, value) if value else ())
+@click.option("--compare", default="", metavar="METHODS",
+              callback=lambda ctx, param, value: methods_option(ctx, param, value) if value else (),
+              help="Also run these baselines (e.g. greedy,geese) on the same scenario and seed, into "
+                   "OUT/compare/<method>/; the report sets them side by side.")
 @order_option
 @command_option
 @scenario_options
