@@ -319,7 +319,7 @@ def test_a_torn_last_row_is_rerun(cut, tmp_path):
     whole = results.read_text()
     results.write_text(whole[:-cut])  # a copy that stopped short
     seen = []
-    run_sweep(cells, fake_metrics, results, progress=lambda c, done, total: seen.append(c))
+    run_sweep(cells, fake_metrics, results, progress=lambda c, done, total, row: seen.append(c))
     assert seen == cells[1:]
     assert without_wall(results.read_text()) == without_wall(whole)
 

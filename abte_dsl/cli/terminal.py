@@ -72,13 +72,19 @@ def run_progress(err: Console, robots: int):
 @contextmanager
 def sweep_progress(err: Console, total: int):
     """An experiment's cells: done of total, time left, and the last cell's result. Yields
-    ``hear(cell, done, total, row)`` for :func:`abte_dsl.experiment.run_sweep`."""
-    with _bars(err, TimeRemainingColumn(), TextColumn("{task.fields[last]}")) as progress:
-        cells = progress.add_task("cells", total=total, last="", visible=False)  # shown from the first cell on,
-        # so a sweep refused before any cell prints no bar
+    ``hear(cell, done, total, row)`` for :func:`abte_dsl.experiment.run_sweep`. The bar appears with the
+    first finished cell, so a sweep refused before any cell prints nothing but its error."""
+    progress = _bars(err, TimeRemainingColumn(), TextColumn("{task.fields[last]}"))
+    cells = progress.add_task("cells", total=total, last="")
 
-        def hear(cell, done: int, todo: int, row: dict) -> None:
-            last = (f"{cell.method} {cell.tasks} tasks {cell.groups} groups seed {cell.seed}: "
-                    f"coverage {float(row['coverage_pct']):.0f} %")
-            progress.update(cells, completed=total - todo + done, last=last, visible=True)
+    def hear(cell, done: int, todo: int, row: dict) -> None:
+        if not progress.live.is_started:
+            progress.start()
+        last = (f"{cell.method} {cell.tasks} tasks {cell.groups} groups seed {cell.seed}: "
+                f"coverage {float(row['coverage_pct']):.0f} %")
+        progress.update(cells, completed=total - todo + done, last=last)
+    try:
         yield hear
+    finally:
+        if progress.live.is_started:
+            progress.stop()

@@ -1,7 +1,8 @@
 """What the page reads from ``trace.csv``: each task's end and each robot's way points.
 
-These read the ``event`` column's words (``accomplished T3``, ``timed_out T3``, ``blocked at (x, y)``,
-``detours N to (x, y)``), the trace's only record of them.
+It reads the events' typed columns (``kind``, ``task``, ``x``, ``y``; several events of one row ``;``
+apart, see :mod:`abte_dsl.world.events`). A folder written before those columns existed has only the
+``event`` column's words, which are read instead, so an old run still gets its page.
 """
 
 from __future__ import annotations
@@ -12,6 +13,18 @@ from dataclasses import dataclass
 from .folder import RunFolder
 
 POINT = re.compile(r"\((\d+), (\d+)\)")
+OLD_WORDS = {"accomplished": "accomplish", "timed_out": "late", "blocked": "blocked", "detours": "detour"}
+
+
+@dataclass(frozen=True)
+class Happened:
+    """One event of a trace row: its kind (``trace.csv``'s name), task and point."""
+
+    robot: str
+    kind: str
+    task: str
+    x: int | None
+    y: int | None
 
 
 @dataclass(frozen=True)
@@ -28,36 +41,47 @@ class RobotTasks:
 
 
 def events(folder: RunFolder):
-    """``(time, robot, words)`` for each event of the trace, in order."""
+    """Each event of the trace, in order."""
     for row in folder.trace:
-        for event in row["event"].split("; ") if row["event"] else ():
-            yield float(row["time"]), row["robot"], event
+        yield from (_typed(row) if "kind" in row else _worded(row))
+
+
+def _typed(row: dict):
+    if not row["kind"]:
+        return
+    for kind, task, x, y in zip(*(row[k].split(";") for k in ("kind", "task", "x", "y"))):
+        yield Happened(row["robot"], kind, task, int(x), int(y))
+
+
+def _worded(row: dict):
+    for event in row["event"].split("; ") if row["event"] else ():
+        words = event.split()
+        point = POINT.search(event)
+        if words[0] in OLD_WORDS:
+            yield Happened(row["robot"], OLD_WORDS[words[0]], words[-1] if len(words) == 2 else "",
+                           *(map(int, point.groups()) if point else (None, None)))
 
 
 def robot_tasks(folder: RunFolder) -> dict[str, RobotTasks]:
     """Per robot in team order: its tasks from ``allocation.json``, their ends from the trace."""
     won = {a["robot"]["id"]: tuple(t["id"] for t in a["tasks"]) for a in folder.allocation["allocation"]}
-    ended: dict[str, dict[str, list[str]]] = {rid: {"accomplished": [], "timed_out": []} for rid in folder.team}
-    for _, robot, event in events(folder):
-        words = event.split()
-        if len(words) == 2 and words[0] in ("accomplished", "timed_out"):
-            ended[robot][words[0]].append(words[1])
-    return {rid: RobotTasks(won.get(rid, ()), tuple(ended[rid]["accomplished"]), tuple(ended[rid]["timed_out"]))
+    ended: dict[str, dict[str, list[str]]] = {rid: {"accomplish": [], "late": []} for rid in folder.team}
+    for e in events(folder):
+        if e.kind in ("accomplish", "late"):
+            ended[e.robot][e.kind].append(e.task)
+    return {rid: RobotTasks(won.get(rid, ()), tuple(ended[rid]["accomplish"]), tuple(ended[rid]["late"]))
             for rid in folder.team}
 
 
 def paths(folder: RunFolder) -> dict[str, list[tuple[int, int]]]:
-    """Each robot's way points, read from the trace: blocked points, detour ends and executed tasks.
+    """Each robot's way points, read from the trace's events: blocked points, detour ends and executed tasks.
 
     Moves between them follow the Manhattan route (x first), so the drawing is schematic between points."""
-    scenario = folder.scenario
-    where = {t["id"]: (t["x"], t["y"]) for t in scenario["tasks"]}
-    points = {r["id"]: [(r["x"], r["y"])] for r in scenario["robots"]}
-    for _, robot, event in events(folder):
-        words = event.split()
-        if words[0] in ("accomplished", "timed_out") and words[-1] in where:
-            points[robot].append(where[words[-1]])
-        elif words[0] in ("blocked", "detours"):
-            x, y = POINT.search(event).groups()
-            points[robot].append((int(x), int(y)))
+    where = {t["id"]: (t["x"], t["y"]) for t in folder.scenario["tasks"]}
+    points = {r["id"]: [(r["x"], r["y"])] for r in folder.scenario["robots"]}
+    for e in events(folder):
+        if e.kind in ("accomplish", "late") and e.task in where:
+            points[e.robot].append(where[e.task])
+        elif e.kind in ("blocked", "detour") and e.x is not None:
+            points[e.robot].append((e.x, e.y))
     return points
