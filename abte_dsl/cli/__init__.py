@@ -11,6 +11,8 @@ import every other one.
 
 from __future__ import annotations
 
+import sys
+
 import rich_click as click
 
 from ..errors import AbteError
@@ -42,7 +44,21 @@ __all__ = [
 
 
 class AbteGroup(click.RichGroup):
-    """Turns every :class:`AbteError` into its message on stderr and exit status 2."""
+    """Turns every :class:`AbteError` into its message on stderr and exit status 2. Usage errors stay plain
+    ``Error: …`` lines (rich help, but errors a script or an editor can read), and Ctrl-C exits 130."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.exceptions.ClickException as err:
+            err.show()
+            sys.exit(err.exit_code)
+        except click.exceptions.Abort:
+            click.echo("interrupted", err=True)
+            sys.exit(130)
+        sys.exit(status if isinstance(status, int) else 0)
 
     def invoke(self, ctx: click.Context):
         try:
