@@ -74,7 +74,7 @@ HELP = click.RichHelpConfiguration(max_width=100, text_markup=None)
 @click.group(cls=AbteGroup)
 @click.rich_config(help_config=HELP)
 # The commands as a user reaches for them: running and studying, the files one edits, one stage alone.
-@click.command_panel("Run and study", commands=["run", "report", "experiment", "bound"])
+@click.command_panel("Run and study", commands=["run", "report", "experiment", "bound", "team", "robot"])
 @click.command_panel("Edit and check files", commands=["check", "fmt", "render", "splice", "grammar"])
 @click.command_panel("Inspect one stage", commands=["auction", "evolve", "simulate"])
 @click.version_option(package_name="abte_dsl")

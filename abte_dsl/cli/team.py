@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-import click
+import rich_click as click
 
 from ..errors import AbteError
 from .project import command_option, load_project, palette_option, scenario_options
