@@ -28,6 +28,9 @@ limit, its value the world's: :func:`~abte_dsl.world.simulate.simulate` with the
 same count. Times and energies go to the solver as integers at the smallest decimal scale where they are
 whole (all shipped scenarios: 1/1000); where none is, durations are rounded up (the found allocation
 stays feasible in the world) and the bound is reported as not proven.
+
+Size: one model over 400 lines, because the walk, the variables and constraints, the counting bound
+and the solve all read the same instance tables; splitting them would only pass those tables around.
 """
 
 from __future__ import annotations

@@ -6,6 +6,9 @@ folder) and the file's own ``<TreeNodesModel>``, which declares nodes for that f
 Every check BT.CPP makes at load, and those it only makes at the first tick, are made here with a
 ``path:line:col`` position. Writing is canonical compact syntax, so ``to_xml(parse_tree(x))`` is a fixed
 point.
+
+Size: over 400 lines, because reading with BT.CPP's load rules and canonical writing are one module, so
+the fixed point is held to one set of rules; include expansion is the seam to split along next.
 """
 
 from __future__ import annotations

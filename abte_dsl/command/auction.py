@@ -21,6 +21,9 @@ Cost: ``priority``/``listed`` make one bid per robot per task, O(tasks x robots)
 a heap of its bids on the unassigned tasks; only the winner's bids change in a round (the others' states did
 not move), so a round costs one heap rebuild for the winner plus a look at every robot's best offer:
 O(tasks x (tasks + robots) log tasks) in all, instead of the naive O(tasks^2 x robots).
+
+Size: over 400 lines, because the three SSI orders and the insertion order share the virtual robot
+states and the bid records; an allocator of another family belongs in a module of its own.
 """
 
 from __future__ import annotations

@@ -10,6 +10,9 @@ bare terminals (``<e> ::= <e> + <e> | x``), so grammars written for PonyGE2 or G
 :func:`parse_grammar` rejects what makes a grammar unusable by itself (syntax, duplicate or undefined
 rules, rules without a finite derivation); :func:`check_grammar` then checks it against the limits of a
 run and, for a *tree grammar* (one whose terminals hold XML tags), against the node palette.
+
+Size: over 400 lines, because the parser, the static checks and the analyses the mapper reads (derivation
+levels, cyclic rules) share one rule table; the checks against a run's limits are the next seam.
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
 """Reading a scenario file: the schema pass (:mod:`.xsd`), then each semantic check at the place the value
 was written, and the generation of a team or task list the file asks for instead of listing one.
+
+Size: over 400 lines, because each section's semantic checks stay beside the attribute they check, so
+every message names its own position; the numeric limits live in :mod:`.limits`.
 """
 
 from __future__ import annotations
