@@ -1,10 +1,12 @@
-"""The two methods ABTE is compared with (SPEC "Baselines"), both run in a world with nearest-task claiming.
+"""The methods ABTE is compared with (SPEC "Baselines"), all run in a world with nearest-task claiming.
 
 ``greedy`` is what the paper's comparison curve really was (the authors' code, not its text): every robot
 runs one fixed tree (``trees/greedy.xml``) whose ``GetTasks`` claims the nearest idle task, with no
-auction and no evolution. ``geese`` is the method the paper names, in the style of GEESE: one tree,
-evolved by the same GE engine and grammar as ABTE's execution layer, shared by the whole team and scored
-by a simulation of the whole team; tasks are again claimed, never allocated.
+auction and no evolution. ``geese`` is the method the paper names, GEESE as its authors built it: one GE
+population per robot, evolved online during the mission, genomes exchanged between robots that meet
+(:mod:`abte_dsl.geese`). ``team-ge`` is what this package called geese before: one tree, evolved
+centrally before the mission by ABTE's GE engine and grammar, shared by the whole team and scored by a
+simulation of the whole team (it is not GEESE: no per-robot genomes, no exchange, nothing online).
 
 What claiming means is :mod:`abte_dsl.world.rescue`'s ``World(claiming=True)``: ``GetTasks`` keeps the robot's
 current task until it is executed or given up, otherwise claims the idle task nearest on the Manhattan
@@ -13,8 +15,8 @@ nearer one it cannot afford. A claimed task is no longer idle, so no other robot
 gives a claimed task up (unreachable, or unaffordable when it gets there) releases it. Task priorities
 and time limits play no part in the choice, which is exactly what the comparison is about.
 
-Both baselines return a :class:`BaselineResult` with what ABTE's pipeline writes: each robot's final
-tree, the simulation of the team and, for ``geese``, the GE's per-generation records.
+Every baseline returns a :class:`BaselineResult` with what ABTE's pipeline writes: each robot's final
+tree, the simulation of the team and, for ``team-ge``, the GE's per-generation records.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from __future__ import annotations
 import random
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from . import runtime
@@ -42,11 +44,12 @@ from .world.simulate import SimulationResult, simulate
 
 
 class Method(StrEnum):
-    """ABTE and the two methods it is compared with; every one gives the same outputs."""
+    """ABTE and the methods it is compared with; every one gives the same outputs."""
 
     ABTE = "abte"
     GREEDY = "greedy"
     GEESE = "geese"
+    TEAM_GE = "team-ge"
 
 
 COMPILED_CACHE = 256  # phenotypes whose team of compiled trees a TeamFitness keeps (elites, duplicates)
@@ -63,6 +66,8 @@ class BaselineResult:
     trees: dict[str, Node | Document]
     simulation: SimulationResult
     history: tuple[GenerationStats, ...] = ()
+    counts: dict = field(default_factory=dict)  # geese: exchanges, genetic steps, injections, adoptions
+    files: dict[str, str] = field(default_factory=dict)  # geese: run-folder files (path -> text), e.g. histories
 
     def documents(self, tree_id: str = "MainTree") -> dict[str, Document]:
         """Each robot's tree as a BT.CPP file, ready for :func:`~abte_dsl.bt.xml.write_tree`."""
@@ -86,7 +91,7 @@ def run_greedy(scenario: Scenario, tree: Document | Node, *, palette: Palette = 
     return BaselineResult(Method.GREEDY, trees, result)
 
 
-# ------------------------------------------------------------------------------------------------- geese
+# ----------------------------------------------------------------------------------------------- team-ge
 
 @dataclass(frozen=True)
 class TeamFitnessResult:
@@ -197,7 +202,7 @@ def quick_budget(config: EvolutionConfig, population: int = QUICK_BUDGET["popula
     return replace(config, population=population, generations=generations, elite=min(config.elite, population - 1))
 
 
-def evolve_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | None = None, *,
+def evolve_team(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | None = None, *,
                  rng: random.Random | None = None, executor: Executor | None = None,
                  progress: Callable[[GenerationStats], None] | None = None,
                  palette: Palette | None = None) -> tuple[Node, Run]:
@@ -212,14 +217,14 @@ def evolve_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig |
     return fitness.parse(result.best.phenotype), result
 
 
-def run_geese(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | None = None, *,
+def run_team_ge(scenario: Scenario, grammar: Grammar, config: EvolutionConfig | None = None, *,
               rng: random.Random | None = None, executor: Executor | None = None,
               progress: Callable[[GenerationStats], None] | None = None, palette: Palette | None = None,
               options: SimulationOptions = SimulationOptions()) -> BaselineResult:
     """Evolve the shared tree, then simulate the team running it with claiming (both under the
     scenario's stopping rules); ``options`` say how :func:`~abte_dsl.world.simulate.simulate` runs it."""
-    tree, result = evolve_geese(scenario, grammar, config, rng=rng, executor=executor, progress=progress,
+    tree, result = evolve_team(scenario, grammar, config, rng=rng, executor=executor, progress=progress,
                                 palette=palette)
     trees: Mapping[str, Node] = {robot.id: tree for robot in scenario.robots}
     sim = simulate(scenario, trees, palette=palette or BUILTINS, options=options)
-    return BaselineResult(Method.GEESE, dict(trees), sim, result.history)
+    return BaselineResult(Method.TEAM_GE, dict(trees), sim, result.history)

@@ -89,19 +89,22 @@ class RunResult:
     scenario: Scenario
     method: Method
     allocation: Allocation
-    evolved: dict[str, Evolved]  # robot id (or "team" for geese) -> its GE result
+    evolved: dict[str, Evolved]  # robot id (or "team" for team-ge) -> its GE result
     trees: dict[str, Document]  # robot id -> its final BT.CPP file
     simulation: SimulationResult
     timings: dict[str, float] = field(default_factory=dict)
     handshake: HandshakeResult | None = None
     options: RunOptions | None = None  # how it was run (set by :func:`run`)
+    counts: dict = field(default_factory=dict)  # geese: exchanges, genetic steps, … (metrics.json's "geese")
+    files: dict[str, str] = field(default_factory=dict)  # more files of the run folder (path -> text)
 
 
 def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions(),
         progress: Callable[[str, str], None] | None = None) -> RunResult:
     """One run of ``options.method``; ``progress(stage, detail)`` hears each step."""
     scenario = with_seed(scenario, options.seed)
-    method = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese}[options.method]
+    method = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese,
+              Method.TEAM_GE: run_team_ge}[options.method]
     return replace(method(scenario, project, options, progress), options=options)
 
 
@@ -152,20 +155,34 @@ def run_greedy(scenario: Scenario, project: Project, options: RunOptions, progre
 
 
 def run_geese(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
+    """GEESE: every robot evolves its own tree online while the team runs, claiming the nearest idle task."""
+    from .geese import run_geese as geese
+
+    clock, palette = Stopwatch(), project.palette
+    grammar = read_grammar(scenario.grammar)
+    with clock("evolution + simulation"):
+        notify(progress, "simulation", f"{len(scenario.robots)} robots")
+        result = geese(scenario, grammar, palette=palette, options=options.simulation)
+    trees = {rid: btxml.document(tree, "GeeseBehaviors") for rid, tree in result.trees.items()}
+    return RunResult(scenario, Method.GEESE, executed(scenario, result.simulation), {}, trees, result.simulation,
+                     clock.laps, counts=result.counts, files=result.files)
+
+
+def run_team_ge(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
     """One tree for the whole team, evolved on the team's simulated result, with nearest-task claiming."""
     clock, palette = Stopwatch(), project.palette
     grammar = read_grammar(scenario.grammar)
     rng = random.Random(f"{scenario.evolution.seed}:team")
     with clock("evolution + simulation"):
-        result = baselines.run_geese(scenario, grammar, scenario.evolution, rng=rng, palette=palette,
-                                     options=options.simulation)
+        result = baselines.run_team_ge(scenario, grammar, scenario.evolution, rng=rng, palette=palette,
+                                       options=options.simulation)
     notify(progress, "evolved", "team")
     tree = next(iter(result.trees.values()))
     doc = tree if isinstance(tree, Document) else btxml.document(tree, "TeamBehaviors")
     last = result.history[-1] if result.history else None  # elitism: the last generation holds the best
     evolved = {"team": Evolved("team", last.best_phenotype, last.best, result.history)} if last else {}
     trees = {r.id: doc for r in scenario.robots}
-    return RunResult(scenario, Method.GEESE, executed(scenario, result.simulation), evolved, trees, result.simulation,
+    return RunResult(scenario, Method.TEAM_GE, executed(scenario, result.simulation), evolved, trees, result.simulation,
                      clock.laps)
 
 

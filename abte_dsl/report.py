@@ -6,6 +6,7 @@ no half files, and a folder abte did not write is never replaced (see docs/limit
 
     robots/<id>.xml   the final BT.CPP v4 tree (command tree + evolved slot, with TreeNodesModel)
     robots/<id>.svg   its drawing, and robots/<id>.png (robots/<id>.dot where graphviz is missing)
+    robots/<id>.history.csv   geese only: every tree the robot adopted during the run, in order
     allocation.json   who won what, every bid
     metrics.json      SPEC's metrics, per-robot outcomes, GE fitness per robot
     trace.csv         time, robot, node, status, event, and the events' fields (kind, task, x, y, …)
@@ -72,6 +73,9 @@ def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette
     (folder / "evolution.csv").write_text(evolution_csv(result))
     (folder / "run.json").write_text(json.dumps(run_json(result), indent=2, default=str) + "\n")
     (folder / "timings.json").write_text(json.dumps(result.timings, indent=2) + "\n")
+    for name, text in result.files.items():  # e.g. robots/<id>.history.csv: an id is checked as a file name
+        where, _, leaf = name.rpartition("/")
+        atomic.child(folder / where, leaf).write_text(text)
 
 
 def draw_all(docs: dict[str, btxml.Document], folder: Path, palette: Palette) -> dict[str, str]:
@@ -96,7 +100,8 @@ def metrics_json(result: RunResult) -> dict:
             "seed": result.scenario.evolution.seed,
             "robots": [asdict(r) for r in sim.robots],
             "unallocated": [t.id for t in result.allocation.unallocated],
-            "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())}}
+            "fitness": {rid: e.fitness for rid, e in sorted(result.evolved.items())},
+            **({"geese": result.counts} if result.counts else {})}
 
 
 def run_json(result: RunResult) -> dict:

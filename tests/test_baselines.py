@@ -14,7 +14,7 @@ from test_btxml import load_in_btcpp
 from test_docs import snippets
 
 from abte_dsl import baselines
-from abte_dsl.baselines import TeamFitness, evolve_geese, quick_budget, run_geese, run_greedy, team_score
+from abte_dsl.baselines import TeamFitness, evolve_team, quick_budget, run_team_ge, run_greedy, team_score
 from abte_dsl.bt import xml as btxml
 from abte_dsl.ge.evolution import EvolutionConfig
 from abte_dsl.ge.grammar import read_grammar
@@ -149,9 +149,9 @@ def test_team_fitness_pickles_without_its_world(root):
 
 def test_geese_improves_on_its_first_generation_and_repeats_per_seed(root, template):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
-    tree, run = evolve_geese(scenario, template, SMALL_GE)
+    tree, run = evolve_team(scenario, template, SMALL_GE)
     assert run.history[-1].best < run.history[0].best
-    again, rerun = evolve_geese(scenario, template, SMALL_GE, rng=random.Random(SMALL_GE.seed))
+    again, rerun = evolve_team(scenario, template, SMALL_GE, rng=random.Random(SMALL_GE.seed))
     assert again == tree and rerun.history == tuple(replace(h, seconds=s.seconds) for h, s in
                                                     zip(run.history, rerun.history))
     assert TeamFitness(scenario).evaluate_phenotype(run.best.phenotype).unfinished == 0
@@ -160,18 +160,18 @@ def test_geese_improves_on_its_first_generation_and_repeats_per_seed(root, templ
 def test_geese_on_processes_is_the_serial_run(root, template):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
     config = replace(SMALL_GE, generations=3)
-    serial = evolve_geese(scenario, template, config)[1]
+    serial = evolve_team(scenario, template, config)[1]
     with ProcessPoolExecutor(2) as pool:
-        parallel = evolve_geese(scenario, template, config, executor=pool)[1]
+        parallel = evolve_team(scenario, template, config, executor=pool)[1]
     assert [h.best_phenotype for h in parallel.history] == [h.best_phenotype for h in serial.history]
     assert parallel.best == serial.best
 
 
 def test_run_geese_gives_every_robot_the_evolved_tree(root, template, palette):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
-    result = run_geese(scenario, template, SMALL_GE, palette=palette)
+    result = run_team_ge(scenario, template, SMALL_GE, palette=palette)
     (tree,) = set(result.trees.values())
-    assert result.method == "geese" and set(result.trees) == {r.id for r in scenario.robots}
+    assert result.method == "team-ge" and set(result.trees) == {r.id for r in scenario.robots}
     assert len(result.history) == SMALL_GE.generations + 1
     assert result.simulation.metrics.tasks_total == 4 and all(n == 1 for n in executions(result.simulation).values())
     for doc in result.documents().values():

@@ -20,7 +20,7 @@ STAGES = [
     ("ge",),
     ("command",),
     ("world",),
-    ("baselines", "bound"),
+    ("baselines", "bound", "geese"),
     ("pipeline", "team"),
     ("pages", "report", "experiment", "executors"),
     ("cli",),

@@ -151,7 +151,7 @@ def test_the_evolved_paper_world_runs_the_same_in_btcpp():
     assert ours.simulation.metrics.tasks_accomplished > 0
 
 
-@pytest.mark.parametrize("method", ["greedy", "geese"])
+@pytest.mark.parametrize("method", ["greedy", "team-ge"])
 def test_baselines_write_the_same_outputs(method, tmp_path, palette):
     out = tmp_path / method
     run_cli("run", str(TINY), "--out", str(out), "--method", method, "--no-images")
@@ -162,7 +162,7 @@ def test_baselines_write_the_same_outputs(method, tmp_path, palette):
     executed = [t["id"] for a in allocation["allocation"] for t in a["tasks"]]
     assert allocation["order"] == "claimed" and len(executed) == len(set(executed))
     rows = (out / "evolution.csv").read_text().splitlines()
-    assert (len(rows) > 1) == (method == "geese") and all(r.startswith("team,") for r in rows[1:])
+    assert (len(rows) > 1) == (method == "team-ge") and all(r.startswith("team,") for r in rows[1:])
 
 
 def test_an_interrupted_run_says_so_and_writes_nothing(tmp_path, monkeypatch):

@@ -197,7 +197,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder (replaced as a whole when the run succeeds).")
 @click.option("--method", type=choice(Method), default=Method.ABTE.value, show_default=True,
-              help="ABTE, or a baseline: greedy (nearest task, fixed tree) or geese (one evolved tree for the team).")
+              help="ABTE, or a baseline: greedy (nearest task, fixed tree), geese (GEESE: per-robot populations evolved online) or team-ge (one evolved tree for the team).")
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
@@ -236,7 +236,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     try:
         # the folder is checked (or refused) before any work, swapped in on success, removed on any failure
         with terminated_as_interrupt(), atomic.OutputFolder(out_dir, inputs) as staging:
-            with run_progress(err, {Method.ABTE: len(scenario.robots), Method.GEESE: 1}.get(method, 0)) as progress:
+            with run_progress(err, {Method.ABTE: len(scenario.robots), Method.TEAM_GE: 1}.get(method, 0)) as progress:
                 result = run(scenario, project, options, progress)
             others = {m: compared(scenario, project, options, m, err) for m in compare if m != method}
             write_files(result, staging, project.command, project.palette, images=not no_images, compare=others)

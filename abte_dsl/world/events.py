@@ -27,6 +27,7 @@ class Kind(Enum):
     LATE = "late"  # ``task`` executed after its time limit
     STOP = "stop"  # the robot stopped; ``cause`` is the rule (done, energy, failures, ticks, failed)
     TAKE_OVER = "take_over"  # ``task`` of the failed robot ``cause`` re-auctioned to this robot
+    ADOPT = "adopt"  # the robot runs a new ``tree`` from now (number ``steps`` of its history); ``cause`` says why
 
 
 EXECUTED = frozenset({Kind.ACCOMPLISH, Kind.LATE})
@@ -45,7 +46,8 @@ class Event:
     energy: float
     task: str = ""  # the task it concerns, "" for none
     steps: int = 0  # grid steps walked (detour, arrive, blocked)
-    cause: str = ""  # why (give_up, stop) or from whom (take_over)
+    cause: str = ""  # why (give_up, stop, adopt) or from whom (take_over)
+    tree: str = ""  # the phenotype adopted (adopt)
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,7 @@ _WORDS = {
     Kind.ACCOMPLISH: lambda e: f"accomplished {e.task}",
     Kind.LATE: lambda e: f"timed_out {e.task}",
     Kind.STOP: lambda e: f"stops: {e.cause}",
+    Kind.ADOPT: lambda e: f"adopts tree {e.steps}: {e.cause}",
 }
 
 

@@ -54,25 +54,31 @@ FAILED = ("failed", "energy")  # stops that leave allocated work to re-auction
 Reassign = Callable[[World, str, tuple[str, ...], tuple[str, ...]], Mapping[str, tuple[Sequence[str], Node]]]
 Tickable = runtime.Tree | btcpp.BtcppTree  # or anything with ``tick_once() -> Status``
 Tally = tuple[int, int, str]  # a robot's root ticks, root failures, and why it stopped
+# Before each root tick of a robot: None to tick its tree, or (a new tree or None, events to record); a new
+# tree replaces the robot's and its root failures count from 0 (online evolution adopts trees mid-run)
+Adopt = Callable[[Agent], tuple[Node | None, tuple[Event, ...]] | None]
 
 
 def run(world: World, trees: Mapping[str, Tickable], config: SimulationConfig,
         records: list[TraceRecord] | None = None, failures: Mapping[str, float] | None = None,
-        reassigning: tuple[Reassign, Callable] | None = None) -> list[Tally]:
+        reassigning: tuple[Reassign, Callable] | None = None, adopting: tuple[Adopt, Callable] | None = None
+        ) -> list[Tally]:
     """The event loop of the module docstring on ``world`` as it stands, for the robots with a tree in
     ``trees``; each robot's :data:`Tally`, in team order. ``records`` collects the robots' own records
-    (the trees' come from their tick hooks); ``failures`` and ``reassigning`` inject faults."""
-    if len(trees) == 1 and records is None and not failures and reassigning is None:
+    (the trees' come from their tick hooks); ``failures`` and ``reassigning`` inject faults;
+    ``adopting`` is an :data:`Adopt` hook and the loader of the trees it returns."""
+    if len(trees) == 1 and records is None and not failures and reassigning is None and adopting is None:
         ((rid, tree),) = trees.items()
         agent = world.agent(rid)
         ticks, failed = alone(agent, tree, config)
         return [(ticks, failed, stop_reason(agent, ticks, failed, config)) if a is agent else (0, 0, "idle")
                 for a in world.agents]
-    return queued(world, trees, config, records, failures or {}, reassigning)
+    return queued(world, trees, config, records, failures or {}, reassigning, adopting)
 
 
 def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig, records: list[TraceRecord] | None,
-           failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None) -> list[Tally]:
+           failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None,
+           adopting: tuple[Adopt, Callable] | None = None) -> list[Tally]:
     """:func:`run` for any number of robots: always tick the robot whose clock is smallest."""
     agents, failure, pop, push = world.agents, Status.FAILURE, heapq.heappop, heapq.heappush
     ticking = {a.index: trees[a.robot.id] for a in agents if a.robot.id in trees}
@@ -89,6 +95,8 @@ def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig
         else:
             reason = stop_reason(agent, ticks[i], fails[i], config)
             if reason is None:
+                if adopting is not None:
+                    _adopt(agent, ticking, fails, records, *adopting)
                 ticks[i] += 1
                 fails[i] += ticking[i].tick_once() is failure
                 push(queue, (agent.clock, i))
@@ -153,6 +161,16 @@ def _reassign(world: World, failed: Agent, ticking: dict, stops: list[str], reco
                                       for t in task_ids))
         woken.append(agent)
     return [a for a in woken if stops[a.index]]
+
+
+def _adopt(agent: Agent, ticking: dict, fails: list[int], records, adopt: Adopt, load: Callable) -> None:
+    """Ask the :data:`Adopt` hook before the robot's tick; load the tree it gives, record its events."""
+    adopted = adopt(agent)
+    if adopted is not None:
+        tree, events = adopted
+        if tree is not None:
+            ticking[agent.index], fails[agent.index] = load(agent.robot.id, tree), 0
+        _record(records, agent, events)
 
 
 def _record(records: list[TraceRecord] | None, agent: Agent, events: tuple[Event, ...]) -> None:

@@ -43,7 +43,7 @@ from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
 from ..runtime import Status, btcpp
 from .events import FIELDS, Event, TraceRecord, columns
-from .loop import Reassign, run
+from .loop import Adopt, Reassign, run
 from .options import SimulationOptions
 from .rescue import Agent, TaskState, World, leaves
 from .scenario import Scenario, SimulationConfig
@@ -93,12 +93,12 @@ class SimulationResult:
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
              allocation: Mapping[str, Sequence[str]] | None = None, *, palette: Palette = BUILTINS,
              config: SimulationConfig | None = None, options: SimulationOptions = SimulationOptions(),
-             reassign: Reassign | None = None) -> SimulationResult:
+             reassign: Reassign | None = None, adopt: Adopt | None = None) -> SimulationResult:
     """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
     execution order), or, without one, with nearest-task claiming. ``config`` overrides the scenario's
     stopping rules; ``options`` say how to run (runtime, trace, faults, Groot2, pacing: see
     :class:`~abte_dsl.world.options.SimulationOptions`); ``reassign`` re-auctions a failed robot's
-    unfinished tasks among the live ones."""
+    unfinished tasks among the live ones; ``adopt`` may give a robot a new tree before any of its ticks."""
     claiming, trace, runtime, tick_delay = allocation is None, options.trace, options.runtime, options.tick_delay
     groot_port, failures = options.groot_port, dict(options.failures)
     config = config or scenario.simulation
@@ -113,7 +113,8 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
         reload = lambda rid, tree: load(world, rid, tree, palette, records)
-        tally = run(world, compiled, config, records, failures, reassign and (reassign, reload))
+        tally = run(world, compiled, config, records, failures, reassign and (reassign, reload),
+                    adopt and (adopt, reload))
     outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *tally[a.index])
                      for a in world.agents)
     return SimulationResult(metrics(world), outcomes,

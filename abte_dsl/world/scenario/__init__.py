@@ -18,6 +18,7 @@ from .reader import EVOLUTION_NAMES, check_file, generate_tasks, generate_team, 
 from .records import (
                       AuctionConfig,
                       FitnessConfig,
+                      GeeseConfig,
                       Obstacle,
                       Robot,
                       RobotType,

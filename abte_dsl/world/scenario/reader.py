@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import random
 import unicodedata
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 from ...bt.nodes import check_name
@@ -34,6 +34,7 @@ from .limits import (
 from .records import (
     AuctionConfig,
     FitnessConfig,
+    GeeseConfig,
     Obstacle,
     Robot,
     RobotType,
@@ -129,6 +130,7 @@ class _Reader:
         scenario = Scenario(
             name=root.get("name"), path=self.src.path, world=world, task_types=tuple(task_types.values()),
             robot_types=tuple(robot_types.values()), robots=team[0], tasks=tasks[0], **sections,
+            geese=self.attempt(self.geese, root.find("geese"), default=GeeseConfig()),
             groups=team[1], task_seed=tasks[1])
         self.warn_unserved(scenario)
         self.warn_walled_in(scenario, root)
@@ -414,6 +416,19 @@ class _Reader:
                 where = self.src.pos(listed.get(t.id, root.find("tasks") if root.find("tasks") is not None else root))
                 self.warnings.append(f"{where}: warning: task '{t.id}' at ({t.x}, {t.y}) is walled in by obstacles: "
                                      "no robot can reach it, so it stays undone")
+
+    def geese(self, elem) -> GeeseConfig:
+        """``<geese>``: every attribute optional, named as :class:`GeeseConfig`'s fields."""
+        d = GeeseConfig()
+        if elem is None:
+            return d
+        values = {f.name: self.number(elem, f.name, getattr(d, f.name), kind=type(getattr(d, f.name)),
+                                      rule="fraction" if f.name.endswith("probability") else "nonneg", what="geese ")
+                  for f in fields(GeeseConfig) if f.name != "seed"}
+        try:
+            return GeeseConfig(**values)
+        except AbteError as err:
+            raise AbteError(err.message, self.src.pos(elem), err.hint) from None
 
     def warn_unserved(self, scenario: Scenario) -> None:
         """A task type no robot type can do is legal (its tasks stay undone) but almost always a slip."""

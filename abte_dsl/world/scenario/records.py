@@ -141,6 +141,35 @@ class SimulationConfig:
 
 
 @dataclass(frozen=True)
+class GeeseConfig:
+    """GEESE's settings (``<geese>``; :mod:`abte_dsl.geese`): the authors' GE settings and the trigger's
+    thresholds, in root ticks."""
+
+    population: int = 25
+    codon_size: int = 2000
+    max_genome_length: int = 50
+    max_init_depth: int = 7
+    max_derivation_depth: int = 10
+    crossover_probability: float = 0.9
+    mutation_probability: float = 0.1
+    truncation: float = 0.5
+    injection: int = 10
+    step_after: int = 20
+    inject_after: int = 10
+    meeting_radius: int = 10
+    cell: int = 10
+    beta: float = 0.9
+    diversity_weight: float = 25.0
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if self.population < 2 or not 0 < self.truncation <= 1 or self.max_genome_length < 1:
+            raise AbteError("geese needs a population of at least 2, a truncation in (0, 1] and genomes of a codon")
+        if self.meeting_radius < 0 or self.cell < 1 or not 0 <= self.beta <= 1:
+            raise AbteError("geese needs a meeting radius of 0 or more, a cell of 1 or more and a beta in [0, 1]")
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     path: str
@@ -154,6 +183,7 @@ class Scenario:
     evolution: EvolutionConfig
     fitness: FitnessConfig = FitnessConfig()
     simulation: SimulationConfig = SimulationConfig()
+    geese: GeeseConfig = GeeseConfig()
     groups: int | None = None  # the number of generated groups; None for an explicit team
     task_seed: int | None = None  # the generator's seed; None for an explicit task list
 
