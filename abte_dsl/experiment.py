@@ -59,6 +59,8 @@ class Experiment:
     paper: tuple[tuple[str, float, float], ...] = ()  # (method, x, y) stated in the paper's text
     ideal: float | None = None
     methods: tuple[str, ...] = (Method.ABTE.value, Method.GREEDY.value)  # compared when --methods is not given
+    figure: str = ""  # the paper's figure, for the title
+    band: str | None = None  # the metric whose mean over seeds is the band (default: the std over seeds)
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.metrics) - set(METRICS))
@@ -70,22 +72,28 @@ class Experiment:
 
 
 EXPERIMENTS = {e.name: e for e in (
-    Experiment("energy-vs-tasks", "tasks", ("energy_mean_pct", "energy_std_pct"), TASK_COUNTS, (3,)),
-    Experiment("dissipation-vs-tasks", "tasks", ("dissipation_pct",), TASK_COUNTS, (3,), ideal=5.0),
+    Experiment("energy-vs-tasks", "tasks", ("energy_mean_pct",), TASK_COUNTS, (3,), figure="Fig. 6",
+               band="energy_std_pct"),
+    Experiment("dissipation-vs-tasks", "tasks", ("dissipation_pct",), TASK_COUNTS, (3,), ideal=5.0,
+               figure="Fig. 7"),
     Experiment("coverage-vs-tasks", "tasks", ("coverage_pct",), TASK_COUNTS, (3,),
                paper=((Method.ABTE, 60, 100), (Method.ABTE, 120, 50), (Method.GREEDY, 28, 100),
-                      (Method.GREEDY, 120, 24.4))),
+                      (Method.GREEDY, 120, 24.4)), figure="Fig. 8"),
     Experiment("coverage-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
-               paper=((Method.ABTE, 7, 100), (Method.GREEDY, 12, 100))),
+               paper=((Method.ABTE, 7, 100), (Method.GREEDY, 12, 100)), figure="Fig. 9"),
     # Beyond the paper: Fig. 8 and 9 with the proven ceiling and the insertion auction (abte_dsl.bound).
     Experiment("coverage-bound-vs-tasks", "tasks", ("coverage_pct",), TASK_COUNTS, (3,),
-               paper=(("ssi", 60, 100), ("ssi", 120, 50)), methods=BOUND_METHODS),
+               paper=(("ssi", 60, 100), ("ssi", 120, 50)), methods=BOUND_METHODS, figure="Fig. 8"),
     Experiment("coverage-bound-vs-groups", "groups", ("coverage_pct",), (120,), GROUP_COUNTS,
-               paper=(("ssi", 7, 100),), methods=BOUND_METHODS),
+               paper=(("ssi", 7, 100),), methods=BOUND_METHODS, figure="Fig. 9"),
 )}
 # A name on the command line that runs several figures.
 SUITES = {"all": ("energy-vs-tasks", "dissipation-vs-tasks", "coverage-vs-tasks", "coverage-vs-groups"),
           "coverage-bound": ("coverage-bound-vs-tasks", "coverage-bound-vs-groups")}
+ROBOTS_PER_GROUP = 4  # a generated group is one robot of each of the paper's four types
+PAPER_AXES = {"tasks": (3,), "groups": (120,)}  # the fixed value of the paper's sweeps: 12 robots, 120 tasks
+COLOURS = {Method.ABTE: "tab:red", Method.GREEDY: "tab:blue", Method.GEESE: "tab:green",
+           Method.TEAM_GE: "tab:purple", "ssi": "tab:red", "insertion": "tab:orange", "bound": "black"}
 
 COLUMNS = (*(f.name for f in fields(Cell)), *METRICS, "wall_s")
 
@@ -222,46 +230,69 @@ def run_sweep(cells: list[Cell], evaluate: Callable[[Cell], dict], results: Path
 # ---------------------------------------------------------------------------------------------- plots
 
 def series(rows: Mapping[Cell, dict], exp: Experiment, metric: str) -> dict[str, tuple[list, list, list]]:
-    """Per method: x values, mean and sample std over seeds of ``metric``, for the cells on ``exp``'s axes
-    (0 std with one seed)."""
+    """Per method: x values, the mean over seeds of ``metric`` and its band, for the cells on ``exp``'s
+    axes: the sample std over seeds (0 with one seed), or the mean over seeds of ``exp.band`` (Fig. 6's
+    ± σ over robots). On the groups axis x is the number of robots, as the paper's Fig. 9."""
     from statistics import mean, stdev
 
-    grouped: dict[str, dict[int, list[float]]] = {}
+    grouped: dict[str, dict[int, list[tuple[float, float]]]] = {}
     for cell, row in rows.items():
         if cell.tasks in exp.tasks and cell.groups in exp.groups:
-            grouped.setdefault(cell.method, {}).setdefault(getattr(cell, exp.x), []).append(float(row[metric]))
+            x = cell.tasks if exp.x == "tasks" else ROBOTS_PER_GROUP * cell.groups
+            grouped.setdefault(cell.method, {}).setdefault(x, []).append(
+                (float(row[metric]), float(row[exp.band]) if exp.band else 0.0))
     out = {}
     for method, by_x in sorted(grouped.items()):
         xs = sorted(by_x)
-        out[method] = (xs, [mean(by_x[x]) for x in xs], [stdev(by_x[x]) if len(by_x[x]) > 1 else 0.0 for x in xs])
+        values = [[v for v, _ in by_x[x]] for x in xs]
+        bands = ([mean(b for _, b in by_x[x]) for x in xs] if exp.band else
+                 [stdev(v) if len(v) > 1 else 0.0 for v in values])
+        out[method] = (xs, [mean(v) for v in values], bands)
     return out
 
 
+def x_label(rows: Mapping[Cell, dict], exp: Experiment) -> str:
+    """The x axis and the fixed value of the plotted cells, read from them: "tasks (12 robots)",
+    "robots (120 tasks)"."""
+    fixed = sorted({c.groups * ROBOTS_PER_GROUP if exp.x == "tasks" else c.tasks for c in rows
+                    if c.tasks in exp.tasks and c.groups in exp.groups})
+    held = ", ".join(map(str, fixed)) or "none"
+    return f"tasks ({held} robots)" if exp.x == "tasks" else f"robots ({held} tasks)"
+
+
 def draw(ax, rows: Mapping[Cell, dict], exp: Experiment, metric: str) -> dict[str, str]:
-    """One panel: a line and a std band per method; returns each method's colour."""
+    """One panel: a line and a band per method; returns each method's colour."""
     colours = {}
-    for method, (xs, means, stds) in series(rows, exp, metric).items():
-        line, = ax.plot(xs, means, marker="o", markersize=3, label=method)
-        ax.fill_between(xs, [m - s for m, s in zip(means, stds)], [m + s for m, s in zip(means, stds)],
+    for method, (xs, means, bands) in series(rows, exp, metric).items():
+        line, = ax.plot(xs, means, marker="o", markersize=3, label=method, color=COLOURS.get(method))
+        ax.fill_between(xs, [m - s for m, s in zip(means, bands)], [m + s for m, s in zip(means, bands)],
                         color=line.get_color(), alpha=0.2)
         colours[method] = line.get_color()
-    ax.set_xlabel("tasks (12 robots)" if exp.x == "tasks" else "groups of 4 robots (120 tasks)")
-    ax.set_ylabel(LABELS.get(metric, metric))
+    ax.set_xlabel(x_label(rows, exp))
+    ax.set_ylabel(LABELS.get(metric, metric) + (" ± σ over robots" if exp.band else ""))
     ax.grid(alpha=0.3)
     return colours
 
 
+def paper_settings(rows: Mapping[Cell, dict], exp: Experiment) -> bool:
+    """The plotted cells hold the paper's fixed value (12 robots, or 120 tasks)."""
+    plotted = [c for c in rows if c.tasks in exp.tasks and c.groups in exp.groups]
+    held = {c.groups for c in plotted} if exp.x == "tasks" else {c.tasks for c in plotted}
+    return bool(plotted) and held == set(PAPER_AXES[exp.x])
+
+
 def mark_paper(ax, exp: Experiment, colours: Mapping[str, str]) -> None:
     for method, x, y in exp.paper:
-        ax.plot([x], [y], marker="x", color=colours.get(method, "black"), markersize=9, mew=2, linestyle="none")
+        x = x if exp.x == "tasks" else ROBOTS_PER_GROUP * x
+        ax.plot([x], [y], marker="x", color=colours.get(method, COLOURS.get(method, "black")), markersize=9,
+                mew=2, linestyle="none")
         ax.annotate(f"paper {method}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-    if exp.ideal is not None:
-        ax.axhline(exp.ideal, color="green", linestyle="--", label=f"ideal {exp.ideal:g} %")
 
 
-def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path) -> list[Path]:
-    """``<name>.png`` and ``<name>.svg``: one panel per metric, mean with a std band over seeds per method,
-    the paper's points marked. The SVG is byte-stable (fixed hash salt, no date)."""
+def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path, paper: bool = True) -> list[Path]:
+    """``<name>.png`` and ``<name>.svg``: one panel per metric, mean with a band per method, the paper's
+    points marked when ``paper`` (the run used the paper's scenario and settings) and the plotted cells
+    hold the paper's fixed value. The SVG is byte-stable (fixed hash salt, no date)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -271,11 +302,13 @@ def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path) -> list[Path
     fig, axes = plt.subplots(1, len(exp.metrics), figsize=(6.4 * len(exp.metrics), 4.2), squeeze=False)
     for i, (ax, metric) in enumerate(zip(axes[0], exp.metrics)):
         colours = draw(ax, rows, exp, metric)
-        if i == 0:
+        if i == 0 and paper and paper_settings(rows, exp):
             mark_paper(ax, exp, colours)
+        if exp.ideal is not None:
+            ax.axhline(exp.ideal, color="green", linestyle="--", label=f"ideal {exp.ideal:g} %")
         if ax.get_legend_handles_labels()[0]:
             ax.legend()
-    fig.suptitle(exp.name)
+    fig.suptitle(f"{exp.figure}: {exp.name}" if exp.figure else exp.name)
     fig.tight_layout()
     paths = [out_dir / f"{exp.name}{suffix}" for suffix in (".png", ".svg")]
     for path in paths:
@@ -304,11 +337,12 @@ def parse_range(text: str) -> tuple[int, ...]:
 
 
 def iter_plots(rows: Mapping[Cell, dict], names: Iterable[str], out_dir: Path,
-               experiments: Iterable[Experiment] = ()) -> Iterator[Path]:
-    """The plots of ``names``, with ranges as given in ``experiments`` (default: the figures')."""
+               experiments: Iterable[Experiment] = (), paper: bool = True) -> Iterator[Path]:
+    """The plots of ``names``, with ranges as given in ``experiments`` (default: the figures'); ``paper``
+    says whether the sweep ran with the paper's settings (see :func:`plot`)."""
     given = {e.name: e for e in experiments}
     for name in names:
-        yield from plot(rows, given.get(name, EXPERIMENTS[name]), out_dir)
+        yield from plot(rows, given.get(name, EXPERIMENTS[name]), out_dir, paper)
 
 
 # ------------------------------------------------------------------------------------------- one cell

@@ -17,7 +17,9 @@ Run from the project root. For each worker count:
 
 The baseline, measured in the same run, is the 1-worker run: the 2-worker time is printed as a ratio of it.
 Then the 1-worker staged run is profiled with cProfile (top costs by own time and by cumulative time).
-Targets: under 15 s with 2 workers, peak memory under 500 MB.
+Targets: under 15 s with 2 workers, peak memory under 500 MB. Then the GEESE row: ``abte run
+scenarios/paper_tasks.xml --tasks 60 --method geese`` (12 robots, 60 tasks), target at most 10 s, beside
+greedy on the same team and tasks, measured in the same run.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from pathlib import Path
 TARGET_S = 15.0
 TARGET_MB = 500.0
 SAMPLE_S = 0.02
+GEESE_SCENARIO, GEESE_TASKS, GEESE_TARGET_S = "scenarios/paper_tasks.xml", 60, 10.0
 
 
 # ---------------------------------------------------------------------------------------------- the child
@@ -112,21 +115,23 @@ def profile_text(profile: cProfile.Profile, top: int) -> str:
 
 # ---------------------------------------------------------------------------------------------- the parent
 
-def cli_run(scenario: str, workers: int) -> dict:
-    """Wall time, CPU time (the tree's user + system) and peak tree memory (MB) of the real ``abte run``."""
+def cli_run(scenario: str, workers: int, extra: tuple[str, ...] = ()) -> dict:
+    """Wall time, CPU time (the tree's user + system) and peak tree memory (MB) of the real ``abte run``,
+    and its ``metrics.json``."""
     with tempfile.TemporaryDirectory() as tmp:
         command = [sys.executable, "-m", "abte_dsl", "run", scenario, "--out", str(Path(tmp) / "out"),
-                   "--workers", str(workers)]
+                   "--workers", str(workers), *extra]
         cpu, start = cpu_of_children(), time.perf_counter()
         process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         peak, how = watch(process)
         stderr = process.communicate()[1]
         wall, cpu = time.perf_counter() - start, cpu_of_children() - cpu
+        metrics = json.loads((Path(tmp) / "out" / "metrics.json").read_text()) if process.returncode == 0 else {}
     if process.returncode != 0:
         sys.exit(f"abte run failed ({process.returncode}):\n{stderr.decode()}")
     if how.startswith("rusage"):
         peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return {"wall": wall, "cpu": cpu, "peak": peak, "how": how}
+    return {"wall": wall, "cpu": cpu, "peak": peak, "how": how, "metrics": metrics}
 
 
 def cpu_of_children() -> float:
@@ -187,6 +192,21 @@ def measure(args: argparse.Namespace, workers: int) -> float:
     return best["wall"]
 
 
+def geese_row() -> None:
+    """GEESE on 12 robots and 60 tasks (``paper_tasks.xml --tasks 60``) against greedy on the same team and
+    tasks, both the whole ``abte run`` without drawings; the ratio only when both ran the same team on the
+    same tasks."""
+    common = ("--tasks", str(GEESE_TASKS), "--no-images")
+    runs = {m: cli_run(GEESE_SCENARIO, 1, (*common, "--method", m)) for m in ("greedy", "geese")}
+    teams = {m: (len(r["metrics"]["robots"]), r["metrics"]["tasks_total"]) for m, r in runs.items()}
+    if teams["greedy"] != teams["geese"] or teams["geese"] != (12, GEESE_TASKS):
+        sys.exit(f"geese and greedy ran different work: {teams}")
+    wall, base, counts = runs["geese"]["wall"], runs["greedy"]["wall"], runs["geese"]["metrics"]["geese"]
+    print(f"geese, 12 robots, {GEESE_TASKS} tasks: {wall:6.2f} s wall ({'meets' if wall <= GEESE_TARGET_S else 'MISSES'}"
+          f" <= {GEESE_TARGET_S:.0f} s), {wall / base:.2f}x greedy's {base:.2f} s on the same team and tasks; "
+          f"{counts['genetic_steps']} genetic steps, {counts['exchanges']} genomes exchanged")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenarios/disaster_rescue.xml")
@@ -194,6 +214,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="CLI runs per worker count; the fastest counts")
     parser.add_argument("--no-profile", dest="profile", action="store_false", help="skip the cProfile run")
     parser.add_argument("--top", type=int, default=15, help="profile lines to show")
+    parser.add_argument("--no-geese", dest="geese", action="store_false", help="skip the GEESE row")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--profile", action="store_true", dest="child_profile", help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -208,6 +229,8 @@ def main() -> None:
     base = counts[0]
     for workers in counts[1:]:
         print(f"{workers} workers / {base} worker{'s' * (base > 1)}: {walls[workers] / walls[base]:.2f}x the wall time")
+    if args.geese:
+        geese_row()
     if args.profile:
         _, text = staged(args.scenario, base, True, args.top)
         print(f"cProfile of the staged {base}-worker run:\n{text}")

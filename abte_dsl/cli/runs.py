@@ -396,7 +396,8 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
         with sweep_progress(console(stderr=True), len(cells)) as progress:
             rows = experiment.run_sweep(cells, job, out / "results.csv", workers, scheduler, progress, job.settings())
         swept = {c: rows[c] for c in cells}  # plots show this sweep's cells, not every row the folder holds
-        for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen):
+        paper = Path(scenario_path).name == "paper_tasks.xml" and energy is None  # the paper's points only then
+        for path in experiment.iter_plots(swept, [e.name for e in chosen], out, chosen, paper):
             click.echo(str(path))
     except KeyboardInterrupt:
         click.echo(f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes", err=True)
