@@ -20,7 +20,7 @@ evolved before the mission: :class:`Flock` is the simulation core's adopt hook
    ticks (the authors' "no progress"); or, when its task
    fitness is still ≤ 0 after ``inject_after`` ticks, it first injects ``injection`` random individuals
    (replacing its worst). A step pools the population with the stored genomes, keeps the best half
-   (truncation), breeds a new population by variable one-point crossover (p 0.9) and int-flip mutation
+   (truncation; the running individual ranks by its whole fitness, the others by their diversity), breeds a new population by variable one-point crossover (p 0.9) and int-flip mutation
    per codon (p 0.1) within the used codons, and the robot adopts the new best individual and clears its
    storage. The core then runs the new tree, counting root failures afresh.
 
@@ -267,12 +267,13 @@ class Flock:
     def _step(self, goose: Goose, cause: str) -> Member | None:
         """One genetic step (after an injection, when ``cause`` says so); the member to adopt, if any."""
         cfg, rng = self.config, goose.rng
-        population = sorted(goose.population, key=lambda m: m.diversity, reverse=True)
+        fitness = lambda m: goose.fitness if m is goose.current else m.diversity  # only the current one has run
+        population = sorted(goose.population, key=fitness, reverse=True)
         if cause == "injection":
             goose.injections += 1
             population = population[:max(0, len(population) - cfg.injection)] + self.breeder.random(rng, cfg.injection)
         pool = population + [self.breeder.member(g) for _, g in sorted(goose.storage.items())]
-        valid = sorted((m for m in pool if m.valid), key=lambda m: m.diversity, reverse=True)
+        valid = sorted((m for m in pool if m.valid), key=fitness, reverse=True)
         parents = valid[:max(2, int(len(valid) * cfg.truncation))]
         children = self.breeder.breed(parents, rng)
         goose.steps += 1

@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from statistics import stdev
 from xml.etree import ElementTree
@@ -201,11 +202,51 @@ def test_series_means_and_sample_std_over_seeds():
     assert out["greedy"] == ([12], [40.0], [0.0])
 
 
-def test_series_on_groups_uses_the_group_axis():
+def test_series_on_groups_is_drawn_in_robots():
     exp = EXPERIMENTS["coverage-vs-groups"]
     rows = {Cell("greedy", 120, g, 1): {"coverage_pct": str(g * 10.0)} for g in (3, 1, 2)}
     rows[Cell("greedy", 60, 1, 1)] = {"coverage_pct": "99"}
-    assert series(rows, exp, "coverage_pct") == {"greedy": ([1, 2, 3], [10.0, 20.0, 30.0], [0.0, 0.0, 0.0])}
+    assert series(rows, exp, "coverage_pct") == {"greedy": ([4, 8, 12], [10.0, 20.0, 30.0], [0.0, 0.0, 0.0])}
+
+
+def test_fig6_band_is_the_std_over_robots():
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    rows = {Cell("abte", 12, 3, s): {"energy_mean_pct": str(m), "energy_std_pct": str(sd)}
+            for s, m, sd in ((1, 10.0, 2.0), (2, 20.0, 4.0))}
+    assert series(rows, exp, "energy_mean_pct") == {"abte": ([12], [15.0], [3.0])}
+
+
+def fig8_rows(tasks, groups):
+    return {Cell(m, t, groups, 1): {"coverage_pct": str(c)} for m, c in (("abte", 90.0), ("greedy", 40.0))
+            for t in tasks}
+
+
+def svg_of(tmp_path, rows, name, paper=True):
+    from abte_dsl.experiment import plot
+
+    exp = EXPERIMENTS[name]
+    exp = replace(exp, tasks=tuple(sorted({c.tasks for c in rows})), groups=tuple(sorted({c.groups for c in rows})))
+    plot(rows, exp, tmp_path, paper)
+    return (tmp_path / f"{name}.svg").read_text()
+
+
+def test_plots_label_from_the_data_and_title_with_the_figure(tmp_path):
+    svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks")
+    assert "Fig. 8: coverage-vs-tasks" in svg and "tasks (12 robots)" in svg and "paper abte" in svg
+    svg = svg_of(tmp_path, fig8_rows((12, 60), 2), "coverage-vs-tasks")  # 8 robots: not the paper's setting
+    assert "tasks (8 robots)" in svg and "paper" not in svg
+    svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks", paper=False)  # e.g. --energy 10000
+    assert "paper" not in svg
+    rows = {Cell("abte", 60, g, 1): {"coverage_pct": "50"} for g in (1, 15)}
+    svg = svg_of(tmp_path, rows, "coverage-vs-groups")
+    assert "Fig. 9" in svg and "robots (60 tasks)" in svg and "paper" not in svg
+
+
+def test_abte_is_drawn_red(tmp_path):
+    from matplotlib.colors import to_hex
+
+    svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks")
+    assert to_hex("tab:red") in svg
 
 
 # ---------------------------------------------------------------------------------------------- plots
