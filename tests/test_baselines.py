@@ -1,5 +1,6 @@
-"""The greedy and geese baselines: the shipped greedy tree, claiming without double execution, the
-paper's coverage curve for greedy, and a team fitness that is exactly the team's simulation."""
+"""The greedy and team-ge baselines: the shipped greedy tree, claiming without double execution, the
+paper's coverage curve for greedy, and a team fitness that is exactly the team's simulation (GEESE:
+tests/test_geese.py)."""
 
 from __future__ import annotations
 
@@ -102,7 +103,7 @@ def test_greedy_coverage_follows_the_papers_baseline(root, palette, greedy, task
     assert low <= coverage <= high
 
 
-# ---- geese: the team fitness --------------------------------------------------------------------------
+# ---- team-ge: the team fitness --------------------------------------------------------------------------
 
 def test_team_score_is_the_mean_robot_eq14_plus_the_teams_penalty():
     config = FitnessConfig(alpha=1, beta=10, gamma=100, unfinished_penalty=1000)
@@ -145,9 +146,9 @@ def test_team_fitness_pickles_without_its_world(root):
     assert copy._world is None and copy(phenotype) == before
 
 
-# ---- geese: evolution ---------------------------------------------------------------------------------
+# ---- team-ge: evolution ---------------------------------------------------------------------------------
 
-def test_geese_improves_on_its_first_generation_and_repeats_per_seed(root, template):
+def test_team_ge_improves_on_its_first_generation_and_repeats_per_seed(root, template):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
     tree, run = evolve_team(scenario, template, SMALL_GE)
     assert run.history[-1].best < run.history[0].best
@@ -157,7 +158,7 @@ def test_geese_improves_on_its_first_generation_and_repeats_per_seed(root, templ
     assert TeamFitness(scenario).evaluate_phenotype(run.best.phenotype).unfinished == 0
 
 
-def test_geese_on_processes_is_the_serial_run(root, template):
+def test_team_ge_on_processes_is_the_serial_run(root, template):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
     config = replace(SMALL_GE, generations=3)
     serial = evolve_team(scenario, template, config)[1]
@@ -167,7 +168,7 @@ def test_geese_on_processes_is_the_serial_run(root, template):
     assert parallel.best == serial.best
 
 
-def test_run_geese_gives_every_robot_the_evolved_tree(root, template, palette):
+def test_run_team_ge_gives_every_robot_the_evolved_tree(root, template, palette):
     scenario = read_scenario(root / "scenarios" / "tiny.xml")
     result = run_team_ge(scenario, template, SMALL_GE, palette=palette)
     (tree,) = set(result.trees.values())
