@@ -184,7 +184,7 @@ def best(members: list[Member]) -> Member:
 class Flock:
     """The team's GEESE: each robot's :class:`Goose`, and the simulation core's adopt hook.
 
-    ``Flock(scenario, grammar, palette, config)``; :meth:`trees` are the robots' first trees, and the
+    ``Flock(robots, grammar, palette, config)``; :meth:`trees` are the robots' first trees, and the
     flock itself is the :data:`~abte_dsl.world.loop.Adopt` hook for
     :func:`~abte_dsl.world.simulate.simulate`. :attr:`counts` says what happened."""
 

@@ -1,10 +1,11 @@
 """The simulation core: the discrete-event loop every run of the world goes through.
 
 The team run (:func:`abte_dsl.world.simulate.simulate`), the GE's fitness
-(:class:`abte_dsl.world.fitness.Fitness`) and the geese baseline's team fitness
-(:class:`abte_dsl.baselines.TeamFitness`) all call :func:`run`, so a score is exactly what the same trees
-do in a simulation. Each robot has its own clock, advanced by the actions it takes; the robot with the
-smallest clock is ticked next (ties: team order), one root tick at a time::
+(:class:`abte_dsl.world.fitness.Fitness`), the team-ge baseline's team fitness
+(:class:`abte_dsl.baselines.TeamFitness`) and GEESE (:mod:`abte_dsl.geese`, through an adopt hook) all call
+:func:`run`, so a score is exactly what the same trees do in a simulation. Each robot has its own clock,
+advanced by the actions it takes; the robot with the smallest clock is ticked next (ties: team order), one
+root tick at a time::
 
     queue <- (0, i) for every robot i with a tree
     while queue:
@@ -12,7 +13,7 @@ smallest clock is ticked next (ties: team order), one root tick at a time::
         if robot i meets a stopping rule: record why, drop it
             if it failed (injected at a time, or out of energy) with allocated work left and a
             ``reassign`` is given: its unfinished tasks go to live robots, with their new trees
-        else: tick its tree once, push (its new clock, i)
+        else: (an adopt hook may give it a new tree first) tick its tree once, push (its new clock, i)
 
 A robot alone (one tree, untraced, no faults: the GE's fitness) needs no queue: :func:`alone` is that
 loop for one robot, with repeated failing ticks fast-forwarded; a property test
