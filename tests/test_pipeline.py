@@ -51,7 +51,7 @@ def test_every_output_exists_and_is_valid(serial, palette):
     assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event,kind,")
     assert (serial / "evolution.csv").read_text().startswith("robot,generation,best,")
     report = (serial / "report.html").read_text()
-    assert "<svg" in report and "Allocation" in report  # the map; trees are drawn where graphviz is
+    assert "<svg" in report and all(f"<h2>{h}</h2>" in report for h in ("Metrics", "World", "Robots"))  # map: svg
     assert not list(serial.parent.glob(".*partial*"))
 
 
