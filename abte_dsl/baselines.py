@@ -29,13 +29,13 @@ from enum import StrEnum
 
 from . import runtime
 from .bt.nodes import BUILTINS, Palette
-from .bt.phenotype import PhenotypeParser
+from .bt.phenotype import PhenotypeParser, node_shape
 from .bt.tree import Node
 from .bt.xml import Document, document
 from .errors import AbteError
 from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
 from .ge.grammar import Grammar
-from .world.fitness import FORMULAS, WorldBound, eq14, reference, shape
+from .world.fitness import FORMULAS, WorldBound, eq14, reference
 from .world.loop import run
 from .world.options import SimulationOptions
 from .world.rescue import TaskState, World, leaves, palette_for
@@ -170,7 +170,7 @@ class TeamFitness(WorldBound):
         entry = self._compiled.get(phenotype)
         if entry is None:
             node = self.parse(phenotype)
-            entry = {rid: runtime.load(node, table, self._palette) for rid, table in self._leaves.items()}, shape(node)
+            entry = {rid: runtime.load(node, table, self._palette) for rid, table in self._leaves.items()}, node_shape(node)
             if len(self._compiled) >= COMPILED_CACHE:
                 del self._compiled[next(iter(self._compiled))]
             self._compiled[phenotype] = entry

@@ -1,133 +1,185 @@
-"""Evaluations per second of the Eq. 14 fitness: the fixed execution tree on a 5-task allocation.
+"""Evaluations per second of the Eq. 14 fitness on the trees a real GE run evaluates, and the GE runs it feeds.
 
-Run from the project root: ``python bench/fitness.py``. Three paths are timed in the same run:
+Run from the project root: ``python bench/fitness.py [--scenario S] [--robots R1-2,R2-3] [--seconds 2]``.
 
-* naive:  parse the phenotype with lxml, build a fresh world and leaves, ``runtime.load``, tick by tick
-          with :func:`~abte_dsl.world.loop.stop_reason`, score (the map's terrain is shared);
-* cold:   ``Fitness.__call__`` on a phenotype it has not seen (compact parser, a ``runtime.Loader``, the
-          world reset in place);
-* warm:   ``Fitness.__call__`` on a phenotype seen before (compiled once, reset and run again).
+First a Table-1 GE run (the scenario's grammar and ``<evolution>``, the robot's own seed, as ``abte
+run`` evolves it) is recorded for each robot: every phenotype the engine asks the fitness for, in order
+(each is new to the run: the engine caches the rest). Then the recorded mix is replayed, cold (each tree
+new to the fitness, as in the GE), through four paths, timed in the same run:
 
-The GE caches fitness by phenotype, so the evaluations it asks for are cold ones; warm is what the
-simulation itself costs per evaluation once a tree is compiled. Targets: warm >= 20,000 evaluations/s
-(50 us each) and cold under 100 us. Each figure is the best of several short rounds, so a busy machine
-slows it less than one long round would.
+* naive:     lxml, a fresh world, ``runtime.load``, ticked until a stopping rule holds;
+* compiled:  the compact parser, a ``runtime.Loader``, the world reset in place, every tick counted;
+* + forward: the same, with ticks that change nothing fast-forwarded (:func:`abte_dsl.world.loop.alone`);
+* fused:     :class:`~abte_dsl.world.fitness.Fitness` as the GE calls it: the tree fused into closures
+             (:mod:`abte_dsl.runtime.fused`), fast-forwarded.
 
-Then a whole Table-1 GE run (the scenario's ``EvolutionConfig``, its grammar) for one robot on the
-allocation the scenario's auction gives it, once with :class:`~abte_dsl.world.fitness.Fitness` and once with the
-naive path as the fitness: the same run (same evaluations, same best), two wall times.
+Every path must give every phenotype the same fitness before a rate is printed. Target: >= 20,000
+evaluations/s for ``fused`` on the GE's own mix. Each figure is the best of several rounds (CPU time), so a
+busy machine slows it less than one long round would.
+
+Then each robot's whole Table-1 GE run, with ``Fitness`` and with the compiled path as its fitness: the
+same run (same evaluations, same best), two times, and the engine's own share. Target: <= 0.3 s a robot.
 """
 
 from __future__ import annotations
 
 import argparse
+import random
 import time
+from statistics import median
 
 from abte_dsl import runtime
-from abte_dsl.bt.nodes import read_palette
-from abte_dsl.bt.xml import node_xml, parse_fragment, read_tree
-from abte_dsl.command.auction import auction
-from abte_dsl.command.layer import task_specs, team_states
+from abte_dsl.bt.xml import parse_fragment
+from abte_dsl.cli.project import load_project
+from abte_dsl.command.layer import auction_scenario
 from abte_dsl.ge.evolution import evolve
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.world.fitness import Fitness
-from abte_dsl.world.rescue import World, leaves
-from abte_dsl.world.scenario import read_scenario
 from abte_dsl.world.loop import stop_reason
+from abte_dsl.world.rescue import TaskState, World, leaves
 
 TARGET = 20_000
-COLD_TARGET_US = 100
+ROBOT_TARGET_S = 0.3
 
 
-def naive(scenario, robot, tasks, terrain, palette, phenotype: str, fitness: Fitness) -> float:
+class Recording(Fitness):
+    """The fitness, keeping every phenotype it is asked for."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.asked: list[str] = []
+
+    def __call__(self, phenotype: str) -> float:
+        self.asked.append(phenotype)
+        return super().__call__(phenotype)
+
+
+class Compiled(Fitness):
+    """The fitness with every tree compiled node by node (no fusing); ``forward=False`` also hides that
+    the tree is memoryless, so the loop ticks every tick."""
+
+    def __init__(self, *args, forward: bool = True, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.forward = forward
+
+    def _tree(self, phenotype: str):
+        self._ready()
+        node, dims = self._parse.parse(phenotype)
+        tree = self._loader.load(node)
+        return (tree if self.forward else Unforwarded(tree)), dims
+
+
+class Unforwarded:
+    """A tree that does not say it is memoryless."""
+
+    def __init__(self, tree: runtime.Tree):
+        self.tick_once = tree.tick_once
+
+
+def naive(fitness: Fitness, phenotype: str) -> float:
     """The straightforward path: everything rebuilt for every evaluation (the map's terrain aside)."""
-    node = parse_fragment(phenotype, palette)
-    world = World(scenario.world, (robot,), tasks, {robot.id: [t.id for t in tasks]}, terrain=terrain,
-                  type_names=[t.name for t in scenario.task_types])
-    tree = runtime.load(node, leaves(world, robot.id), palette)
+    scenario, robot, tasks = fitness.scenario, fitness.robot, fitness.tasks
+    node = parse_fragment(phenotype, fitness.palette)
+    world = World(scenario.world, (robot,), tasks, {robot.id: [t.id for t in tasks]},
+                  terrain=fitness._world.terrain, type_names=[t.name for t in scenario.task_types])
+    tree = runtime.load(node, leaves(world, robot.id), fitness.palette)
     agent, ticks, failures = world.agents[0], 0, 0
-    while stop_reason(agent, ticks, failures, scenario.simulation) is None:
+    while stop_reason(agent, ticks, failures, fitness.simulation) is None:
         ticks += 1
         failures += tree.tick_once() is runtime.Status.FAILURE
+    finished = sum(1 for s in world.state if s >= TaskState.ACCOMPLISHED)
+    credit = 0.0
+    if agent.current >= 0 and agent.pending(agent.current):
+        here = (agent.x, agent.y) == (world.task_x[agent.current], world.task_y[agent.current])
+        credit = 2 / 3 if here else 1 / 3
     config = fitness.config
-    unfinished = sum(1 for s in world.state if s < 2)
     return (config.alpha * agent.distance ** 2 + config.beta * agent.clock
-            + config.gamma * (node.width() ** 2 + node.depth() ** 2) + config.unfinished_penalty * unfinished)
+            + config.gamma * (node.width() ** 2 + node.depth() ** 2)
+            + config.unfinished_penalty * (len(world.state) - finished - credit))
 
 
-def rate(fn, seconds: float, rounds: int = 7) -> float:
-    """Calls per second of ``fn()``, best of ``rounds`` rounds of about ``seconds / rounds`` each."""
-    best = 0.0
+def replay(make, phenotypes: list[str], rounds: int) -> tuple[float, list[float]]:
+    """Best CPU seconds over ``rounds`` replays of the mix, each through a fresh ``make()`` fitness, and
+    the values it gave."""
+    best, values = float("inf"), []
     for _ in range(rounds):
-        n, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds / rounds:
-            for _ in range(50):
-                fn()
-            n += 50
-        best = max(best, n / (time.perf_counter() - start))
-    return best
+        evaluate = make()
+        start = time.process_time()
+        values = [evaluate(p) for p in phenotypes]
+        best = min(best, time.process_time() - start)
+    return best, values
 
 
-def ge_run(grammar, fitness, config, repeats: int = 3):
-    """The GE run and its best wall time over ``repeats`` runs (each starts from a fresh fitness)."""
-    best, run = float("inf"), None
-    for _ in range(repeats):
-        f = fitness()
-        start = time.perf_counter()
-        run = evolve(grammar, f, config)
-        best = min(best, time.perf_counter() - start)
-    return run, best
+def setup(path: str):
+    scenario, project = load_project(path, None, ())
+    plan = auction_scenario(scenario, project.command, project.palette).allocation.plan()
+    return scenario, project.palette, read_grammar(scenario.grammar), plan
+
+
+def ge_run(grammar, scenario, make, robot: str):
+    """One robot's Table-1 run as ``abte run`` runs it, and its CPU time."""
+    fitness = make()
+    start = time.process_time()
+    run = evolve(grammar, fitness, scenario.evolution, rng=random.Random(f"{scenario.evolution.seed}:{robot}"))
+    return run, time.process_time() - start
+
+
+def mix(args, scenario, palette, grammar, plan) -> None:
+    print(f"Eq. 14 fitness on the GE's own trees ({args.scenario}, CPU time, best of {args.rounds})")
+    for robot in args.robots.split(","):
+        tasks = plan[robot]
+        recording = Recording(scenario, robot, tasks, palette=palette)
+        evolve(grammar, recording, scenario.evolution, rng=random.Random(f"{scenario.evolution.seed}:{robot}"))
+        asked = recording.asked
+        paths = {
+            "naive": lambda: (lambda p, f=Fitness(scenario, robot, tasks, palette=palette): naive(f, p)),
+            "compiled": lambda: Compiled(scenario, robot, tasks, palette=palette, forward=False),
+            "+ forward": lambda: Compiled(scenario, robot, tasks, palette=palette),
+            "fused": lambda: Fitness(scenario, robot, tasks, palette=palette),
+        }
+        Fitness(scenario, robot, tasks, palette=palette)._ready()  # the terrain's path fields, once
+        timed = {name: replay(make, asked, 1 if name == "naive" else args.rounds) for name, make in paths.items()}
+        reference = timed["naive"][1]
+        for name, (_, values) in timed.items():
+            assert values == reference, f"{name} gives other fitness values than naive"
+        print(f"  {robot} on {len(tasks)} tasks: {len(asked)} trees, {sum(v < 10000 for v in reference)} do every task")
+        base = timed["naive"][0]
+        for name, (seconds, _) in timed.items():
+            rate = len(asked) / seconds
+            print(f"    {name:9}  {rate:9,.0f} evaluations/s  {1e6 / rate:7.1f} us each  x{base / seconds:5.1f} vs naive")
+        fused = len(asked) / timed["fused"][0]
+        print(f"    fused {'meets' if fused >= TARGET else 'misses'} the target of {TARGET:,}/s")
+
+
+def runs(args, scenario, palette, grammar, plan) -> None:
+    print(f"Table-1 GE runs, every robot of {args.scenario} (CPU time)")
+    times = []
+    for robot, tasks in plan.items():
+        if not tasks:
+            continue
+        recording = Recording(scenario, robot, tasks, palette=palette)
+        fast, fast_s = ge_run(grammar, scenario, lambda: recording, robot)
+        slow, slow_s = ge_run(grammar, scenario, lambda: Compiled(scenario, robot, tasks, palette=palette), robot)
+        assert (fast.best, fast.evaluations) == (slow.best, slow.evaluations), robot
+        engine = fast_s - replay(lambda: Fitness(scenario, robot, tasks, palette=palette), recording.asked, 1)[0]
+        times.append(fast_s)
+        print(f"  {robot}: {fast.evaluations:5} evaluations  {fast_s:6.3f} s (engine {engine:5.3f} s)"
+              f"  compiled-tree fitness {slow_s:6.3f} s  x{slow_s / fast_s:.1f}")
+    print(f"  median {median(times):.3f} s, slowest {max(times):.3f} s: "
+          f"{'meets' if max(times) <= ROBOT_TARGET_S else 'misses'} the target of {ROBOT_TARGET_S} s a robot")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--scenario", default="scenarios/paper_tasks.xml")
-    parser.add_argument("--tree", default="trees/examples/fixed_execution.xml")
-    parser.add_argument("--palette", default="trees/nodes.xml")
-    parser.add_argument("--robot", default="R1-1")
-    parser.add_argument("--tasks", default="T1,T2,T3,T4,T5")
-    parser.add_argument("--seconds", type=float, default=3.0, help="per path")
+    parser.add_argument("--scenario", default="scenarios/disaster_rescue.xml")
+    parser.add_argument("--robots", default="R1-2,R2-3", help="whose GE runs give the mix")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--no-runs", action="store_true", help="only the mix, not every robot's GE run")
     args = parser.parse_args()
-
-    palette = read_palette(args.palette)
-    scenario = read_scenario(args.scenario)
-    phenotype = node_xml(read_tree(args.tree, palette).main_tree).replace("\n", "").replace("  ", "")
-    fitness = Fitness(scenario, args.robot, args.tasks.split(","), palette=palette)
-    warm_value = fitness(phenotype)
-    robot, tasks = fitness.robot, fitness.tasks
-    terrain = fitness._world.terrain
-    assert naive(scenario, robot, tasks, terrain, palette, phenotype, fitness) == warm_value
-
-    def cold() -> float:
-        fitness._compiled.clear()
-        return fitness(phenotype)
-
-    results = {
-        "naive": rate(lambda: naive(scenario, robot, tasks, terrain, palette, phenotype, fitness), args.seconds),
-        "cold": rate(cold, args.seconds),
-        "warm": rate(lambda: fitness(phenotype), args.seconds),
-    }
-    print(f"Eq. 14 fitness, fixed tree, {args.robot} on {len(tasks)} tasks (fitness {warm_value:.3f})")
-    for name, per_s in results.items():
-        print(f"  {name:5}  {per_s:9,.0f} evaluations/s  {1e6 / per_s:7.1f} us each  "
-              f"x{per_s / results['naive']:.1f} vs naive")
-    cold_us = 1e6 / results["cold"]
-    print(f"  warm {'meets' if results['warm'] >= TARGET else 'misses'} the target of {TARGET:,}/s; "
-          f"cold {'meets' if cold_us < COLD_TARGET_US else 'misses'} the target of {COLD_TARGET_US} us")
-
-    allocated = [t.id for t in auction(team_states(scenario), task_specs(scenario), scenario.auction.order)
-                 .tasks_of(args.robot)]
-    grammar, config = read_grammar(scenario.grammar), scenario.evolution
-    fast, fast_s = ge_run(grammar, lambda: Fitness(scenario, args.robot, allocated, palette=palette), config)
-    robot_tasks = tuple(scenario.task(t) for t in allocated)
-    reference = Fitness(scenario, args.robot, allocated, palette=palette)
-    slow, slow_s = ge_run(grammar, lambda: lambda p: naive(scenario, robot, robot_tasks, terrain, palette, p,
-                                                           reference), config)
-    assert (fast.best, fast.evaluations) == (slow.best, slow.evaluations)
-    print(f"Table-1 GE run ({config.population} x {config.generations}), {args.robot} on its {len(allocated)} "
-          f"allocated tasks: {fast.evaluations} evaluations, best {fast.best.fitness:.3f}")
-    print(f"  naive fitness  {slow_s:6.3f} s")
-    print(f"  Fitness        {fast_s:6.3f} s  x{slow_s / fast_s:.1f} vs naive")
+    loaded = setup(args.scenario)
+    mix(args, *loaded)
+    if not args.no_runs:
+        runs(args, *loaded)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@
 - the phenotype parser's fast path against the full parser, on good and bad phenotypes;
 - a ``Loader`` reused for many trees against ``runtime.load``, for ticks and for error messages;
 - ``Tree.reset`` against loading the tree again;
+- a fused tree (:mod:`abte_dsl.runtime.fused`) against the compiled one, tick by tick, and what it declines;
 - the terrain's free points against ``WorldMap.free``.
 """
 
@@ -32,6 +33,7 @@ from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import sample
 from abte_dsl.ge.strategies import phenotypes as grammar_phenotypes
 from abte_dsl.runtime import Status
+from abte_dsl.runtime.fused import Fuser
 from abte_dsl.world.fitness import Fitness
 from abte_dsl.world.rescue import TaskState, Terrain, World, leaves
 from abte_dsl.world.scenario import Obstacle, Scenario, SimulationConfig, WorldMap, generate_tasks, read_scenario
@@ -102,13 +104,35 @@ def test_fitness_equals_the_plain_evaluation(root, palette, phenotypes, scenario
         assert fitness(phenotype) == expected[0]
 
 
-def test_a_failing_loop_is_fast_forwarded_to_the_same_stop(root, palette):
-    """A tree that fails without changing anything stops at the 50th failure, as if ticked 50 times."""
+class Counted:
+    """A memoryless tree that counts its root ticks."""
+
+    memoryless = True
+
+    def __init__(self, tree: runtime.Tree):
+        self.tree, self.ticked = tree, 0
+
+    def tick_once(self) -> Status:
+        self.ticked += 1
+        return self.tree.tick_once()
+
+
+@pytest.mark.parametrize("phenotype, stop", [
+    ("<Sequence><GetTasks/><IsBlocked/></Sequence>", "failures"),  # fails without changing anything
+    ("<Sequence><GetTasks/><CheckState/></Sequence>", "ticks"),  # holds a task, never moves to it
+])
+def test_a_loop_that_changes_nothing_is_fast_forwarded_to_the_same_stop(root, palette, phenotype, stop):
+    """Ticked twice (once to change the world, once to see it unchanged), counted as the stopping rule
+    would count them: 50 failures, or 200 ticks with no failure."""
     s = read_scenario(root / "scenarios" / "tiny.xml")
-    fitness = Fitness(s, "R1-1", ["T1", "T2"], palette=palette)
-    phenotype = "<Sequence><GetTasks/><IsBlocked/></Sequence>"
+    world = World(s.world, s.robots[:1], s.tasks, {s.robots[0].id: ["T1", "T2"]})
+    tree = Counted(runtime.load(parse_fragment(phenotype, palette), leaves(world, s.robots[0].id), palette))
+    ticks, failures = alone(world.agents[0], tree, s.simulation)
+    assert tree.ticked == 2
+    limit = s.simulation.max_root_failures if stop == "failures" else s.simulation.max_ticks
+    assert (ticks, failures) == (limit, limit if stop == "failures" else 0)
+    fitness = Fitness(s, s.robots[0].id, ["T1", "T2"], palette=palette)
     assert fast_result(fitness, phenotype) == plain_result(fitness, phenotype)
-    assert fitness.evaluate_phenotype(phenotype).ticks == s.simulation.max_root_failures
 
 
 # ------------------------------------------------------------------ random trees in random worlds
@@ -300,6 +324,51 @@ def test_reset_behaves_like_a_new_load(node, codes, before, after):
 def test_reset_forgets_what_a_completed_run_remembers(node):
     for before in range(4):
         reset_then_tick(node, ["S", "F", "RS"], before, 4)
+
+
+FUSABLE = ("Sequence", "Fallback", "Inverter", "ForceSuccess", "ForceFailure")
+
+
+@st.composite
+def fusable_trees(draw, depth: int = 0) -> Node:
+    """Trees of the nodes a fused tree holds, with up to six children (the fused Sequence and Fallback
+    are written out up to four, a loop beyond)."""
+    if depth >= 3 or draw(st.integers(0, 3)) == 0:
+        return Node(draw(st.sampled_from(("L0", "L1", "L2", "AlwaysSuccess", "AlwaysFailure"))))
+    tag = draw(st.sampled_from(FUSABLE))
+    most = 6 if tag in ("Sequence", "Fallback") else 1
+    return Node(tag, (), tuple(draw(st.lists(fusable_trees(depth + 1), min_size=1, max_size=most))))
+
+
+@given(fusable_trees(), st.lists(st.text("SF", min_size=1, max_size=4), min_size=3, max_size=3))
+def test_a_fused_tree_ticks_like_the_compiled_one(node, codes):
+    """With leaves that only succeed or fail: the same status every tick, the same leaf calls in order."""
+    a, b = Script(codes), Script(codes)
+    fused, shape = Fuser(a.leaves(), PALETTE)(btxml_compact(node))
+    assert shape == (node.width(), node.depth(), node.size())
+    compiled = runtime.load(node, b.leaves(), PALETTE)
+    assert [fused.tick_once() for _ in range(6)] == [compiled.tick_once() for _ in range(6)]
+    assert a.log == b.log
+
+
+def btxml_compact(node: Node) -> str:
+    """The compact form the grammars write: tags back to back."""
+    if not node.children:
+        return f"<{node.tag}/>"
+    return f"<{node.tag}>" + "".join(btxml_compact(c) for c in node.children) + f"</{node.tag}>"
+
+
+@pytest.mark.parametrize("text", [
+    "<Parallel><L0/><L1/></Parallel>",  # not a fused node
+    "<SequenceWithMemory><L0/></SequenceWithMemory>",  # has memory
+    "<Sequence><L9/></Sequence>",  # a leaf it was not given
+    '<Sequence name="x"><L0/></Sequence>',  # an attribute
+    "<Sequence> <L0/></Sequence>",  # not compact
+    "<Inverter><L0/><L1/></Inverter>",  # two children for one
+    "<Sequence></Sequence>",
+])
+def test_a_fuser_declines_what_it_cannot_fuse(text):
+    assert Fuser(Script(["S", "S", "S"]).leaves(), PALETTE)(text) is None
 
 
 # ------------------------------------------------------------------------------------------ world

@@ -10,8 +10,8 @@ import pytest
 
 from abte_dsl.bt.xml import node_xml, parse_fragment, read_tree
 from abte_dsl.errors import AbteError
-from abte_dsl.bt.phenotype import parse_phenotype
-from abte_dsl.world.fitness import Fitness, shape
+from abte_dsl.bt.phenotype import PhenotypeParser, node_shape, parse_phenotype
+from abte_dsl.world.fitness import Fitness
 from abte_dsl.world.scenario import FitnessConfig, read_scenario
 from abte_dsl.world.simulate import simulate
 
@@ -94,7 +94,8 @@ def test_pickles_for_worker_processes(tiny, fixed):
 def test_fast_parser_agrees_with_the_full_one(palette, text):
     node = parse_phenotype(text, palette)
     assert node == parse_fragment(text, palette)
-    assert shape(node) == (node.width(), node.depth(), node.size())
+    assert node_shape(node) == (node.width(), node.depth(), node.size())
+    assert PhenotypeParser(palette).parse(text) == (node, node_shape(node))
 
 
 @pytest.mark.parametrize("text, message", [

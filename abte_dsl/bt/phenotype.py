@@ -4,16 +4,23 @@ A phenotype is the GE's output and is parsed once per new individual, so the gra
 back to back, no attributes, no whitespace) takes a fast path without lxml: the text splits at ``>``
 into ``<Tag``, ``</Tag`` and ``<Tag/``, and each piece is one dictionary lookup. Anything else, and
 anything wrong, goes through :func:`~abte_dsl.bt.xml.parse_fragment`, the full checked parser, for its
-checks and messages; the fast path accepts only what that accepts, and builds the same tree.
+checks and messages; the fast path accepts only what that accepts, and builds the same tree. The fast
+path is a fold (:func:`fold_compact`): it builds :class:`Node` objects here, and the GE fitness's fused
+closures in :mod:`abte_dsl.runtime.fused`, from the same pieces, with the tree's shape on the way.
 
 May import: ``errors``, ``atomic`` and ``bt`` itself.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from .nodes import Palette
 from .tree import Node
 from .xml import parse_fragment
+
+
+Shape = tuple[int, int, int]  # width (most nodes on one level), depth, size, as Node defines them
 
 
 class PhenotypeParser:
@@ -21,11 +28,18 @@ class PhenotypeParser:
 
     def __init__(self, palette: Palette):
         self.palette = palette
-        self.tokens = _tokens(palette)
+        self.tokens = compact_tokens(palette, lambda tag: Node(tag))
 
     def __call__(self, text: str) -> Node:
-        node = _parse_compact(text, self.tokens)
-        return node if node is not None else parse_fragment(text, self.palette)
+        return self.parse(text)[0]
+
+    def parse(self, text: str) -> tuple[Node, Shape]:
+        """The tree and its width, depth and size."""
+        folded = fold_compact(text, self.tokens, _node)
+        if folded is None:
+            node = parse_fragment(text, self.palette)
+            return node, node_shape(node)
+        return folded
 
 
 def parse_phenotype(text: str, palette: Palette) -> Node:
@@ -33,43 +47,70 @@ def parse_phenotype(text: str, palette: Palette) -> Node:
     return PhenotypeParser(palette)(text)
 
 
-def _tokens(palette: Palette) -> dict[str, tuple[str, int, float] | str | Node]:
+def node_shape(node: Node) -> Shape:
+    """Width, depth and size of a tree in one pass over its levels."""
+    level, width, depth, size = [node], 0, 0, 0
+    while level:
+        width, depth, size = max(width, len(level)), depth + 1, size + len(level)
+        level = [c for n in level for c in n.children]
+    return width, depth, size
+
+
+def compact_tokens(palette: Palette, leaf: Callable[[str], object],
+                   accept: Callable[[str], bool] = lambda tag: True) -> dict[str, tuple[str, int, float] | str | object]:
     """What each piece of a compact phenotype is: an opening tag (``(tag, least, most)`` children), a
-    closing one (the tag) or a leaf (one shared, immutable :class:`Node`). Only for nodes that need no
-    attribute and have no special child rule; other tags are absent, so they take the full parser."""
-    tokens: dict[str, tuple[str, int, float] | str | Node] = {}
+    closing one (the tag) or a leaf (``leaf(tag)``, built once and shared). Only for the ``accept``-ed
+    nodes that need no attribute and have no special child rule; other tags are absent, so a phenotype
+    holding one is not compact."""
+    tokens: dict[str, tuple[str, int, float] | str | object] = {}
     for tag, model in palette.items():
         least, most = model.children_range
-        if model.ports or model.min_children is not None or model.max_children is not None or not tag.isidentifier():
+        if (model.ports or model.min_children is not None or model.max_children is not None
+                or not tag.isidentifier() or not accept(tag)):
             continue
         tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, float("inf") if most is None else most), tag
         if least == 0:
-            tokens[f"<{tag}/"] = Node(tag)
+            tokens[f"<{tag}/"] = leaf(tag)
     return tokens
 
 
-def _parse_compact(text: str, tokens: dict) -> Node | None:
-    """Tags back to back, nothing between them, one lookup per tag; ``None`` for anything else."""
+def fold_compact(text: str, tokens: dict, build: Callable[[str, list], object]) -> tuple[object, Shape] | None:
+    """A compact phenotype (tags back to back, nothing between them) folded bottom-up: a leaf is its
+    token's value, a node ``build(tag, children)``; with the tree's shape. One lookup per tag; ``None``
+    for anything that is not compact or not a tree of ``tokens``."""
     parts = text.split(">")
     if parts.pop():
         return None
     stack: list = []  # (what the open tag maps to, the children of its parent so far)
-    kids: list[Node] = []
+    kids: list = []
+    levels = [0] * (len(parts) + 1)  # nodes per level; no tree is deeper than its pieces
+    depth = 0
     for part in parts:
         entry = tokens.get(part)
         if entry is None:
             return None
-        if entry.__class__ is Node:
-            kids.append(entry)
-        elif entry.__class__ is tuple:
-            stack.append((entry, kids))
-            kids = []
-        else:
+        kind = entry.__class__
+        if kind is str:
             if not stack:
                 return None
             (tag, least, most), outer = stack.pop()
             if tag != entry or not least <= len(kids) <= most:
                 return None
-            outer.append(Node(tag, (), tuple(kids)))
+            outer.append(build(tag, kids))
             kids = outer
-    return kids[0] if not stack and len(kids) == 1 else None
+            depth -= 1
+            continue
+        levels[depth] += 1
+        if kind is tuple:
+            stack.append((entry, kids))
+            kids = []
+            depth += 1
+        else:
+            kids.append(entry)
+    if stack or len(kids) != 1:
+        return None
+    return kids[0], (max(levels), levels.index(0), sum(levels))
+
+
+def _node(tag: str, kids: list) -> Node:
+    return Node(tag, (), tuple(kids))

@@ -15,8 +15,9 @@ finishes more tasks always wins; among trees that finish the same tasks, D, T an
 (n the number of nodes) for a tree that finished every task, and 10000 plus the same terms otherwise.
 
 This is the GE's inner loop. :class:`Fitness` builds its one-robot world once and resets it in place for
-each phenotype; the phenotype is parsed (:mod:`abte_dsl.bt.phenotype`) and compiled once, then run by the
-simulation core's loop for a robot alone (:func:`abte_dsl.world.loop.alone`). It pickles without its
+each phenotype; the phenotype is fused into closures once (:mod:`abte_dsl.runtime.fused`: the world's
+leaves only succeed or fail), or parsed (:mod:`abte_dsl.bt.phenotype`) and compiled where it cannot be,
+then run by the simulation core's loop for a robot alone (:func:`abte_dsl.world.loop.alone`). It pickles without its
 world, which a worker process rebuilds on first use.
 """
 
@@ -27,8 +28,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .. import runtime
+from ..runtime.fused import Fused, Fuser
 from ..bt.nodes import Palette
-from ..bt.phenotype import PhenotypeParser
+from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
 from .loop import alone
 from .rescue import TaskState, World, leaves, palette_for
@@ -63,20 +65,11 @@ def reference(distance: float, time: float, depth: int, size: int, unfinished: f
     return score if unfinished == 0 else 10000 + score
 
 
-def shape(node: Node) -> tuple[int, int, int]:
-    """Width, depth and size (as :class:`~abte_dsl.bt.tree.Node` defines them) in one pass over the levels."""
-    level, width, depth, size = [node], 0, 0, 0
-    while level:
-        width, depth, size = max(width, len(level)), depth + 1, size + len(level)
-        level = [c for n in level for c in n.children]
-    return width, depth, size
-
-
 class WorldBound:
     """A fitness that builds its world on first use and pickles without it: the world's leaves are
     closures, so a worker process rebuilds it (and its compiled trees) on its first evaluation."""
 
-    _TRANSIENT = ("_world", "_compiled", "_loader", "_leaves", "_parse")
+    _TRANSIENT = ("_world", "_compiled", "_loader", "_leaves", "_parse", "_fuse")
 
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
@@ -110,7 +103,7 @@ class Fitness(WorldBound):
             raise ValueError(f"unknown fitness formula {self.config.formula!r}; use one of {FORMULAS}")
         self._palette = palette
         self._world: World | None = None
-        self._compiled: dict[str, tuple[runtime.Tree, tuple[int, int, int]]] = {}
+        self._compiled: dict[str, tuple[runtime.Tree | Fused, Shape]] = {}
 
 
     def _build(self) -> None:
@@ -121,6 +114,7 @@ class Fitness(WorldBound):
             self._palette = palette_for(self._world)
         self._loader = runtime.Loader(bound, self._palette)
         self._parse = PhenotypeParser(self._palette)
+        self._fuse = Fuser(bound, self._palette)  # the world's leaves return only SUCCESS or FAILURE
 
     def __call__(self, phenotype: str) -> float:
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
@@ -138,15 +132,18 @@ class Fitness(WorldBound):
         """Score a parsed tree, compiled afresh (nothing is kept)."""
         self._ready()
         tree = self._loader.load(node)
-        return self._score(shape(node), self._run(tree))
+        return self._score(node_shape(node), self._run(tree))
 
-    def _tree(self, phenotype: str) -> tuple[runtime.Tree, tuple[int, int, int]]:
-        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size."""
+    def _tree(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
+        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size: fused
+        (:mod:`abte_dsl.runtime.fused`) when it can be, compiled node by node otherwise."""
         entry = self._compiled.get(phenotype)
         if entry is None:
             self._ready()
-            node = self._parse(phenotype)
-            entry = self._loader.load(node), shape(node)
+            entry = self._fuse(phenotype)
+            if entry is None:
+                node, dims = self._parse.parse(phenotype)
+                entry = self._loader.load(node), dims
             if len(self._compiled) >= COMPILED_CACHE:
                 del self._compiled[next(iter(self._compiled))]
             self._compiled[phenotype] = entry
@@ -154,7 +151,7 @@ class Fitness(WorldBound):
             entry[0].reset()
         return entry
 
-    def _run(self, tree: runtime.Tree) -> int:
+    def _run(self, tree: runtime.Tree | Fused) -> int:
         """Reset the world, run the robot alone, return its root ticks."""
         self._world.reset()
         return alone(self._world.agents[0], tree, self.simulation)[0]

@@ -16,7 +16,7 @@ root tick at a time::
         else: (an adopt hook may give it a new tree first) tick its tree once, push (its new clock, i)
 
 A robot alone (one tree, untraced, no faults: the GE's fitness) needs no queue: :func:`alone` is that
-loop for one robot, with repeated failing ticks fast-forwarded; a property test
+loop for one robot, with ticks that change nothing fast-forwarded; a property test
 (``tests/test_fast_paths.py``) holds it to the queue's result on random trees of the shipped grammars
 in random worlds.
 """
@@ -116,33 +116,35 @@ def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, 
     """:func:`queued` for a robot alone in its world (nothing else acts), untraced: its root ticks and
     root failures (:func:`stop_reason` then says why it stopped). This is the GE's inner loop.
 
-    An evolved tree often fails the same way tick after tick. The world's leaves return only SUCCESS
-    or FAILURE, so a memoryless tree (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as
-    loaded, and a tick is a function of the world alone: once a failed tick leaves the world as the
-    failed tick before it did (:meth:`~abte_dsl.world.rescue.Agent.snapshot`), every later tick fails
-    the same way and changes nothing. The loop then stops counting them one by one and returns the
-    counts the rules would stop at."""
+    An evolved tree often ends up ticking the same way tick after tick, failing (stopped at an
+    obstacle) or succeeding without doing anything (holding a task it never moves to). The world's
+    leaves return only SUCCESS or FAILURE, so a memoryless tree
+    (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as loaded, and a tick is a function of
+    the world alone: once a tick leaves the world as it found it
+    (:meth:`~abte_dsl.world.rescue.Agent.snapshot`), every later tick returns what it returned and changes
+    nothing. The loop then stops counting them one by one and returns the counts the rules would stop at."""
     stop_level = config.stop_energy * agent.e0
     failures, max_failures, max_ticks = 0, config.max_root_failures, config.max_ticks
     if max_failures <= 0:
         return 0, 0
     tick_once, work_done, failure = tree.tick_once, agent.work_done, Status.FAILURE
     snapshot = agent.snapshot if getattr(tree, "memoryless", False) else None
-    after = None  # the world after the last tick, when that tick failed
+    before = snapshot() if snapshot is not None else None  # the world before the next tick
     for tick in range(max_ticks):
         if work_done() or agent.energy <= stop_level:
             return tick, failures
-        if tick_once() is failure:
-            failures += 1
-            if failures >= max_failures:
-                return tick + 1, failures
-            if snapshot is not None:
-                before, after = after, snapshot()
-                if after == before:
-                    ticks = min(tick + 1 + max_failures - failures, max_ticks)
-                    return ticks, failures + ticks - (tick + 1)
-        else:
-            after = None
+        failed = tick_once() is failure
+        failures += failed
+        if failures >= max_failures:
+            return tick + 1, failures
+        if snapshot is not None:
+            after = snapshot()
+            if after == before:
+                if not failed:
+                    return max_ticks, failures
+                ticks = min(tick + 1 + max_failures - failures, max_ticks)
+                return ticks, failures + ticks - (tick + 1)
+            before = after
     return max_ticks, failures
 
 
