@@ -146,7 +146,8 @@ def mix(args, scenario, palette, grammar, plan) -> None:
         base = timed["naive"][0]
         for name, (seconds, _) in timed.items():
             rate = len(asked) / seconds
-            print(f"    {name:9}  {rate:9,.0f} evaluations/s  {1e6 / rate:7.1f} us each  x{base / seconds:5.1f} vs naive")
+            print(f"    {name:9}  {rate:9,.0f} evaluations/s  {1e6 / rate:7.1f} us each"
+                  f"  x{base / seconds:5.1f} vs naive")
         fused = len(asked) / timed["fused"][0]
         print(f"    fused {'meets' if fused >= TARGET else 'misses'} the target of {TARGET:,}/s")
 

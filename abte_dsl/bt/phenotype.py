@@ -56,13 +56,16 @@ def node_shape(node: Node) -> Shape:
     return width, depth, size
 
 
+Tokens = dict[str, tuple[str, int, float] | str | object]
+
+
 def compact_tokens(palette: Palette, leaf: Callable[[str], object],
-                   accept: Callable[[str], bool] = lambda tag: True) -> dict[str, tuple[str, int, float] | str | object]:
+                   accept: Callable[[str], bool] = lambda tag: True) -> Tokens:
     """What each piece of a compact phenotype is: an opening tag (``(tag, least, most)`` children), a
     closing one (the tag) or a leaf (``leaf(tag)``, built once and shared). Only for the ``accept``-ed
     nodes that need no attribute and have no special child rule; other tags are absent, so a phenotype
     holding one is not compact."""
-    tokens: dict[str, tuple[str, int, float] | str | object] = {}
+    tokens: Tokens = {}
     for tag, model in palette.items():
         least, most = model.children_range
         if (model.ports or model.min_children is not None or model.max_children is not None
@@ -74,7 +77,7 @@ def compact_tokens(palette: Palette, leaf: Callable[[str], object],
     return tokens
 
 
-def fold_compact(text: str, tokens: dict, build: Callable[[str, list], object]) -> tuple[object, Shape] | None:
+def fold_compact(text: str, tokens: Tokens, build: Callable[[str, list], object]) -> tuple[object, Shape] | None:
     """A compact phenotype (tags back to back, nothing between them) folded bottom-up: a leaf is its
     token's value, a node ``build(tag, children)``; with the tree's shape. One lookup per tag; ``None``
     for anything that is not compact or not a tree of ``tokens``."""
