@@ -19,7 +19,7 @@ import io
 import json
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 from . import atomic
@@ -360,13 +360,14 @@ class CellJob:
     order: str | None = None
     energy: float | None = None
     time_limit: float = 60.0  # the bound's solver, per cell
+    grammar: str | None = None  # instead of the scenario's
 
     def __call__(self, cell: Cell) -> dict:
         from . import pipeline
         from .world.scenario import read_scenario
 
         project = pipeline.read_project(self.palettes, self.command, self.greedy)
-        scenario = read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups, energy=self.energy)
+        scenario = self._grammar(read_scenario(self.scenario, tasks=cell.tasks, groups=cell.groups, energy=self.energy))
         if cell.method in BOUND_METHODS:  # executed with the fixed tree, trees/greedy.xml's shape
             from .bound import allocation_metrics
 
@@ -380,11 +381,15 @@ class CellJob:
         the project keeps a folder resumable) and the overrides."""
         from .world.scenario import read_scenario
 
-        scenario = read_scenario(self.scenario)
+        scenario = self._grammar(read_scenario(self.scenario))
         files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,
                  "greedy": self.greedy, **{f"palette{i}": p for i, p in enumerate(self.palettes, 1)}}
         return {**{k: digest(p) for k, p in files.items()}, "order": self.order or scenario.auction.order,
                 "energy": self.energy}
+
+
+    def _grammar(self, scenario):
+        return scenario if self.grammar is None else replace(scenario, grammar=Path(self.grammar))
 
 
 def digest(path: str | None) -> str | None:

@@ -4,6 +4,7 @@ ranges, and the commands docs/experiments.md shows."""
 from __future__ import annotations
 
 import csv
+import json
 import io
 import os
 import re
@@ -154,6 +155,30 @@ def test_cli_refuses_to_resume_from_other_inputs(tmp_path, monkeypatch):
     assert result.exit_code == 2
     assert result.output.strip() == (f"{tmp_path / 'settings.json'}:1:1: the results here were made with other "
                                      "inputs (order changed) (choose another --out folder, or delete this one)")
+
+
+def test_another_grammar_is_another_input(tmp_path, monkeypatch):
+    """``--grammar`` evolves every cell from that grammar: recorded in settings.json, so a folder made
+    from the scenario's grammar refuses it."""
+    monkeypatch.chdir(ROOT)
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--methods", "abte"]
+    experiment_cli(*args, "--out", str(tmp_path / "own"))
+    paper = str(ROOT / "grammars" / "disaster_rescue.bnf")  # tiny.xml's own is the template
+    experiment_cli(*args, "--grammar", paper, "--out", str(tmp_path / "paper"))
+    own, other = (json.loads((tmp_path / d / "settings.json").read_text()) for d in ("own", "paper"))
+    assert own["grammar"] != other["grammar"] and own["scenario"] == other["scenario"]
+    result = CliRunner().invoke(main, ["experiment", *args, "--grammar", paper, "--out", str(tmp_path / "own")])
+    assert result.exit_code == 2 and "grammar changed" in result.output
+
+
+def test_a_broken_grammar_is_refused_before_any_cell(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    bad = tmp_path / "bad.bnf"
+    bad.write_text("<root> ::= <missing>\n")
+    result = CliRunner().invoke(main, ["experiment", "coverage-vs-tasks", "--scenario", "scenarios/tiny.xml",
+                                       "--tasks-range", "2", "--grammar", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and f"{bad}:1:" in result.output and "missing" in result.output
+    assert not (tmp_path / "o" / "results.csv").exists()
 
 
 @pytest.mark.parametrize("args, message", [

@@ -359,6 +359,8 @@ def methods_option(ctx, param, value):
 @click.option("--groups-range", callback=range_option,
               help="Group counts, START:STOP[:STEP] or a,b,c (default: the figure's).")
 @click.option("--energy", type=Finite(min=0, max=1e12, min_open=True), help="Every robot's E0 (default: the scenario's).")
+@click.option("--grammar", "grammar_path", type=click.Path(dir_okay=False),
+              help="The GE's grammar (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True, help="Local worker processes.")
 @click.option("--time-limit", type=Finite(min=0, max=1e6, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="The bound's solver time per cell.")
@@ -366,8 +368,8 @@ def methods_option(ctx, param, value):
 @order_option
 @command_option
 @palette_option
-def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, workers,
-                       time_limit, scheduler, order, command_path, palettes) -> None:
+def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range, groups_range, energy, grammar_path,
+                       workers, time_limit, scheduler, order, command_path, palettes) -> None:
     """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots.
 
     NAME is a figure's sweep or a suite of them (docs/cli.md lists them all)."""
@@ -381,7 +383,8 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
-                             absolute(greedy) if greedy else None, order, energy, time_limit)
+                             absolute(greedy) if greedy else None, order, energy, time_limit,
+                             absolute(grammar_path) if grammar_path else None)
     chosen = [experiment.EXPERIMENTS[n] for n in experiment.SUITES.get(name, (name,))]
     methods = methods or tuple(dict.fromkeys(m for e in chosen for m in e.methods))
     if tasks_range:  # the groups sweep runs at the largest count (Fig. 9: 120, the end of Fig. 8's range)
@@ -391,6 +394,10 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     cells = sorted({c for e in chosen for c in e.cells(methods, range(1, seeds + 1))})
     # Bad input shows here, once, as exit 2, rather than as a failure in every worker.
     read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy)
+    if grammar_path:
+        from ..ge.grammar import read_grammar
+
+        read_grammar(grammar_path)
     out = Path(out_dir)
     try:
         with sweep_progress(console(stderr=True), len(cells)) as progress:
