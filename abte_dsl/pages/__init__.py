@@ -3,12 +3,13 @@ folder's files alone, so :func:`report_html` of the same folder is the same page
 gives an old run the current one.
 
 Top to bottom: what was run (settings, versions, seed, timings, every file of the folder), the robots
-that failed, the metrics (beside the baselines' in ``compare/``), the world map, the command layer once,
-then one card per robot: its tasks and how each ended, why it stopped, its GE curve and its evolved
-subtree.
+that failed, the metrics (beside the baselines' in ``compare/``), the world map, the team's timeline (one
+per method), the command layer once, then one card per robot: its tasks and how each ended, why it
+stopped, its GE curve and its evolved subtree.
 
-It reads files, not results, so it may import only :mod:`abte_dsl.bt` (to read and draw the trees) and
-:mod:`abte_dsl.errors`; :mod:`abte_dsl.report` and the command line import it.
+It reads files, not results, so it may import only :mod:`abte_dsl.bt` (to read and draw the trees),
+:mod:`abte_dsl.world.events` (the trace's records) and :mod:`abte_dsl.errors`; :mod:`abte_dsl.report`
+and the command line import it.
 """
 
 from __future__ import annotations
@@ -16,16 +17,12 @@ from __future__ import annotations
 from html import escape
 from pathlib import Path
 
-from . import plots, trees
+from . import plots, timeline, trees
 from .folder import RunFolder, files, read_folder
 from .metrics import METRICS, value
-from .trace import RobotTasks, robot_tasks
+from .trace import STOPS, RobotTasks, failed, fell_short, robot_tasks, typed
 
 __all__ = ["METRICS", "RunFolder", "read_folder", "report_html", "value"]
-
-STOPS = {"done": "all its tasks done", "idle": "nothing left to claim", "energy": "energy at the stop level",
-         "failures": "too many root failures", "ticks": "the root-tick limit", "failed": "a fault (--fail)"}
-FAILED = ("energy", "failures", "ticks", "failed")
 
 STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.4em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left;
@@ -44,7 +41,7 @@ def report_html(path: str | Path) -> str:
     tasks, colours = robot_tasks(folder), plots.robot_colours(folder.team)
     title = f"ABTE run: {folder.metrics['scenario']} ({folder.method})"
     body = [f"<h1>{escape(title)}</h1>", header(folder), flags(folder, tasks), metrics(folder),
-            world(folder, colours), command(folder), robots(folder, tasks, colours)]
+            world(folder, colours), gantt(folder, colours), command(folder), robots(folder, tasks, colours)]
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
             f"<style>{STYLE}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
 
@@ -94,10 +91,6 @@ def settings(folder: RunFolder) -> dict[str, list[tuple[str, str]]]:
 
 # ---------------------------------------------------------------------------------------------- results
 
-def failed(outcome: dict, tasks: RobotTasks) -> bool:
-    return outcome["stop"] in FAILED or bool(tasks.not_done or tasks.late)
-
-
 def ended(outcome: dict, tasks: RobotTasks) -> str:
     return (f"{len(tasks.in_time)} of {len(tasks.won)} tasks done in time, {len(tasks.late)} late, "
             f"{len(tasks.not_done)} not done; stopped: {STOPS.get(outcome['stop'], outcome['stop'])}")
@@ -129,6 +122,26 @@ def world(folder: RunFolder, colours: dict[str, str]) -> str:
         return "<h2>World</h2><p>No map: this folder has no run.json.</p>"
     return ("<h2>World</h2><p>Each robot's path in its colour (schematic between its way points); tasks by "
             "type, filled when done in time.</p>" + f"<div>{plots.world_map(folder, colours)}</div>")
+
+
+def gantt(folder: RunFolder, colours: dict[str, str]) -> str:
+    """The team's timeline, one per method on one time axis (:mod:`abte_dsl.pages.timeline`)."""
+    runs = [folder, *folder.compare.values()]
+    if not typed(folder):
+        return ("<h2>Timeline</h2><p>No timeline: this folder's trace is from before the events' typed columns "
+                "(<code>kind</code>, <code>task</code>, …); rerun to get one.</p>")
+    lines = [timeline.timeline(f) for f in runs]
+    end = timeline.x_max(lines)
+    charts = [(f"<h3>{escape(line.method)}</h3>" if len(runs) > 1 else "")
+              + f"<div class='fit'>{timeline.gantt(line, end, fell_short(f), colours)}</div>" for f, line in zip(runs, lines)]
+    return ("<h2>Timeline</h2><p>What each robot did when, read from the trace's events: one row per robot in "
+            "team order (in red, those that fell short), time in simulated seconds (the robots' clocks). Travel is "
+            "grey (hatched: a detour around an obstacle), work is in its task type's colour (cross-hatched red: "
+            "done after the type's time limit τ), idle is the thin bar after a robot stopped while the team still "
+            "worked; a stop is marked with its cause, and a robot stopped by a fault or out of energy has no bar "
+            "after it. The dashed red lines are the time limits τ."
+            + (" Each method has its own chart, on the same time axis." if len(runs) > 1 else "")
+            + "</p>" + "\n".join(charts))
 
 
 def command(folder: RunFolder) -> str:
