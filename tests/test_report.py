@@ -117,14 +117,15 @@ def test_abte_report_rebuilds_the_page_abte_run_wrote(run_dir, tmp_path):
 def test_the_page_has_every_section(run_dir):
     out, _ = run_dir
     page = (out / "report.html").read_text()
-    for heading in ("Run", "Grammatical evolution", "Versions", "Time per stage", "Metrics", "World", "Robots"):
+    for heading in ("Run", "Grammatical evolution", "Versions", "Time per stage", "Metrics", "World", "Timeline",
+                    "Robots"):
         assert heading in page
     assert "<th>abte</th><th>greedy</th>" in page  # the baseline side by side
     assert "High-priority coverage</td><td>%</td>" in page
     for f in out.rglob("*"):
         if f.is_file() and f.name != "report.html":
             assert f'href="{f.relative_to(out)}"' in page
-    assert page.count("<svg") >= 3  # the map and both robots' GE curves (no graphviz drawings asked)
+    assert page.count("<svg") >= 5  # the map, two timelines and both robots' GE curves (no graphviz drawings asked)
     assert "<script" not in page and not re.search(r"""(src|href)=["']https?:""", page)  # nothing to fetch
 
 

@@ -20,6 +20,6 @@ def test_the_report_renders_in_chromium(tmp_path):
     assert result.exit_code == 0, result.output
     errors, sizes = open_page(out / "report.html", tmp_path / "report.png")
     assert errors == []
-    assert len(sizes) >= 6  # map, command layer, two GE curves, two subtrees
+    assert len(sizes) >= 8  # map, two timelines (abte, greedy), command layer, two GE curves, two subtrees
     assert all(width > 0 and height > 0 for _, width, height in sizes), sizes
     assert (tmp_path / "report.png").stat().st_size > 10_000

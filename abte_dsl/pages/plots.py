@@ -53,7 +53,9 @@ def fitness_curve(generations: list[dict], colour: str) -> str:
     if all(float(g["best"]) > 0 for g in generations):  # penalties put the mean orders of magnitude above
         ax.set_yscale("log")
     invalid = ax.twinx()
-    invalid.bar(x, [int(g["invalids"]) for g in generations], color="#bbbbbb", alpha=0.5, label="invalids")
+    edges = [x[0] - 0.5, *(g + 0.5 for g in x)]  # one filled step per generation: one artist, not a bar each
+    invalid.stairs([int(g["invalids"]) for g in generations], edges, fill=True, color="#bbbbbb", alpha=0.5,
+                   label="invalids")
     invalid.set_ylabel("invalid individuals")
     ax.set_zorder(invalid.get_zorder() + 1)
     ax.patch.set_visible(False)

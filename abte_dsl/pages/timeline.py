@@ -121,20 +121,21 @@ def type_colours(types: tuple[str, ...]) -> dict[str, str]:
 def gantt(line: Timeline, x_max: float, flagged: set[str], robot_colours: dict[str, str]) -> str:
     """``line`` as an SVG Gantt chart up to ``x_max`` seconds: a row per robot (flagged ones in red), each
     kind of bar one group whose id names the method, robot and kind (``gantt-abte-R1-1-work-Search``)."""
-    from matplotlib.transforms import blended_transform_factory
+    from matplotlib.transforms import blended_transform_factory, offset_copy
 
     from .plots import _pyplot, _svg
 
     plt = _pyplot()
     colours = type_colours(line.types)
     with plt.rc_context({"svg.fonttype": "none", "hatch.linewidth": 0.8}):
-        fig, ax = plt.subplots(figsize=(11, 1.4 + 0.3 * len(line.team)), layout="constrained")
+        fig, ax = plt.subplots(figsize=(11, 0.6 + 0.3 * len(line.team)))
         for row, rid in enumerate(line.team):
             _row(ax, line, rid, row, colours)
         _limits(ax, line)
         ax.set_yticks(range(len(line.team)), [f"{r} (fell short)" if r in flagged else r for r in line.team])
         for label, rid in zip(ax.get_yticklabels(), line.team):
             label.set_color(LATE if rid in flagged else "#222222")
+        ax.tick_params(axis="y", pad=9)
         left = blended_transform_factory(ax.transAxes, ax.transData)
         ax.scatter([-0.008] * len(line.team), range(len(line.team)), marker="s", s=40, transform=left, clip_on=False,
                    c=[robot_colours.get(r, "#000000") for r in line.team], zorder=5)
@@ -143,7 +144,9 @@ def gantt(line: Timeline, x_max: float, flagged: set[str], robot_colours: dict[s
         ax.set_xlabel("simulated time (s)")
         ax.grid(axis="x", color="#eeeeee")
         ax.set_axisbelow(True)
-        fig.legend(handles=_legend(line, colours), fontsize=7, loc="outside lower center", ncol=5, frameon=False)
+        below = offset_copy(ax.transAxes, fig, y=-28, units="points")  # under the axis label, whatever the rows
+        ax.legend(handles=_legend(line, colours), fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 0),
+                  bbox_transform=below, ncol=5, frameon=False)
         return _svg(fig)
 
 
@@ -161,15 +164,19 @@ def _row(ax, line: Timeline, rid: str, row: int, colours: dict[str, str]) -> Non
             ax.broken_barh([(s.start, s.end - s.start) for s in spans], (row - height / 2, height), linewidth=0.6,
                            edgecolor="white",
                            gid="-".join(filter(None, ("gantt", method, rid, activity, "late" if late else "", kind))), **style)
+    stops = [m for m in line.marks[rid] if m.kind is Kind.STOP]
     for mark in line.marks[rid]:
-        _mark(ax, mark, row)
+        _mark(ax, mark, row, final=mark is stops[-1])
 
 
-def _mark(ax, mark: Mark, row: int) -> None:
+def _mark(ax, mark: Mark, row: int, final: bool) -> None:
+    """A stop with its cause beside it (above the row when the robot went on: it took tasks over), or a
+    small mark above the bar."""
     if mark.kind is Kind.STOP:
         symbol, colour, _ = OUT if mark.cause in FAILED else STOPPED
         ax.plot([mark.time], [row], marker=symbol, color=colour, markersize=9, markeredgewidth=1.6, zorder=4)
-        ax.annotate(mark.cause, (mark.time, row), xytext=(5, -3), textcoords="offset points", fontsize=7, color=colour)
+        ax.annotate(mark.cause, (mark.time, row), xytext=(5, -3) if final else (3, 7), textcoords="offset points",
+                    fontsize=7, color=colour)
     else:
         symbol, colour, _ = STYLES[mark.kind]
         ax.plot([mark.time], [row - 0.3], marker=symbol, color=colour, markersize=6, zorder=4, linestyle="none")
