@@ -38,13 +38,22 @@ def open_page(page: Path, screenshot: Path, width: int = 1280) -> tuple[list[str
 
 def main() -> None:
     """``abte run scenarios/disaster_rescue.xml --compare greedy`` into a temporary folder, then its
-    report's screenshot into docs/report.png."""
+    report's screenshot into docs/report.png, in 256 colours (a page is mostly flat colour, so it reads
+    the same at a fraction of the size), written beside it and then renamed over it."""
+    from PIL import Image
+
+    target = ROOT / "docs" / "report.png"
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "abte_dsl", "run", "scenarios/disaster_rescue.xml", "--compare",
                         "greedy", "--out", f"{tmp}/run"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-        errors, _ = open_page(Path(tmp) / "run" / "report.html", ROOT / "docs" / "report.png")
-    if errors:
-        sys.exit("console errors: " + "; ".join(errors))
+        errors, _ = open_page(Path(tmp) / "run" / "report.html", Path(tmp) / "report.png")
+        if errors:
+            sys.exit("console errors: " + "; ".join(errors))
+        staged = target.with_name(f".{target.name}.tmp")
+        with Image.open(Path(tmp) / "report.png") as shot:
+            shot.convert("RGB").quantize(256).save(staged, format="PNG", optimize=True)
+        staged.replace(target)
+    print(f"{target.relative_to(ROOT)}: {target.stat().st_size / 1e6:.2f} MB")
 
 
 if __name__ == "__main__":
