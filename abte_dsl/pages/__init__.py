@@ -104,7 +104,8 @@ def flags(folder: RunFolder, tasks: dict[str, RobotTasks]) -> str:
                     for r, t in bad)
     unallocated = folder.metrics.get("unallocated") or []
     extra = f"<li>unallocated (nobody could afford them): {escape(' '.join(unallocated))}</li>" if unallocated else ""
-    return f"<div class='flag'><b>{len(bad)} robots fell short</b><ul>{items}{extra}</ul></div>"
+    who = "1 robot" if len(bad) == 1 else f"{len(bad)} robots"
+    return f"<div class='flag'><b>{who} fell short</b><ul>{items}{extra}</ul></div>"
 
 
 def metrics(folder: RunFolder) -> str:
@@ -133,7 +134,8 @@ def gantt(folder: RunFolder, colours: dict[str, str]) -> str:
     lines = [timeline.timeline(f) for f in runs]
     end = timeline.x_max(lines)
     charts = [(f"<h3>{escape(line.method)}</h3>" if len(runs) > 1 else "")
-              + f"<div class='fit'>{timeline.gantt(line, end, fell_short(f), colours)}</div>" for f, line in zip(runs, lines)]
+              + f"<div class='fit'>{timeline.gantt(line, end, fell_short(f), colours)}</div>"
+              for f, line in zip(runs, lines)]
     return ("<h2>Timeline</h2><p>What each robot did when, read from the trace's events: one row per robot in "
             "team order (in red, those that fell short), time in simulated seconds (the robots' clocks). Travel is "
             "grey (hatched: a detour around an obstacle), work is in its task type's colour (cross-hatched red: "

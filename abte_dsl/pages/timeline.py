@@ -102,9 +102,11 @@ def task_types(folder: RunFolder) -> dict[str, str]:
 # ---------------------------------------------------------------------------------------------- drawing
 
 TRAVEL, IDLE, LATE = "#9a9a9a", "#dedede", "#c00000"
-STYLES = {Kind.GIVE_UP: ("x", "#8b0000", "task given up"), Kind.TAKE_OVER: ("P", "#1a7f37", "took over a failed robot's tasks"),
+MARKED = {Kind.GIVE_UP: ("x", "#8b0000", "task given up"),
+          Kind.TAKE_OVER: ("P", "#1a7f37", "took over a failed robot's tasks"),
           Kind.ADOPT: ("d", "#6a3d9a", "adopted a new tree")}
-STOPPED, OUT = ("|", "#222222", "stopped (cause beside it)"), ("X", LATE, "stopped out of service or short")
+STOPPED = ("|", "#222222", "stopped (cause beside it)")
+FELL = ("X", LATE, "stopped by a failure rule or a fault")
 
 
 def type_colours(types: tuple[str, ...]) -> dict[str, str]:
@@ -121,25 +123,18 @@ def type_colours(types: tuple[str, ...]) -> dict[str, str]:
 def gantt(line: Timeline, x_max: float, flagged: set[str], robot_colours: dict[str, str]) -> str:
     """``line`` as an SVG Gantt chart up to ``x_max`` seconds: a row per robot (flagged ones in red), each
     kind of bar one group whose id names the method, robot and kind (``gantt-abte-R1-1-work-Search``)."""
-    from matplotlib.transforms import blended_transform_factory, offset_copy
+    from matplotlib.transforms import offset_copy
 
     from .plots import _pyplot, _svg
 
     plt = _pyplot()
     colours = type_colours(line.types)
-    with plt.rc_context({"svg.fonttype": "none", "hatch.linewidth": 0.8}):
+    with plt.rc_context({"svg.fonttype": "none", "hatch.linewidth": 0.8}):  # text stays text: smaller, findable
         fig, ax = plt.subplots(figsize=(11, 0.6 + 0.3 * len(line.team)))
         for row, rid in enumerate(line.team):
-            _row(ax, line, rid, row, colours)
+            _row(ax, line, rid, row, _styles(colours))
         _limits(ax, line)
-        ax.set_yticks(range(len(line.team)), [f"{r} (fell short)" if r in flagged else r for r in line.team])
-        for label, rid in zip(ax.get_yticklabels(), line.team):
-            label.set_color(LATE if rid in flagged else "#222222")
-        ax.tick_params(axis="y", pad=9)
-        left = blended_transform_factory(ax.transAxes, ax.transData)
-        ax.scatter([-0.008] * len(line.team), range(len(line.team)), marker="s", s=40, transform=left, clip_on=False,
-                   c=[robot_colours.get(r, "#000000") for r in line.team], zorder=5)
-        ax.set_ylim(len(line.team) - 0.4, -0.6)
+        _robots(ax, line.team, flagged, robot_colours)
         ax.set_xlim(0, x_max)
         ax.set_xlabel("simulated time (s)")
         ax.grid(axis="x", color="#eeeeee")
@@ -150,20 +145,24 @@ def gantt(line: Timeline, x_max: float, flagged: set[str], robot_colours: dict[s
         return _svg(fig)
 
 
-def _row(ax, line: Timeline, rid: str, row: int, colours: dict[str, str]) -> None:
+def _styles(colours: dict[str, str]) -> list[tuple[str, str, bool, dict]]:
+    """Each kind of bar (activity, task type, late) and how it is drawn."""
+    styles = [("travel", "", False, dict(facecolor=TRAVEL)),
+              ("detour", "", False, dict(facecolor=TRAVEL, hatch="////", hatchcolor="white")),
+              ("idle", "", False, dict(facecolor=IDLE))]
+    return styles + [("work", t, late, dict(facecolor=c, **(dict(hatch="xxx", hatchcolor=LATE) if late else {})))
+                     for t, c in colours.items() for late in (False, True)]
+
+
+def _row(ax, line: Timeline, rid: str, row: int, styles: list[tuple[str, str, bool, dict]]) -> None:
     """One robot's bars, one collection per kind of bar, then its marks."""
-    method = line.method
-    bars = [("travel", "", False, dict(facecolor=TRAVEL)), ("detour", "", False, dict(facecolor=TRAVEL, hatch="////", hatchcolor="white")),
-            ("idle", "", False, dict(facecolor=IDLE))]
-    bars += [("work", t, late, dict(facecolor=colours[t], **(dict(hatch="xxx", hatchcolor=LATE) if late else {})))
-             for t in line.types for late in (False, True)]
-    for activity, kind, late, style in bars:
+    for activity, kind, late, style in styles:
         spans = line.bars(rid, activity, kind, late)
         if spans:
             height = 0.2 if activity == "idle" else 0.6
-            ax.broken_barh([(s.start, s.end - s.start) for s in spans], (row - height / 2, height), linewidth=0.6,
-                           edgecolor="white",
-                           gid="-".join(filter(None, ("gantt", method, rid, activity, "late" if late else "", kind))), **style)
+            gid = "-".join(filter(None, ("gantt", line.method, rid, activity, "late" if late else "", kind)))
+            ax.broken_barh([(s.start, s.end - s.start) for s in spans], (row - height / 2, height),
+                           linewidth=0.6, edgecolor="white", gid=gid, **style)
     stops = [m for m in line.marks[rid] if m.kind is Kind.STOP]
     for mark in line.marks[rid]:
         _mark(ax, mark, row, final=mark is stops[-1])
@@ -173,13 +172,27 @@ def _mark(ax, mark: Mark, row: int, final: bool) -> None:
     """A stop with its cause beside it (above the row when the robot went on: it took tasks over), or a
     small mark above the bar."""
     if mark.kind is Kind.STOP:
-        symbol, colour, _ = OUT if mark.cause in FAILED else STOPPED
+        symbol, colour, _ = FELL if mark.cause in FAILED else STOPPED
         ax.plot([mark.time], [row], marker=symbol, color=colour, markersize=9, markeredgewidth=1.6, zorder=4)
         ax.annotate(mark.cause, (mark.time, row), xytext=(5, -3) if final else (3, 7), textcoords="offset points",
                     fontsize=7, color=colour)
     else:
-        symbol, colour, _ = STYLES[mark.kind]
+        symbol, colour, _ = MARKED[mark.kind]
         ax.plot([mark.time], [row - 0.3], marker=symbol, color=colour, markersize=6, zorder=4, linestyle="none")
+
+
+def _robots(ax, team: tuple[str, ...], flagged: set[str], robot_colours: dict[str, str]) -> None:
+    """The rows' labels, top to bottom in team order, each with the robot's colour beside it."""
+    from matplotlib.transforms import blended_transform_factory
+
+    ax.set_yticks(range(len(team)), [f"{r} (fell short)" if r in flagged else r for r in team])
+    for label, rid in zip(ax.get_yticklabels(), team):
+        label.set_color(LATE if rid in flagged else "#222222")
+    ax.tick_params(axis="y", pad=9)
+    ax.scatter([-0.008] * len(team), range(len(team)), marker="s", s=40, clip_on=False, zorder=5,
+               transform=blended_transform_factory(ax.transAxes, ax.transData),
+               c=[robot_colours.get(r, "#000000") for r in team])
+    ax.set_ylim(len(team) - 0.4, -0.6)
 
 
 def _limits(ax, line: Timeline) -> None:
@@ -199,15 +212,17 @@ def x_max(lines: list[Timeline]) -> float:
 
 
 def _legend(line: Timeline, colours: dict[str, str]) -> list:
+    """Every task type's colour (the same in every chart), then the bars and marks this chart has."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    used = {(s.activity, s.type, s.late) for spans in line.spans.values() for s in spans}
-    handles = [Patch(facecolor=colours[t], label=f"work: {t}") for t in line.types]
-    handles += [Patch(facecolor="white", hatch="xxx", hatchcolor=LATE, label="work done late (after τ)")] * any(late for *_, late in used)
-    handles += [Patch(facecolor=TRAVEL, label="travel"), Patch(facecolor=TRAVEL, hatch="////", hatchcolor="white", label="detour around an obstacle"),
+    late = any(s.late for spans in line.spans.values() for s in spans)
+    marks = [m for marks in line.marks.values() for m in marks]
+    handles = [Patch(facecolor=c, label=f"work: {t}") for t, c in colours.items()]
+    handles += [Patch(facecolor="white", hatch="xxx", hatchcolor=LATE, label="work done late (after τ)")] * late
+    handles += [Patch(facecolor=TRAVEL, label="travel"),
+                Patch(facecolor=TRAVEL, hatch="////", hatchcolor="white", label="detour around an obstacle"),
                 Patch(facecolor=IDLE, label="idle (stopped, the team still at work)")]
-    kinds = {m.kind for marks in line.marks.values() for m in marks}
-    causes = {m.cause for marks in line.marks.values() for m in marks if m.kind is Kind.STOP}
-    marks = [STOPPED] + [OUT] * bool(causes & set(FAILED)) + [STYLES[k] for k in STYLES if k in kinds]
-    return handles + [Line2D([], [], marker=s, color=c, linestyle="none", label=label) for s, c, label in marks]
+    shown = [STOPPED] + [FELL] * any(m.kind is Kind.STOP and m.cause in FAILED for m in marks)
+    shown += [MARKED[k] for k in MARKED if any(m.kind is k for m in marks)]
+    return handles + [Line2D([], [], marker=s, color=c, linestyle="none", label=label) for s, c, label in shown]

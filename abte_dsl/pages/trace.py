@@ -51,7 +51,8 @@ def _typed(row: dict):
     if not row["kind"]:
         return
     for kind, task, x, y, energy, steps, cause in zip(*(row[k].split(";") for k in FIELDS)):
-        yield Event(Kind(kind), row["robot"], float(row["time"]), int(x), int(y), float(energy), task, int(steps), cause)
+        yield Event(Kind(kind), row["robot"], float(row["time"]), int(x), int(y), float(energy), task, int(steps),
+                    cause)
 
 
 def _worded(row: dict):
