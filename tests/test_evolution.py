@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import math
 import random
@@ -248,3 +249,32 @@ def test_the_scenario_selects_the_engine_variant(tmp_path):
     with pytest.raises(AbteError, match="unknown duplicates 'drop'") as err:
         read_scenario(tmp_path / "bad.xml")
     assert err.value.pos.line > 1
+
+
+# ------------------------------------------------------------------------- the random stream, pinned
+# Each engine variant's run on PAPER as it was when the engine was made fast: every generation's best,
+# mean, fitness calls and distinct phenotypes, and a digest of the final population. A change that draws
+# one random number more, fewer or in another order changes these; if it is meant, say so and re-pin.
+PINNED = [
+    ({}, "6f61645aa62ab7dd", [(3.0, 39.866667, 30, 30), (2.0, 27.066667, 18, 30), (2.0, 32.533333, 24, 30),
+                              (2.0, 25.933333, 21, 30), (2.0, 19.466667, 19, 30), (2.0, 17.0, 18, 30),
+                              (2.0, 31.433333, 16, 30)]),
+    ({"init": "pi_grow", "elite": 0, "tournament_size": 3}, "1332309bfa73d913",
+     [(3.0, 30.1, 30, 30), (3.0, 22.633333, 25, 30), (3.0, 19.5, 22, 30), (3.0, 19.366667, 22, 30),
+      (3.0, 16.866667, 20, 30), (3.0, 18.333333, 18, 30), (5.0, 16.333333, 24, 30)]),
+    ({"init": "random", "duplicates": "keep", "crossover": "fixed_onepoint", "mutation": "int_flip_per_ind"},
+     "3a71e665df56dbd5", [(2.0, 21.521739, 23, 23), (2.0, 20.607143, 22, 27), (2.0, 11.482759, 15, 22),
+                          (2.0, 15.428571, 12, 20), (2.0, 18.166667, 13, 22), (2.0, 17.466667, 11, 20),
+                          (2.0, 14.4, 12, 21)]),
+    ({"replacement": "steady_state"}, "e71ad8c06f7b9f14",
+     [(3.0, 39.866667, 30, 30), (2.0, 13.733333, 12, 17), (2.0, 5.866667, 14, 17), (2.0, 2.966667, 7, 8),
+      (2.0, 2.166667, 4, 3), (2.0, 2.0, 0, 1), (2.0, 2.0, 0, 1)]),
+]
+
+
+@pytest.mark.parametrize("options, digest, generations", PINNED)
+def test_the_random_stream_is_pinned(options, digest, generations):
+    run = evolve(PAPER, tree_shape, replace(SMALL, generations=6, **options))
+    assert [(s.best, round(s.mean, 6), s.evaluations, s.unique) for s in run.history] == generations
+    population = repr([(i.genome, i.phenotype, i.used, i.fitness) for i in run.population])
+    assert hashlib.sha256(population.encode()).hexdigest()[:16] == digest

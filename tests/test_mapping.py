@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import random
 from pathlib import Path
 
@@ -11,7 +12,7 @@ from hypothesis import strategies as st
 
 from abte_dsl.bt import xml as btxml
 from abte_dsl.ge.grammar import parse_grammar, read_grammar
-from abte_dsl.ge.mapping import Limits, Mapper, derive, encode, grow, map_genome, sample
+from abte_dsl.ge.mapping import Limits, Mapper, derive, encode, grow, map_genome, sample, sample_genomes
 from abte_dsl.ge.recogniser import check_phenotype, recogniser
 from abte_dsl.ge.strategies import genomes, phenotypes
 
@@ -135,3 +136,15 @@ def test_sample_is_seeded_and_varied():
     first = sample(PAPER, 30, random.Random(2))
     assert first == sample(PAPER, 30, random.Random(2))
     assert len(set(first)) > 10
+
+
+@pytest.mark.parametrize("grammar, digest", [(PAPER, "1a1900af53a4fc3c"), (TEMPLATE, "879576f61d5639e2"),
+                                             (SYMBOLIC, "5e29c5c461300d3c")])
+def test_grown_genomes_are_pinned(grammar, digest):
+    """Growing and encoding draw the same random numbers in the same order as when they were made fast."""
+    rng, tables, out = random.Random(7), Mapper(grammar).tables, []
+    for i in range(60):
+        choices = grow(tables, rng, 4 + i % 14, LIMITS, ("grow", "full", "pi_grow")[i % 3])
+        out.append(choices and encode(choices, rng))
+    out.append(sample_genomes(grammar, 30, rng))
+    assert hashlib.sha256(repr(out).encode()).hexdigest()[:16] == digest
