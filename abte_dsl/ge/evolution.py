@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..errors import AbteError
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar
-from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow
+from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow_derivation
 
 Fitness = Callable[[str], float]
 WORST = math.inf
@@ -197,12 +197,12 @@ class _Engine:
             method = "pi_grow" if cfg.init == "pi_grow" else ("grow", "full")[i % 2]
             target = depths[(i // 2) % len(depths)]
             for attempt in range(50):
-                choices = grow(tables, self.rng, target, cfg.limits, method)
-                if choices is None:
+                grown = grow_derivation(tables, self.rng, target, cfg.limits, method)
+                if grown is None:
                     continue
-                genome = tuple(encode(choices, self.rng, cfg.codon_size, cfg.tail))
-                mapped = self.mapper.map(genome)
-                if mapped[0] is not None and (mapped[0] not in seen or attempt == 49):
+                genome = tuple(encode(grown[0], self.rng, cfg.codon_size, cfg.tail))
+                mapped = (grown[1], len(grown[0]), 0)  # what the mapper gives the genome (tests hold them to it)
+                if mapped[0] not in seen or attempt == 49:
                     break
             else:
                 raise AbteError(f"no derivation fits depth {target} within the limits", hint="raise max_init_depth")

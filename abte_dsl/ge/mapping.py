@@ -16,15 +16,17 @@ expansions on the longest root-to-leaf path (a rule of terminals alone has depth
 from __future__ import annotations
 
 import random
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar, Symbol, alternative_levels, terminal_levels
+from .growth import CODON_SIZE, MAX_GROWN, Growth, encode, grow, grow_derivation
+
+__all__ = ["CODON_SIZE", "MAX_GROWN", "Derivation", "Limits", "Mapper", "Tables", "derive", "encode", "grow",
+           "grow_derivation", "map_genome", "merged", "sample", "sample_genomes"]
 
 MARK = -1  # on the stack: an expansion ends here
 Genome = Sequence[int]
-CODON_SIZE = 100_000
-MAX_GROWN = 5_000  # rule expansions in one grown derivation
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,7 @@ class Tables:
         self.start = index[grammar.start]
         self.cyclic = grammar.cyclic
         self.recursive = self._recursive()
+        self.growth = Growth(self)
 
     def _terminal(self, text: str, known: dict[str, int]) -> int:
         if text not in known:
@@ -242,78 +245,7 @@ class _Invalid(Exception):
     """The genome ran out (or a bound was crossed) before the derivation was complete."""
 
 
-# --------------------------------------------------------------------------------------- growing trees
-
-@dataclass
-class _Grown:
-    rule: int
-    depth: int
-    level: int
-    choice: int = -1
-    children: list[_Grown] | None = None
-
-
-def grow(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
-         pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> list[tuple[int, int]] | None:
-    """A random derivation no deeper than ``target`` (and within ``limits``), as its ``(choice, count)`` for
-    every codon-taking expansion in mapping order; ``None`` if no derivation fits, or if it passes
-    ``max_nodes`` expansions (a full binary grammar at depth 17 would have 65,536 leaves).
-
-    ``grow`` picks any alternative that still fits; ``full`` prefers recursive alternatives so that every
-    branch reaches ``target``; ``pi_grow`` expands the frontier in random order (position independent) and
-    keeps one branch recursive until ``target`` is reached. ``pick`` chooses among the fitting
-    alternatives instead of ``rng`` (property tests draw them, so that failures shrink)."""
-    root = _Grown(tables.start, 1, 0)
-    frontier, deepest, expanded = [root], 0, 0
-    while frontier:
-        expanded += 1
-        if expanded > max_nodes:
-            return None
-        node = frontier.pop(rng.randrange(len(frontier)) if method == "pi_grow" else -1)
-        deepest = max(deepest, node.depth)
-        fits = _fitting(tables, node, min(target, limits.max_derivation_depth), limits.max_tree_depth)
-        if not fits:
-            return None
-        want_deep = method == "full" or (method == "pi_grow" and deepest < target and
-                                         node.depth >= max((f.depth for f in frontier), default=0))
-        deep = [k for k in fits if tables.recursive[node.rule][k]] if want_deep else []
-        node.choice = (pick or rng.choice)(deep or fits)
-        kids = [_Grown(c, node.depth + 1, node.level + off)
-                for c, off in zip(tables.alt_symbols[node.rule][node.choice], tables.offsets[node.rule][node.choice])
-                if c < tables.rules]
-        node.children = kids
-        frontier.extend(reversed(kids))
-    return _choices(tables, root)
-
-
-def _fitting(tables: Tables, node: _Grown, max_depth: int, max_tree: int) -> list[int]:
-    """The alternatives that can still complete within the bounds, shallowest first (so that a drawn
-    choice of 0 is the smallest tree, which is what Hypothesis shrinks towards)."""
-    r = node.rule
-    fits = [k for k in range(len(tables.choices[r]))
-            if node.depth - 1 + tables.alt_depth[r][k] <= max_depth and node.level + tables.alt_peak[r][k] <= max_tree]
-    return sorted(fits, key=lambda k: (tables.alt_depth[r][k], tables.alt_peak[r][k]))
-
-
-def _choices(tables: Tables, root: _Grown) -> list[tuple[int, int]]:
-    out, stack = [], [root]
-    while stack:
-        node = stack.pop()
-        count = len(tables.choices[node.rule])
-        if count > 1:
-            out.append((node.choice, count))
-        stack.extend(reversed(node.children or []))
-    return out
-
-
-def encode(choices: list[tuple[int, int]], rng: random.Random, codon_size: int = CODON_SIZE,
-           tail: float = 0.5) -> list[int]:
-    """A genome that maps to the given choices: each codon is ``choice + count·m`` for a random m, so codons
-    are spread over ``[0, codon_size)`` as random ones are, then a random tail of ``tail`` × used codons."""
-    genome = [c + n * rng.randrange(max(1, codon_size // n)) for c, n in choices]
-    genome += [rng.randrange(codon_size) for _ in range(int(len(genome) * tail))]
-    return genome
-
+# ------------------------------------------------------------------------------------------ sampling
 
 def sample(grammar: Grammar, count: int, rng: random.Random, limits: Limits = Limits()) -> list[str]:
     """``count`` random phenotypes (see :func:`sample_genomes`)."""

@@ -1,0 +1,213 @@
+"""Growing random derivations: sensible and PI grow initialisation, the fresh individuals that replace
+duplicates, and the genomes property tests start from.
+
+A grown derivation is the ``(choice, count)`` of each codon-taking expansion in mapping order, which
+:func:`encode` turns into a genome. Which alternatives an expansion may choose depends only on its rule,
+the derivation depth left and the behavior-tree depth left; :class:`Growth` works that out once per such
+*state* (the fitting alternatives shallowest first, the recursive ones among them, what each pushes), so
+growing is a loop over ints with one random draw per expansion and no object per node. ``grow`` and
+``full`` expand depth first, leftmost — mapping order — so they also write the phenotype as they go and
+the engine need not map the genome again; ``pi_grow`` expands in random order and builds the tree.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from .draws import Draws
+
+if TYPE_CHECKING:
+    from .mapping import Limits, Tables
+
+CODON_SIZE = 100_000
+MAX_GROWN = 5_000  # rule expansions in one grown derivation
+Grown = tuple[list[tuple[int, int]], str]  # the choices and the phenotype
+
+
+class Growth:
+    """States ``(rule, derivation depth left, tree depth left)`` numbered as they are first reached; per
+    state, filled on first expansion: ``fits`` (alternatives that can still complete, shallowest first,
+    so that a drawn 0 is the smallest tree, which Hypothesis shrinks towards), ``deep`` (the recursive
+    ones among them, or all of them if none is) and ``pushes[k]`` (what alternative k puts on the stack,
+    right to left: child states, and terminals as ``~code``)."""
+
+    def __init__(self, tables: Tables):
+        self.tables = tables
+        self.ids: dict[tuple[int, float, float], int] = {}
+        self.rule: list[int] = []
+        self.room: list[tuple[float, float]] = []
+        self.fits: list[list[int] | None] = []
+        self.deep: list[list[int] | None] = []
+        self.pushes: list[list[tuple[int, ...] | None]] = []
+        self.order = [sorted(range(len(d)), key=lambda k, d=d, p=p: (d[k], p[k]))
+                      for d, p in zip(tables.alt_depth, tables.alt_peak)]
+
+    def state(self, rule: int, depth_left: float, tree_left: float) -> int:
+        key = (rule, depth_left, tree_left)
+        if key not in self.ids:
+            self.ids[key] = len(self.rule)
+            self.rule.append(rule)
+            self.room.append((depth_left, tree_left))
+            self.fits.append(None)
+            self.deep.append(None)
+            self.pushes.append([])
+        return self.ids[key]
+
+    def root(self, target: int, limits: Limits) -> int:
+        return self.state(self.tables.start, min(target, limits.max_derivation_depth), limits.max_tree_depth)
+
+    def build(self, s: int) -> None:
+        t, r, (depth_left, tree_left) = self.tables, self.rule[s], self.room[s]
+        fits = [k for k in self.order[r] if t.alt_depth[r][k] <= depth_left and t.alt_peak[r][k] <= tree_left]
+        pushes: list[tuple[int, ...] | None] = [None] * t.counts[r]
+        for k in fits:
+            pushes[k] = tuple(self.state(c, depth_left - 1, tree_left - off) if c < t.rules else ~c
+                              for c, off in zip(reversed(t.alt_symbols[r][k]), reversed(t.offsets[r][k])))
+        self.pushes[s] = pushes
+        self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
+        self.fits[s] = fits
+
+    def options(self, s: int, deep: bool) -> list[int]:
+        if self.fits[s] is None:
+            self.build(s)
+        return self.deep[s] if deep else self.fits[s]
+
+
+def grow(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
+         pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> list[tuple[int, int]] | None:
+    """A random derivation no deeper than ``target`` (and within ``limits``) as its choices (see
+    :func:`grow_derivation`)."""
+    grown = grow_derivation(tables, rng, target, limits, method, pick, max_nodes)
+    return None if grown is None else grown[0]
+
+
+def grow_derivation(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
+                    pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> Grown | None:
+    """A random derivation no deeper than ``target`` (and within ``limits``): its ``(choice, count)`` for
+    every codon-taking expansion in mapping order, and its phenotype; ``None`` if no derivation fits, or if
+    it passes ``max_nodes`` expansions (a full binary grammar at depth 17 would have 65,536 leaves).
+
+    ``grow`` picks any alternative that still fits; ``full`` prefers recursive alternatives so that every
+    branch reaches ``target``; ``pi_grow`` expands the frontier in random order (position independent) and
+    keeps one branch recursive until ``target`` is reached. ``pick`` chooses among the fitting
+    alternatives instead of ``rng`` (property tests draw them, so that failures shrink)."""
+    growth = tables.growth
+    draws = Draws(rng) if rng is not None else None
+    root = growth.root(target, limits)
+    if method == "pi_grow":
+        return _position_independent(growth, draws, pick, root, target, max_nodes)
+    return _depth_first(growth, draws, pick, root, method == "full", max_nodes)
+
+
+def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: bool, max_nodes: int) -> Grown | None:
+    """Expand the leftmost open rule each time, writing its terminals as they come."""
+    texts, counts, rules, pushes = growth.tables.texts, growth.tables.counts, growth.rule, growth.pushes
+    table = growth.deep if full else growth.fits  # filled in place by growth.build
+    exact = pick is None and draws is not None and draws.exact
+    getrandbits = draws.getrandbits if exact else None
+    choose = pick or (draws and draws.choice)
+    stack, choices, out = [root], [], []
+    pop, push, emit, note = stack.pop, stack.extend, out.append, choices.append
+    expanded = 0
+    while stack:
+        s = pop()
+        if s < 0:
+            emit(texts[~s])
+            continue
+        expanded += 1
+        if expanded > max_nodes:
+            return None
+        options = table[s]
+        if options is None:
+            growth.build(s)
+            options = table[s]
+        if not options:
+            return None
+        if exact:  # draws.choice(options), inline
+            n = len(options)
+            width = n.bit_length()
+            k = getrandbits(width)
+            while k >= n:
+                k = getrandbits(width)
+            k = options[k]
+        else:
+            k = choose(options)
+        count = counts[rules[s]]
+        if count > 1:
+            note((k, count))
+        push(pushes[s][k])
+    return choices, "".join(out)
+
+
+@dataclass
+class _Grown:
+    state: int
+    depth: int
+    choice: int = -1
+    children: list[_Grown] = field(default_factory=list)
+
+
+def _position_independent(growth: Growth, draws: Draws | None, pick, root: int, target: int,
+                          max_nodes: int) -> Grown | None:
+    """PI grow: expand a random open rule each time; one branch stays recursive until ``target``."""
+    tree = _Grown(root, 1)
+    frontier, deepest, expanded = [tree], 0, 0
+    while frontier:
+        expanded += 1
+        if expanded > max_nodes:
+            return None
+        node = frontier.pop(draws.below(len(frontier)))
+        deepest = max(deepest, node.depth)
+        if not growth.options(node.state, False):
+            return None
+        want_deep = deepest < target and node.depth >= max((f.depth for f in frontier), default=0)
+        node.choice = (pick or draws.choice)(growth.options(node.state, want_deep))
+        node.children = [_Grown(e, node.depth + 1) for e in reversed(growth.pushes[node.state][node.choice])
+                         if e >= 0]
+        frontier.extend(reversed(node.children))
+    return _read(growth, tree)
+
+
+def _read(growth: Growth, tree: _Grown) -> Grown:
+    """A grown tree's choices and phenotype, in mapping order."""
+    texts, counts = growth.tables.texts, growth.tables.counts
+    choices, out, stack = [], [], [tree]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            out.append(item)
+            continue
+        if counts[growth.rule[item.state]] > 1:
+            choices.append((item.choice, counts[growth.rule[item.state]]))
+        kids = reversed(item.children)  # pushes run right to left
+        stack.extend(texts[~e] if e < 0 else next(kids) for e in growth.pushes[item.state][item.choice])
+    return choices, "".join(out)
+
+
+def encode(choices: list[tuple[int, int]], rng: random.Random, codon_size: int = CODON_SIZE,
+           tail: float = 0.5) -> list[int]:
+    """A genome that maps to the given choices: each codon is ``choice + count·m`` for a random m, so codons
+    are spread over ``[0, codon_size)`` as random ones are, then a random tail of ``tail`` × used codons."""
+    draws = Draws(rng)
+    if not draws.exact:
+        genome = [c + n * rng.randrange(max(1, codon_size // n)) for c, n in choices]
+        return genome + [rng.randrange(codon_size) for _ in range(int(len(genome) * tail))]
+    getrandbits, genome = rng.getrandbits, []
+    append = genome.append
+    for c, n in choices:  # c + n * rng.randrange(max(1, codon_size // n)), inline
+        m = codon_size // n or 1
+        width = m.bit_length()
+        r = getrandbits(width)
+        while r >= m:
+            r = getrandbits(width)
+        append(c + n * r)
+    width = codon_size.bit_length()
+    for _ in range(int(len(genome) * tail)):
+        r = getrandbits(width)
+        while r >= codon_size:
+            r = getrandbits(width)
+        append(r)
+    return genome
