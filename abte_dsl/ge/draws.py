@@ -3,7 +3,8 @@
 A run makes some 10^5 draws (a choice per grown expansion, a codon per encoded one, the operators'),
 and ``rng.choice``/``rng.randrange``/``rng.randint`` each cost three Python calls around one
 ``getrandbits``. :class:`Draws` makes the same ``getrandbits`` calls itself, so the stream, and with it
-every seeded run, is unchanged: ``below(n)`` is ``randrange(n)``, ``choice(seq)`` is ``choice``,
+every seeded run, is unchanged: ``below(n)`` is ``randrange(n)``, ``between(a, b)`` is ``randint``,
+``choice(seq)`` is ``choice``,
 ``pick(seq)`` is one element of ``choices(seq)``. Only an exact ``random.Random`` is drawn from this way;
 any other generator (a subclass, Hypothesis's) is asked through its own methods.
 """
@@ -32,6 +33,10 @@ class Draws:
         while r >= n:
             r = getrandbits(k)
         return r
+
+    def between(self, a: int, b: int) -> int:
+        """``rng.randint(a, b)``."""
+        return a + self.below(b - a + 1) if self.exact else self.rng.randint(a, b)
 
     def choice(self, seq: Sequence):
         return seq[self.below(len(seq))] if self.exact else self.rng.choice(seq)

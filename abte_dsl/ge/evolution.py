@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from ..errors import AbteError
+from .draws import Draws
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar
 from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow_derivation
 
@@ -150,6 +151,7 @@ class _Engine:
         self.mapper = Mapper(grammar, config.limits)
         self.tree = grammar.is_tree
         self.fitness, self.config, self.rng, self.executor = fitness, config, rng, executor
+        self.draws = Draws(rng)
         self.cache: dict[str, float] = {}
         self.evaluations = self.hits = 0
 
@@ -175,7 +177,7 @@ class _Engine:
         cfg = self.config
         genomes = [tuple(g) for g in seeds][:cfg.population]
         if cfg.init == "random":
-            rand = self.rng.randrange
+            rand = self.draws.below
             genomes += [tuple(rand(cfg.codon_size) for _ in range(cfg.genome_length))
                         for _ in range(cfg.population - len(genomes))]
             return [(g, self.mapper.map(g)) for g in genomes]
@@ -213,7 +215,16 @@ class _Engine:
     # ------------------------------------------------------------------ variation
 
     def select(self, population: list[Individual]) -> Individual:
-        return min(self.rng.choices(population, k=self.config.tournament_size), key=_key)
+        """A tournament: ``min(rng.choices(population, k=size), key=fitness)``, drawn inline."""
+        if not self.draws.exact:
+            return min(self.rng.choices(population, k=self.config.tournament_size), key=_key)
+        pick = self.draws.pick
+        best = pick(population)
+        for _ in range(self.config.tournament_size - 1):
+            rival = pick(population)
+            if rival.fitness < best.fitness:
+                best = rival
+        return best
 
     def breed(self, population: list[Individual], count: int) -> list[tuple[tuple[int, ...], tuple | None]]:
         """``count`` children, each ``(genome, mapping)``; the mapping is the parent's when nothing changed."""
@@ -230,14 +241,14 @@ class _Engine:
 
     def cross(self, a: Individual, b: Individual):
         """Two children as ``(genome, mutation bound, parent if the genome is the parent's)``."""
-        cfg, rng = self.config, self.rng
-        if rng.random() >= cfg.crossover_probability:
+        cfg, draws = self.config, self.draws
+        if draws.random() >= cfg.crossover_probability:
             return [(a.genome, self._bound(a), a), (b.genome, self._bound(b), b)]
         ba, bb = self._bound(a), self._bound(b)
         if cfg.crossover == "fixed_onepoint":
-            ca = cb = rng.randint(1, max(1, min(ba, bb)))
+            ca = cb = draws.between(1, max(1, min(ba, bb)))
         else:
-            ca, cb = rng.randint(1, max(1, ba)), rng.randint(1, max(1, bb))
+            ca, cb = draws.between(1, max(1, ba)), draws.between(1, max(1, bb))
         return [(a.genome[:ca] + b.genome[cb:], ca + max(0, bb - cb), None),
                 (b.genome[:cb] + a.genome[ca:], cb + max(0, ba - ca), None)]
 
@@ -247,19 +258,19 @@ class _Engine:
     def mutate(self, genome: tuple[int, ...], bound: int) -> tuple[int, ...] | None:
         """Int-flip; ``None`` when no codon changed. Per codon, the gaps between flipped codons are drawn
         from the geometric distribution, so a generation costs one draw per flip, not one per codon."""
-        cfg, rng = self.config, self.rng
+        cfg, draws = self.config, self.draws
         bound = min(bound, len(genome))
         if bound <= 0:
             return None
         if cfg.mutation == "int_flip_per_ind":
-            sites = [rng.randrange(bound) for _ in range(cfg.mutation_events)]
+            sites = [draws.below(bound) for _ in range(cfg.mutation_events)]
         else:
-            sites = _geometric_sites(rng, cfg.mutation_probability, bound)
+            sites = _geometric_sites(draws.random, cfg.mutation_probability, bound)
         if not sites:
             return None
         out = list(genome)
         for i in sites:
-            out[i] = rng.randrange(cfg.codon_size)
+            out[i] = draws.below(cfg.codon_size)
         return tuple(out)
 
     # ------------------------------------------------------------------ evaluation and replacement
@@ -341,14 +352,14 @@ def _finite_or_worst(value) -> float:
     return WORST if math.isnan(value) else value
 
 
-def _geometric_sites(rng: random.Random, p: float, bound: int) -> list[int]:
+def _geometric_sites(uniform: Callable[[], float], p: float, bound: int) -> list[int]:
     if p <= 0:
         return []
     if p >= 1:
         return list(range(bound))
     scale, sites, i = 1 / math.log1p(-p), [], -1
     while True:
-        i += 1 + int(math.log(1.0 - rng.random()) * scale)
+        i += 1 + int(math.log(1.0 - uniform()) * scale)
         if i >= bound:
             return sites
         sites.append(i)

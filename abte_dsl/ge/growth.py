@@ -42,6 +42,7 @@ class Growth:
         self.fits: list[list[int] | None] = []
         self.deep: list[list[int] | None] = []
         self.pushes: list[list[tuple[int, ...] | None]] = []
+        self.steps: dict[bool, list[tuple | None]] = {False: [], True: []}
         self.order = [sorted(range(len(d)), key=lambda k, d=d, p=p: (d[k], p[k]))
                       for d, p in zip(tables.alt_depth, tables.alt_peak)]
 
@@ -54,6 +55,8 @@ class Growth:
             self.fits.append(None)
             self.deep.append(None)
             self.pushes.append([])
+            self.steps[False].append(None)
+            self.steps[True].append(None)
         return self.ids[key]
 
     def root(self, target: int, limits: Limits) -> int:
@@ -69,6 +72,15 @@ class Growth:
         self.pushes[s] = pushes
         self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
         self.fits[s] = fits
+        for deep, options in ((False, fits), (True, self.deep[s])):
+            pairs = [(k, t.counts[r]) if t.counts[r] > 1 else None for k in options]
+            self.steps[deep][s] = (options, len(options), len(options).bit_length(), pairs, [pushes[k] for k in options])
+
+    def step(self, s: int, deep: bool) -> tuple:
+        """``(options, how many, their bit width, the (choice, count) each records or None, what each pushes)``."""
+        if self.fits[s] is None:
+            self.build(s)
+        return self.steps[deep][s]
 
     def options(self, s: int, deep: bool) -> list[int]:
         if self.fits[s] is None:
@@ -104,8 +116,7 @@ def grow_derivation(tables: Tables, rng: random.Random | None, target: int, limi
 
 def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: bool, max_nodes: int) -> Grown | None:
     """Expand the leftmost open rule each time, writing its terminals as they come."""
-    texts, counts, rules, pushes = growth.tables.texts, growth.tables.counts, growth.rule, growth.pushes
-    table = growth.deep if full else growth.fits  # filled in place by growth.build
+    texts, steps = growth.tables.texts, growth.steps[full]  # steps is filled in place by growth.step
     exact = pick is None and draws is not None and draws.exact
     getrandbits = draws.getrandbits if exact else None
     choose = pick or (draws and draws.choice)
@@ -120,25 +131,18 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
         expanded += 1
         if expanded > max_nodes:
             return None
-        options = table[s]
-        if options is None:
-            growth.build(s)
-            options = table[s]
-        if not options:
+        options, n, width, pairs, pushes = steps[s] or growth.step(s, full)
+        if not n:
             return None
-        if exact:  # draws.choice(options), inline
-            n = len(options)
-            width = n.bit_length()
-            k = getrandbits(width)
-            while k >= n:
-                k = getrandbits(width)
-            k = options[k]
+        if exact:  # j = index of draws.choice(options), inline
+            j = getrandbits(width)
+            while j >= n:
+                j = getrandbits(width)
         else:
-            k = choose(options)
-        count = counts[rules[s]]
-        if count > 1:
-            note((k, count))
-        push(pushes[s][k])
+            j = options.index(choose(options))
+        if pairs[j]:
+            note(pairs[j])
+        push(pushes[j])
     return choices, "".join(out)
 
 
@@ -195,11 +199,12 @@ def encode(choices: list[tuple[int, int]], rng: random.Random, codon_size: int =
     if not draws.exact:
         genome = [c + n * rng.randrange(max(1, codon_size // n)) for c, n in choices]
         return genome + [rng.randrange(codon_size) for _ in range(int(len(genome) * tail))]
-    getrandbits, genome = rng.getrandbits, []
+    getrandbits, genome, spans = rng.getrandbits, [], {}
     append = genome.append
     for c, n in choices:  # c + n * rng.randrange(max(1, codon_size // n)), inline
-        m = codon_size // n or 1
-        width = m.bit_length()
+        if n not in spans:
+            spans[n] = (codon_size // n or 1, (codon_size // n or 1).bit_length())
+        m, width = spans[n]
         r = getrandbits(width)
         while r >= m:
             r = getrandbits(width)

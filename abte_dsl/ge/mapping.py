@@ -112,6 +112,62 @@ class Tables:
         return [[any(c < self.rules and cyclic[c] for c in alt) for alt in alts] for alts in self.alt_symbols]
 
 
+class Expansions:
+    """The mapping's states ``(rule, derivation depth, XML level)``, numbered as they are first reached,
+    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, rest)``,
+    the terminal it begins with (or 0) and the entries it pushes after that, right to left. The depth and
+    level a symbol sits at follow from its parent's, so they are baked in: a rule entry is a state id, a
+    terminal entry ``~j`` names a (text, how deep its tags reach) pair, and a rule at the derivation bound
+    is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where the mapper meets
+    it, as a depth counter would."""
+
+    TOO_DEEP = 0
+
+    def __init__(self, tables: Tables, limits: Limits):
+        self.tables, self.limits = tables, limits
+        self.ids: dict[tuple[int, int, int], int] = {}
+        self.place: list[tuple[int, int, int]] = [(-1, 0, 0)]
+        self.counts: list[int] = [0]
+        self.alts: list[list[tuple[int, tuple[int, ...]]] | None] = [[]]
+        self.terminal_ids: dict[tuple[int, int], int] = {}
+        self.texts: list[str] = []
+        self.reach: list[int] = []
+        self.root = self.state(tables.start, 0, 0)
+
+    def state(self, rule: int, depth: int, level: int) -> int:
+        if depth >= self.limits.max_derivation_depth:
+            return self.TOO_DEEP
+        key = (rule, depth, level)
+        if key not in self.ids:
+            self.ids[key] = len(self.place)
+            self.place.append(key)
+            self.counts.append(self.tables.counts[rule])
+            self.alts.append(None)
+        return self.ids[key]
+
+    def terminal(self, code: int, level: int) -> int:
+        key = (code, level)
+        if key not in self.terminal_ids:
+            self.terminal_ids[key] = len(self.texts)
+            self.texts.append(self.tables.texts[code])
+            self.reach.append(level + self.tables.peaks[code])
+        return ~self.terminal_ids[key]
+
+    def build(self, s: int) -> list[tuple[int, tuple[int, ...]]]:
+        t, (r, depth, level) = self.tables, self.place[s]
+        self.alts[s] = [self._alternative(codes, offsets, depth, level)
+                        for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
+        return self.alts[s]
+
+    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[int, tuple[int, ...]]:
+        rules = self.tables.rules
+        entries = [self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
+                   for c, off in zip(codes, offsets)]
+        if entries and entries[0] < 0:
+            return entries[0], tuple(reversed(entries[1:]))
+        return 0, tuple(reversed(entries))
+
+
 class Mapper:
     """Maps genomes of one grammar under fixed limits; build it once per run."""
 
@@ -119,6 +175,7 @@ class Mapper:
         self.grammar = grammar
         self.limits = limits
         self.tables = Tables(grammar)
+        self.expansions = Expansions(self.tables, limits)
 
     def phenotype(self, genome: Genome) -> str | None:
         return self.map(genome)[0]
@@ -126,64 +183,56 @@ class Mapper:
     def map(self, genome: Genome) -> tuple[str | None, int, int]:
         """``(phenotype or None if invalid, codons used, behavior-tree depth)``.
 
-        stack ← [start]; depth ← 0; i ← 0
+        stack ← [start]; i ← 0
         while stack is not empty:
             s ← pop(stack)
-            if s is MARK:          depth ← depth − 1                  (an expansion is complete)
-            elif s is a terminal:  emit text(s); level, peak follow its XML tags; peak > max tree depth ⇒ invalid
-            else (a rule):         depth = max derivation depth ⇒ invalid
-                                   one alternative: take it, no codon
-                                   else: i = |genome| ⇒ wrap (i ← 0) or, out of wraps, invalid
-                                         alternative ← genome[i] mod choices; i ← i + 1
-                                   a single terminal: emit it as above
-                                   else: depth ← depth + 1; push MARK, then the symbols right to left
+            if s is a terminal:  emit text(s); how deep its tags reach > max tree depth ⇒ invalid
+            else (a rule):       at the max derivation depth ⇒ invalid
+                                 one alternative: take it, no codon
+                                 else: i = |genome| ⇒ wrap (i ← 0) or, out of wraps, invalid
+                                       alternative ← genome[i] mod choices; i ← i + 1
+                                 emit its leading terminal as above; push the rest right to left
+        (Depths and levels are in the states, see :class:`Expansions`.)
         """
-        t = self.tables
-        choices, counts, leafy, texts, nets, peaks, rules = (t.choices, t.counts, t.leafy, t.texts, t.nets,
-                                                              t.peaks, t.rules)
-        max_depth, max_tree, wraps_left = (self.limits.max_derivation_depth, self.limits.max_tree_depth,
-                                           self.limits.max_wraps)
-        stack = [t.start]
+        x = self.expansions
+        alts, counts, texts, reach, build = x.alts, x.counts, x.texts, x.reach, x.build
+        max_tree, wraps_left = self.limits.max_tree_depth, self.limits.max_wraps
+        stack = [x.root]
         pop, push = stack.pop, stack.extend
         out: list[str] = []
         emit = out.append
-        depth = level = top = i = wraps = 0
+        top = i = wraps = 0
         n = len(genome)
         while stack:
             s = pop()
-            if s >= rules:
-                emit(texts[s])
-                if level + peaks[s] > top:
-                    top = level + peaks[s]
+            if s < 0:
+                emit(texts[~s])
+                if reach[~s] > top:
+                    top = reach[~s]
                     if top > max_tree:
                         return None, i + wraps * n, top
-                level += nets[s]
                 continue
-            if s < 0:
-                depth -= 1
-                continue
-            if depth >= max_depth:
-                return None, i + wraps * n, top
             k = counts[s]
             if k == 1:
-                alt = choices[s][0]
-            else:
+                k = 0
+            elif k:
                 if i == n:
                     if wraps == wraps_left or not n:
                         return None, i + wraps * n, top
                     wraps, i = wraps + 1, 0
-                alt = choices[s][genome[i] % k]
+                k = genome[i] % k
                 i += 1
-            if leafy[s]:  # the alternative is one terminal: emit it here rather than push and pop it
-                emit(texts[alt])
-                if level + peaks[alt] > top:
-                    top = level + peaks[alt]
+            else:  # TOO_DEEP
+                return None, i + wraps * n, top
+            lead, rest = (alts[s] or build(s))[k]
+            if lead:
+                emit(texts[~lead])
+                if reach[~lead] > top:
+                    top = reach[~lead]
                     if top > max_tree:
                         return None, i + wraps * n, top
-                level += nets[alt]
-            else:
-                depth += 1
-                push(alt)
+            if rest:
+                push(rest)
         return "".join(out), i + wraps * n, top
 
 
