@@ -37,12 +37,12 @@ class Growth:
     def __init__(self, tables: Tables):
         self.tables = tables
         self.ids: dict[tuple[int, float, float], int] = {}
-        self.rule: list[int] = []
-        self.room: list[tuple[float, float]] = []
-        self.fits: list[list[int] | None] = []
-        self.deep: list[list[int] | None] = []
-        self.pushes: list[list[tuple[int, ...] | None]] = []
-        self.steps: dict[bool, list[tuple | None]] = {False: [], True: []}
+        self.rule: list[int] = [-1]  # state 0 is no state: "no rule comes next"
+        self.room: list[tuple[float, float]] = [(0, 0)]
+        self.fits: list[list[int] | None] = [[]]
+        self.deep: list[list[int] | None] = [[]]
+        self.pushes: list[list[tuple[int, ...] | None]] = [[]]
+        self.steps: dict[bool, list[tuple | None]] = {False: [None], True: [None]}
         self.order = [sorted(range(len(d)), key=lambda k, d=d, p=p: (d[k], p[k]))
                       for d, p in zip(tables.alt_depth, tables.alt_peak)]
 
@@ -74,10 +74,19 @@ class Growth:
         self.fits[s] = fits
         for deep, options in ((False, fits), (True, self.deep[s])):
             pairs = [(k, t.counts[r]) if t.counts[r] > 1 else None for k in options]
-            self.steps[deep][s] = (options, len(options), len(options).bit_length(), pairs, [pushes[k] for k in options])
+            moves = [self._move(pushes[k]) for k in options]
+            self.steps[deep][s] = (options, len(options), len(options).bit_length(), pairs, moves)
+
+    def _move(self, pushes: tuple[int, ...]) -> tuple[str, int, tuple[int, ...]]:
+        """An alternative as ``(leading text or "", first rule's state or 0, the rest as pushed)``."""
+        entries = list(pushes)
+        lead = self.tables.texts[~entries.pop()] if entries and entries[-1] < 0 else ""
+        first = entries.pop() if entries and entries[-1] > 0 else 0
+        return lead, first, tuple(entries)
 
     def step(self, s: int, deep: bool) -> tuple:
-        """``(options, how many, their bit width, the (choice, count) each records or None, what each pushes)``."""
+        """``(options, how many, their bit width, the (choice, count) each records or None, the move each
+        makes: see _move)``."""
         if self.fits[s] is None:
             self.build(s)
         return self.steps[deep][s]
@@ -128,21 +137,26 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
         if s < 0:
             emit(texts[~s])
             continue
-        expanded += 1
-        if expanded > max_nodes:
-            return None
-        options, n, width, pairs, pushes = steps[s] or growth.step(s, full)
-        if not n:
-            return None
-        if exact:  # j = index of draws.choice(options), inline
-            j = getrandbits(width)
-            while j >= n:
+        while s:  # a rule first in its alternative is expanded at once, not pushed and popped
+            expanded += 1
+            if expanded > max_nodes:
+                return None
+            options, n, width, pairs, moves = steps[s] or growth.step(s, full)
+            if not n:
+                return None
+            if exact:  # j = index of draws.choice(options), inline
                 j = getrandbits(width)
-        else:
-            j = options.index(choose(options))
-        if pairs[j]:
-            note(pairs[j])
-        push(pushes[j])
+                while j >= n:
+                    j = getrandbits(width)
+            else:
+                j = options.index(choose(options))
+            if pairs[j]:
+                note(pairs[j])
+            lead, s, rest = moves[j]
+            if lead:
+                emit(lead)
+            if rest:
+                push(rest)
     return choices, "".join(out)
 
 

@@ -114,21 +114,22 @@ class Tables:
 
 class Expansions:
     """The mapping's states ``(rule, derivation depth, XML level)``, numbered as they are first reached,
-    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, rest)``,
-    the terminal it begins with (or 0) and the entries it pushes after that, right to left. The depth and
-    level a symbol sits at follow from its parent's, so they are baked in: a rule entry is a state id, a
+    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, first,
+    rest)``, the terminal it begins with (or 0), the rule that follows it (or 0), which the mapper expands
+    next without pushing it, and the entries after those, right to left. The depth and level a symbol
+    sits at follow from its parent's, so they are baked in: a rule entry is a state id (from 2), a
     terminal entry ``~j`` names a (text, how deep its tags reach) pair, and a rule at the derivation bound
     is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where the mapper meets
     it, as a depth counter would."""
 
-    TOO_DEEP = 0
+    TOO_DEEP = 1
 
     def __init__(self, tables: Tables, limits: Limits):
         self.tables, self.limits = tables, limits
         self.ids: dict[tuple[int, int, int], int] = {}
-        self.place: list[tuple[int, int, int]] = [(-1, 0, 0)]
-        self.counts: list[int] = [0]
-        self.alts: list[list[tuple[int, tuple[int, ...]]] | None] = [[]]
+        self.place: list[tuple[int, int, int]] = [(-1, 0, 0), (-1, 0, 0)]  # 0: no rule; TOO_DEEP
+        self.counts: list[int] = [0, 0]
+        self.alts: list[list[tuple[int, int, tuple[int, ...]]] | None] = [[], []]
         self.terminal_ids: dict[tuple[int, int], int] = {}
         self.texts: list[str] = []
         self.reach: list[int] = []
@@ -153,19 +154,19 @@ class Expansions:
             self.reach.append(level + self.tables.peaks[code])
         return ~self.terminal_ids[key]
 
-    def build(self, s: int) -> list[tuple[int, tuple[int, ...]]]:
+    def build(self, s: int) -> list[tuple[int, int, tuple[int, ...]]]:
         t, (r, depth, level) = self.tables, self.place[s]
         self.alts[s] = [self._alternative(codes, offsets, depth, level)
                         for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
         return self.alts[s]
 
-    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[int, tuple[int, ...]]:
+    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[int, int, tuple[int, ...]]:
         rules = self.tables.rules
         entries = [self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
                    for c, off in zip(codes, offsets)]
-        if entries and entries[0] < 0:
-            return entries[0], tuple(reversed(entries[1:]))
-        return 0, tuple(reversed(entries))
+        lead = entries.pop(0) if entries and entries[0] < 0 else 0
+        first = entries.pop(0) if entries and entries[0] > 0 else 0
+        return lead, first, tuple(reversed(entries))
 
 
 class Mapper:
@@ -192,7 +193,8 @@ class Mapper:
                                  else: i = |genome| ⇒ wrap (i ← 0) or, out of wraps, invalid
                                        alternative ← genome[i] mod choices; i ← i + 1
                                  emit its leading terminal as above; push the rest right to left
-        (Depths and levels are in the states, see :class:`Expansions`.)
+        (Depths and levels are in the states, see :class:`Expansions`; a rule that comes first in an
+        alternative is expanded at once, not pushed and popped.)
         """
         x = self.expansions
         alts, counts, texts, reach, build = x.alts, x.counts, x.texts, x.reach, x.build
@@ -212,27 +214,28 @@ class Mapper:
                     if top > max_tree:
                         return None, i + wraps * n, top
                 continue
-            k = counts[s]
-            if k == 1:
-                k = 0
-            elif k:
-                if i == n:
-                    if wraps == wraps_left or not n:
-                        return None, i + wraps * n, top
-                    wraps, i = wraps + 1, 0
-                k = genome[i] % k
-                i += 1
-            else:  # TOO_DEEP
-                return None, i + wraps * n, top
-            lead, rest = (alts[s] or build(s))[k]
-            if lead:
-                emit(texts[~lead])
-                if reach[~lead] > top:
-                    top = reach[~lead]
-                    if top > max_tree:
-                        return None, i + wraps * n, top
-            if rest:
-                push(rest)
+            while s:
+                k = counts[s]
+                if k == 1:
+                    k = 0
+                elif k:
+                    if i == n:
+                        if wraps == wraps_left or not n:
+                            return None, i + wraps * n, top
+                        wraps, i = wraps + 1, 0
+                    k = genome[i] % k
+                    i += 1
+                else:  # TOO_DEEP
+                    return None, i + wraps * n, top
+                lead, s, rest = (alts[s] or build(s))[k]
+                if lead:
+                    emit(texts[~lead])
+                    if reach[~lead] > top:
+                        top = reach[~lead]
+                        if top > max_tree:
+                            return None, i + wraps * n, top
+                if rest:
+                    push(rest)
         return "".join(out), i + wraps * n, top
 
 
