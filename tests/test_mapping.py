@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from abte_dsl.bt import xml as btxml
 from abte_dsl.ge.grammar import parse_grammar, read_grammar
-from abte_dsl.ge.mapping import Limits, Mapper, derive, encode, grow, map_genome, sample, sample_genomes
+from abte_dsl.ge.mapping import Limits, Mapper, derive, encode, grow, grow_derivation, map_genome, sample, sample_genomes
 from abte_dsl.ge.recogniser import check_phenotype, recogniser
 from abte_dsl.ge.strategies import genomes, phenotypes
 
@@ -83,6 +83,32 @@ def test_grown_derivations_encode_to_genomes_that_map_back(grammar, rng, target,
     assert phenotype is not None and used == len(choices)
     assert derive(grammar, genome).depth() <= max(target, int(grammar.min_depth[grammar.start]))
     assert RECOGNISERS[id(grammar)].choices(phenotype) is not None
+
+
+class _OwnMethods(random.Random):
+    """Not exactly random.Random, so growing and encoding draw through its methods, not inline."""
+
+
+GRAMMARS = [PAPER, TEMPLATE, SYMBOLIC] + [read_grammar(p) for p in sorted((ROOT / "tests" / "grammars").glob("*.bnf"))]
+
+
+@pytest.mark.parametrize("grammar", GRAMMARS, ids=lambda g: Path(g.path).stem)
+@pytest.mark.parametrize("limits", [LIMITS, Limits(9, 4), Limits(6, 3)])
+def test_a_grown_derivation_is_what_its_genome_maps_to_and_inline_draws_change_nothing(grammar, limits):
+    """The engine takes a fresh individual's phenotype from growing, without mapping its genome."""
+    mapper = Mapper(grammar, limits)
+    low = int(grammar.min_depth[grammar.start])
+    for seed, method in enumerate(["grow", "full", "pi_grow"] * 12):
+        target = low + seed % max(1, limits.max_derivation_depth - low + 1)
+        rng, own = random.Random(seed), _OwnMethods(seed)
+        grown = grow_derivation(mapper.tables, rng, target, limits, method)
+        assert grown == grow_derivation(Mapper(grammar, limits).tables, own, target, limits, method)
+        if grown is None:
+            continue
+        genome = encode(grown[0], rng)
+        assert genome == encode(grown[0], own) and rng.getstate() == own.getstate()
+        phenotype, used, depth = mapper.map(genome)
+        assert (phenotype, used) == (grown[1], len(grown[0])) and depth <= limits.max_tree_depth
 
 
 def test_full_reaches_deeper_than_grow_on_average():
