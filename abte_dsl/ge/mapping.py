@@ -1,11 +1,13 @@
-"""Genome → derivation → phenotype: the GE mapping, and the growing of derivation trees that initialisation
-and property tests start from.
+"""Genome → derivation → phenotype: the GE mapping (the growing of random derivations, which
+initialisation and property tests start from, is in :mod:`.growth` and is re-exported here).
 
 The mapping is the evolver's inner loop (population × generations calls), so :class:`Mapper` compiles a
-grammar once into flat tables of ints and strings and maps with one explicit stack, no recursion and no
-object per codon. :func:`derive` is the same mapping written plainly, building the derivation tree; tests
-hold the two to each other. The phenotype of a tree grammar is BT.CPP XML, so the mapper also follows the
-XML nesting and rejects a phenotype deeper than the behavior tree's bound as it goes.
+grammar into flat tables of ints and strings and maps with one explicit stack, no recursion and no object
+per codon. The tables are per *state* (:class:`Expansions`: a rule at a derivation depth and XML level,
+built as the mapper first reaches it), so the depth and nesting checks are looked up, not counted.
+:func:`derive` is the same mapping written plainly, building the derivation tree; tests hold the two to
+each other. The phenotype of a tree grammar is BT.CPP XML, so the mapper also follows the XML nesting and
+rejects a phenotype deeper than the behavior tree's bound as it goes.
 
 Conventions (PonyGE2's): depth-first leftmost expansion; a rule with one alternative takes no codon;
 ``codon % alternatives`` picks the alternative; when the genome runs out it wraps to its start at most
@@ -25,7 +27,6 @@ from .growth import CODON_SIZE, MAX_GROWN, Growth, encode, grow, grow_derivation
 __all__ = ["CODON_SIZE", "MAX_GROWN", "Derivation", "Limits", "Mapper", "Tables", "derive", "encode", "grow",
            "grow_derivation", "map_genome", "merged", "sample", "sample_genomes"]
 
-MARK = -1  # on the stack: an expansion ends here
 Genome = Sequence[int]
 
 
@@ -54,10 +55,10 @@ def merged(alt: tuple[Symbol, ...]) -> list[str | Symbol]:
 class Tables:
     """A grammar compiled to lists indexed by rule number and symbol code.
 
-    Symbol codes: rules ``0..R-1``, terminals ``R..``; ``choices[r][k]`` is alternative ``k`` of rule ``r``
-    as the stack entries it pushes (``MARK``, then its symbols reversed), or, when every alternative of
-    ``r`` is a single terminal (``leafy[r]``), as that terminal's code. ``texts``, ``nets`` and ``peaks``
-    are indexed by terminal code; ``alt_depth``/``alt_peak``/``offsets`` serve the tree growers."""
+    Symbol codes: rules ``0..R-1``, terminals ``R..``; ``alt_symbols[r][k]`` is alternative ``k`` of rule
+    ``r`` as codes (runs of terminals merged), ``offsets[r][k]`` the XML level of each relative to the
+    alternative, ``counts[r]`` how many alternatives ``r`` has. ``texts``, ``nets`` and ``peaks`` are
+    indexed by terminal code; ``alt_depth``/``alt_peak``/``recursive`` serve the growers."""
 
     def __init__(self, grammar: Grammar):
         self.names = [r.name for r in grammar.rules]
@@ -67,23 +68,17 @@ class Tables:
         self.nets: list[int] = [0] * self.rules
         self.peaks: list[int] = [0] * self.rules
         terminal_code: dict[str, int] = {}
-        self.choices: list[list[tuple[int, ...]]] = []
         self.alt_depth, self.alt_peak, self.offsets = [], [], []
         self.alt_symbols: list[list[list[int]]] = []
-        self.leafy: list[bool] = []
         for rule in grammar.rules:
             alts = [merged(a) for a in rule.alternatives]
             codes = [[index[s.text] if isinstance(s, Symbol) else self._terminal(s, terminal_code) for s in a]
                      for a in alts]
             self.alt_symbols.append(codes)
-            self.choices.append([(MARK, *reversed(c)) for c in codes])
-            self.leafy.append(all(len(c) == 1 and c[0] >= self.rules for c in codes))
-            if self.leafy[-1]:
-                self.choices[-1] = [c[0] for c in codes]
             self.alt_depth.append([grammar.alternative_depth(a) for a in rule.alternatives])
             self.alt_peak.append([alternative_levels(a, grammar.min_tree_depth)[1] for a in rule.alternatives])
             self.offsets.append([self._offsets(c) for c in codes])
-        self.counts = [len(c) for c in self.choices]
+        self.counts = [len(c) for c in self.alt_symbols]
         self.start = index[grammar.start]
         self.cyclic = grammar.cyclic
         self.recursive = self._recursive()
