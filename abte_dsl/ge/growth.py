@@ -32,7 +32,8 @@ class Growth:
     state, filled on first expansion: ``fits`` (alternatives that can still complete, shallowest first,
     so that a drawn 0 is the smallest tree, which Hypothesis shrinks towards), ``deep`` (the recursive
     ones among them, or all of them if none is) and ``pushes[k]`` (what alternative k puts on the stack,
-    right to left: child states, and terminals as ``~code``)."""
+    right to left: child states, and terminals as ``~code``); ``steps[deep][s]`` lays the same out for the
+    depth-first loop (see :meth:`step`). State 0 stands for "no rule", so states are true ints."""
 
     def __init__(self, tables: Tables):
         self.tables = tables
