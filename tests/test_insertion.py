@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import json
 import math
+import os
+import random
+from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -12,9 +18,12 @@ from abte_dsl.command.auction import auction
 from abte_dsl.command.bus import SimulatedBus
 from abte_dsl.command.handshake import HandshakeConfig
 from abte_dsl.command.layer import run_handshake
+from abte_dsl.command.layer import task_specs, team_states
 from abte_dsl.command.protocol import RobotState, TaskSpec
+from abte_dsl.world.scenario import read_scenario
 
 TYPES = ("Excavation", "Search")
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def robot(rid: str, excavation: float, x: float = 0, y: float = 0, energy: float = 20000) -> RobotState:
@@ -108,9 +117,77 @@ def test_runs_through_the_same_handshake_as_ssi(states, tasks):
 
 
 def _command():
-    from pathlib import Path
-
     from abte_dsl.bt.nodes import BUILTINS
     from abte_dsl.bt.xml import read_tree
 
-    return read_tree(Path(__file__).resolve().parents[1] / "trees" / "command.xml", BUILTINS)
+    return read_tree(ROOT / "trees" / "command.xml", BUILTINS)
+
+
+# ------------------------------------------------------------------------- the fast path, pinned
+
+GOLDEN = ROOT / "tests" / "golden" / "insertion.json"
+SCENARIOS = [("tiny.xml", None), ("disaster_rescue.xml", None), ("limited_energy.xml", None),
+             ("paper_tasks.xml", 60), ("paper_tasks.xml", 120)]
+
+
+def _reference():
+    """The insertion auction as first written, kept beside the benchmark that times the fast one against it."""
+    spec = importlib.util.spec_from_file_location("reference_insertion", ROOT / "bench" / "reference_insertion.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.insertion_auction
+
+
+def scattered(seed: int, robots: int, tasks: int) -> tuple[list[RobotState], list[TaskSpec]]:
+    """A team spread over the map with mixed energies, speeds and skills, and tasks with fractional
+    coordinates and mixed windows: what the generated benchmark team (all at one point) does not cover."""
+    rng = random.Random(seed)
+    kinds = ("Excavation", "Communication", "Search")
+    states = [RobotState(f"R{i}", "X", rng.choice((50, 100, 150)),
+                         {k: rng.choice((0, 5, 10)) for k in kinds} | {"Search": 5},
+                         rng.uniform(0, 100), rng.uniform(0, 100), e, max(e, 20000))
+              for i in range(robots) for e in [rng.choice((2000, 8000, 20000))]]
+    specs = [TaskSpec(f"T{j}", rng.choice(kinds), round(rng.uniform(0, 100), 2), round(rng.uniform(0, 100), 2),
+                      rng.randint(1, 4), rng.choice((None, 5, 15, 30, 60)), rng.choice((50, 100)),
+                      rng.choice((50, 100, 200)))
+             for j in range(tasks)]
+    return states, specs
+
+
+def cases() -> dict[str, tuple[list[RobotState], list[TaskSpec]]]:
+    out = {}
+    for name, n in SCENARIOS:
+        scenario = read_scenario(ROOT / "scenarios" / name, tasks=n)
+        out[f"{name}:{n or 'all'}"] = team_states(scenario), task_specs(scenario)
+    for seed, robots, tasks in ((1, 3, 30), (2, 8, 80), (3, 16, 150)):
+        out[f"scattered:{seed}:{robots}x{tasks}"] = scattered(seed, robots, tasks)
+    return out
+
+
+def digest(allocation) -> str:
+    """Every round's winner, task and bids (values exact: ``repr`` round-trips) and the routes, hashed."""
+    return hashlib.sha256(json.dumps(allocation.to_json(), sort_keys=True).encode()).hexdigest()
+
+
+def test_the_allocations_are_those_of_the_first_implementation():
+    """Pinned on the shipped scenarios and scattered teams: same winners, same order, same prices."""
+    made = {name: auction(*case, "insertion") for name, case in cases().items()}
+    got = {name: {"plan": {r: " ".join(ts) for r, ts in a.plan().items()}, "digest": digest(a)}
+           for name, a in made.items()}
+    if os.environ.get("ABTE_UPDATE_GOLDEN"):
+        GOLDEN.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
+    want = json.loads(GOLDEN.read_text())
+    for name in want:
+        assert got[name]["plan"] == want[name]["plan"], name
+        assert got[name]["digest"] == want[name]["digest"], name
+
+
+@settings(max_examples=60, deadline=None)
+@given(team_st, timed_tasks_st, st.integers(0, 2**16))
+def test_equals_the_first_implementation(states, tasks, seed):
+    """Random teams and tasks, plus a scattered case per example: the fast path and the reference agree
+    round for round, bids included."""
+    reference = _reference()
+    assert auction(states, tasks, "insertion") == reference(states, tasks)
+    more = scattered(seed, 1 + seed % 5, seed % 40)
+    assert auction(*more, "insertion") == reference(*more)
