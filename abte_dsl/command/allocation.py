@@ -1,0 +1,102 @@
+"""What an auction produces: the bids, the rounds, and the allocation of tasks to robots in execution order.
+
+Every order of :mod:`abte_dsl.command.auction` (the SSI orders and the insertion auction) returns an
+:class:`Allocation`, which the appointment carries as task ids per robot (:meth:`Allocation.plan`) and
+``abte auction --json`` prints (:meth:`Allocation.to_json`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from .protocol import TaskSpec
+
+
+class Bid(NamedTuple):
+    """One robot's offer for one task (a tuple, not a dataclass: a large auction records ~10^5 of them)."""
+
+    robot: str
+    task: str
+    value: float
+
+
+@dataclass(frozen=True)
+class Round:
+    """One sale: the task sold (or offered and unsold), its winner, and the bids made.
+
+    For ``priority``/``listed`` the bids are every robot's affordable bid on ``task``; for ``global`` they are
+    each robot's best offer of the round, on whichever task that was.
+    """
+
+    task: TaskSpec
+    winner: str | None
+    bids: tuple[Bid, ...]
+
+    @property
+    def price(self) -> float | None:
+        """The winning bid."""
+        return next((b.value for b in self.bids if b.robot == self.winner and b.task == self.task.id), None)
+
+    @property
+    def margin(self) -> float | None:
+        """How much the winner outbid the next best robot (None when nobody else bid)."""
+        others = [b.value for b in self.bids if b.robot != self.winner]
+        return None if self.price is None or not others else self.price - max(others)
+
+
+@dataclass(frozen=True)
+class Assignment:
+    robot: str
+    type: str
+    tasks: tuple[TaskSpec, ...]
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """The result: per robot (team order) its tasks in execution order, the unaffordable tasks, the rounds."""
+
+    order: str
+    assignments: tuple[Assignment, ...]
+    unallocated: tuple[TaskSpec, ...] = ()
+    rounds: tuple[Round, ...] = ()
+
+    def tasks_of(self, robot: str) -> tuple[TaskSpec, ...]:
+        return next((a.tasks for a in self.assignments if a.robot == robot), ())
+
+    def plan(self) -> dict[str, tuple[str, ...]]:
+        """Task ids per robot, the form the appointment carries."""
+        return {a.robot: tuple(t.id for t in a.tasks) for a in self.assignments}
+
+    def extended(self, more: Allocation) -> Allocation:
+        """This allocation with ``more``'s tasks appended (a re-auction's result), dropping what it reallocated."""
+        moved = {t.id for a in more.assignments for t in a.tasks} | {t.id for t in more.unallocated}
+        extra = {a.robot: a.tasks for a in more.assignments}
+        keep = tuple(Assignment(a.robot, a.type,
+                                tuple(t for t in a.tasks if t.id not in moved) + extra.get(a.robot, ()))
+                     for a in self.assignments)
+        unallocated = tuple(t for t in self.unallocated if t.id not in moved) + more.unallocated
+        return Allocation(self.order, keep, unallocated, self.rounds + more.rounds)
+
+    def to_json(self, bids: bool = True) -> dict:
+        """SPEC's ``abte auction --json`` form, plus the unallocated tasks and (optionally) every round."""
+        out = {"order": self.order,
+               "allocation": [{"robot": {"id": a.robot, "type": a.type}, "tasks": [_task_json(t) for t in a.tasks]}
+                              for a in self.assignments],
+               "unallocated": [_task_json(t) for t in self.unallocated]}
+        if bids:
+            out["rounds"] = [_round_json(r) for r in self.rounds]
+        return out
+
+
+def _number_json(v: float) -> float | int:
+    return int(v) if float(v).is_integer() else v
+
+
+def _task_json(t: TaskSpec) -> dict:
+    return {"id": t.id, "type": t.type, "x": _number_json(t.x), "y": _number_json(t.y)}
+
+
+def _round_json(r: Round) -> dict:
+    return {"task": r.task.id, "winner": r.winner, "price": r.price, "margin": r.margin,
+            "bids": [{"robot": b.robot, "task": b.task, "value": b.value} for b in r.bids]}

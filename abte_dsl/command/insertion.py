@@ -1,0 +1,248 @@
+"""The insertion auction: an order that knows the time windows (``--order insertion``).
+
+Each round sells the single best offer over all robots and open tasks, where a robot offers to *insert*
+the task into its route: a timed task goes at the position that adds the least time among those where it
+and every timed task already on the route stay in time; failing that, and for an untimed task, at the
+end. An offer's class ranks first (in time, then untimed, then late), then the time it adds; ties go to
+the robot first in the team. The reserve rule holds for the whole route, and distances are Manhattan, as
+the auctioneer knows no map (:mod:`abte_dsl.command.cost`).
+
+Cost. Only the winner's route changes in a round, so only its offers go stale: each robot keeps a heap of
+its offers, and a stale one is made again only when it reaches the top (lazily). Which offer a round sells
+is the lazy heaps' -- an offer that improved below the top is taken when it surfaces -- and the speed-ups
+below keep every sale, position and price as they are (``tests/test_insertion.py`` pins them against the
+first implementation, kept in ``bench/reference_insertion.py``):
+
+- each robot's top offer and its bid are kept between rounds and made again only for the winner and for
+  the robots whose top was the task just sold, so a round reads O(robots) list entries, not O(robots)
+  offers;
+- a route binds its points, legs, start times and each suffix's slack (how much later it may start and
+  keep its timed tasks in time) into its ``offer`` once per version, and an offer looks only at the
+  positions whose slack can hold the task's work time (slack never decreases along the route: one
+  bisection), up to the first that starts too late to finish in time;
+- the work time and energy per task are computed once per set of capabilities, and the first heap (on the
+  empty route) once per starting state: robots of one type that start together make the same offers.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_left
+from collections.abc import Callable, Sequence
+from heapq import heapify, heappop, heapreplace
+
+from . import cost
+from .allocation import Bid, Round
+from .protocol import RobotState, TaskSpec
+
+IN_TIME, UNTIMED, LATE = 0, 1, 2  # an offer's class: better classes win whatever the added time
+_NOBODY = (LATE + 1, math.inf)  # the key of a robot left without an offer: after every class
+_ROUNDING = 1e-9  # relative: how far rounding may take an added time below the work time (a detour is >= 0)
+
+
+def sell_by_insertion(states: Sequence[RobotState], tasks: Sequence[TaskSpec]) -> tuple[list[list[TaskSpec]], list[Round]]:
+    """Each round sells the single best insertion over all robots and open tasks; returns each robot's
+    route (team order) and the rounds.
+
+    heaps[i] = R_i's best insertion of every open task, keyed (class, added time, listed index)
+    tops[i]  = the top of heaps[i] made on R_i's current route (lazily: a stale top is made again and
+               pushed back until the top is current), with its bid
+    while some robot has an offer:
+        (R_w, Tk_j, p) = the best of tops; ties: R_w first in the team;  the round's bids: every top's
+        insert Tk_j at p in R_w's route;  close Tk_j
+        refresh tops[w], and tops[i] of every R_i whose top was Tk_j (the others did not change)
+
+    Selling the cheapest in-time insertion first lets every robot fill its time window with the work it
+    does fastest before anyone spends it on slower work; a timed task nobody can fit in time is sold last,
+    to the end of a route, as SSI would.
+    """
+    board = _Board(list(tasks), states)
+    tops = [_Top(_Route(s, board), board) for s in states]
+    keys = [top.key for top in tops]
+    rounds = []
+    while tops and keys[best := min(range(len(tops)), key=keys.__getitem__)] != _NOBODY:
+        j, position = tops[best].entry[2:4]
+        rounds.append(Round(board.tasks[j], states[best].id, tuple(t.bid for t in tops if t.bid is not None)))
+        board.is_open[j] = False
+        tops[best].route.win(board.tasks[j], position)
+        for i, top in enumerate(tops):
+            if i == best or top.task == j:
+                keys[i] = top.refresh()
+    return [top.route.won for top in tops], rounds
+
+
+class _Board:
+    """What every robot of one auction reads: the tasks by listed index (coordinates, limits, still open),
+    the largest coordinate (for rounding), and the work and first offers computed once and shared."""
+
+    def __init__(self, tasks: list[TaskSpec], states: Sequence[RobotState]):
+        self.tasks, self.is_open = tasks, [True] * len(tasks)
+        self.tx, self.ty, self.limits = [t.x for t in tasks], [t.y for t in tasks], [t.time_limit for t in tasks]
+        self.reach = max(map(abs, self.tx + self.ty + [s.x for s in states] + [s.y for s in states]), default=0.0)
+        self._work: dict[tuple, tuple[list, list]] = {}
+        self._first: dict[tuple, list[tuple]] = {}
+
+    def work(self, state: RobotState) -> tuple[list[float | None], list[float | None]]:
+        """The robot's time and energy to execute each task (None: it cannot), per set of capabilities."""
+        if state.capabilities not in self._work:
+            caps = dict(state.capabilities)
+            c = [caps.get(t.type, 0.0) for t in self.tasks]
+            self._work[state.capabilities] = (
+                [cost.execution_time(t.workload, k) if k > 0 else None for t, k in zip(self.tasks, c)],
+                [cost.execution_energy(t.energy_rate, t.workload, k) if k > 0 else None for t, k in zip(self.tasks, c)])
+        return self._work[state.capabilities]
+
+    def first_heap(self, route: _Route) -> list[tuple]:
+        """A copy of the heap of offers on ``route`` while it is empty, made once per starting state."""
+        s = route.state
+        key = (s.speed, s.capabilities, s.x, s.y, s.energy, s.initial_energy, s.energy_factor)
+        if key not in self._first:
+            self._first[key] = _first_offers(route, self)
+        return list(self._first[key])
+
+
+class _Route:
+    """A robot's route during the auction: its tasks in execution order, the energy left at the end, and
+    ``offer``, the best insertion of a task into the route as it stands (see :func:`_offers`)."""
+
+    __slots__ = ("state", "caps", "board", "work_time", "work_energy", "cheapest", "won", "energy", "offer",
+                 "spent")
+
+    def __init__(self, state: RobotState, board: _Board):
+        self.state, self.caps, self.board, self.won = state, dict(state.capabilities), board, []
+        self.work_time, self.work_energy = board.work(state)
+        self.cheapest = min((e for e in self.work_energy if e is not None), default=math.inf)
+        self._schedule()
+
+    def _schedule(self) -> None:
+        """The points the robot stands at (its start, then each task), when each task starts (``starts[p]``:
+        the finish of the one before), the energy left, and each suffix's slack: how much later it may
+        start and keep its timed tasks in time (a task already late sets no slack)."""
+        s = self.state
+        x, y, clock, energy = s.x, s.y, 0.0, s.energy
+        xs, ys, starts = [x], [y], [0.0]
+        for t in self.won:
+            c, d = self.caps[t.type], cost.path_cost(x, y, t.x, t.y)
+            clock += cost.task_time(d, s.speed, t.workload, c)
+            energy -= cost.task_energy(d, s.energy_factor, t.energy_rate, t.workload, c)
+            x, y = t.x, t.y
+            xs.append(x)
+            ys.append(y)
+            starts.append(clock)
+        slack = [math.inf] * len(xs)
+        for k in range(len(self.won) - 1, -1, -1):
+            limit, finish = self.won[k].time_limit, starts[k + 1]
+            slack[k] = min(slack[k + 1], limit - finish if limit is not None and finish <= limit else math.inf)
+        self.energy = energy
+        self.offer = _offers(self, xs, ys, starts, slack)
+        # Spent: even the cheapest task, with no travel, would break the reserve (up to rounding, as a
+        # detour is >= 0), so every offer would be None.
+        tolerance = _ROUNDING * (1.0 + abs(energy) + 4.0 * s.energy_factor * self.board.reach)
+        self.spent = energy - self.cheapest < cost.RESERVE * s.initial_energy - tolerance
+
+    def bid(self, entry: tuple) -> Bid:
+        """Eq. 4 on an offer: the energy share left after the insertion per unit of the time it adds."""
+        value = cost.bid(self.energy, entry[5], self.state.initial_energy, entry[1])
+        return Bid(self.state.id, self.board.tasks[entry[2]].id, value)
+
+    def win(self, task: TaskSpec, position: int) -> None:
+        self.won.insert(position, task)
+        self._schedule()
+
+
+def _offers(route: _Route, xs: list[float], ys: list[float], starts: list[float],
+            slack: list[float]) -> Callable[[int], tuple | None]:
+    """``offer(j)``: the heap entry of the best insertion of task ``j`` into ``route`` as it stands --
+    (class, added time, j, position, version, added energy), the version being the route's length -- or
+    None if the robot cannot do it within the reserve. What ``offer`` reads is bound here once: the winner
+    makes many offers on one route.
+
+    timed task j, for p where slack[p] >= work (a suffix: slack never decreases along the route), until
+    the task would start too late to finish in time:
+        skip unless starts[p] + d(P_p, task) / V + work <= limit
+        added = (d(P_p, task) + d(task, P_p+1) - d(P_p, P_p+1)) / V + work
+        keep the least added <= slack[p] (the first such p on ties) whose energy keeps the reserve
+    no such p, or an untimed task: at the end, late or untimed
+    """
+    s, board, work_time, work_energy = route.state, route.board, route.work_time, route.work_energy
+    tx, ty, limits, speed, factor, energy = board.tx, board.ty, board.limits, s.speed, s.energy_factor, route.energy
+    floor, version, last = cost.RESERVE * s.initial_energy, len(route.won), len(xs) - 1
+    legx = [abs(xs[p + 1] - xs[p]) for p in range(last)]
+    legy = [abs(ys[p + 1] - ys[p]) for p in range(last)]
+    margin = _ROUNDING * (1.0 + 4.0 * board.reach / speed)
+
+    def offer(j: int) -> tuple | None:
+        work, limit, x, y = work_time[j], limits[j], tx[j], ty[j]
+        if work is None:
+            return None
+        if limit is not None:
+            best, best_dt, best_de = -1, 0.0, 0.0
+            for p in range(bisect_left(slack, work * (1.0 - _ROUNDING) - margin), last + 1):
+                start = starts[p]
+                if start + work > limit:
+                    break  # every later position starts later still
+                d_in = abs(x - xs[p]) + abs(y - ys[p])
+                if start + d_in / speed + work > limit:
+                    continue
+                detour = d_in
+                if p < last:
+                    detour += abs(xs[p + 1] - x) + abs(ys[p + 1] - y) - legx[p] - legy[p]
+                dt = detour / speed + work
+                if dt <= slack[p] and (best < 0 or dt < best_dt) and energy - (factor * detour + work_energy[j]) >= floor:
+                    best, best_dt, best_de = p, dt, factor * detour + work_energy[j]
+            if best >= 0:
+                return IN_TIME, best_dt, j, best, version, best_de
+        d = abs(x - xs[last]) + abs(y - ys[last])
+        added = factor * d + work_energy[j]
+        if energy - added < floor:
+            return None
+        return UNTIMED if limit is None else LATE, d / speed + work, j, last, version, added
+
+    return offer
+
+
+def _first_offers(route: _Route, board: _Board) -> list[tuple]:
+    """``offer(j)`` of every task on the empty route, as a heap, in one pass: going straight there from the
+    start at clock 0, a timed task is in time iff it ends by its limit (the added time is the whole time)."""
+    s, floor = route.state, cost.RESERVE * route.state.initial_energy
+    heap = []
+    for j, (work, work_energy, x, y, limit) in enumerate(zip(route.work_time, route.work_energy, board.tx,
+                                                             board.ty, board.limits)):
+        if work is not None:
+            d = abs(x - s.x) + abs(y - s.y)
+            added = s.energy_factor * d + work_energy
+            if route.energy - added >= floor:
+                dt = d / s.speed + work
+                heap.append((UNTIMED if limit is None else IN_TIME if dt <= limit else LATE, dt, j, 0, 0, added))
+    heapify(heap)
+    return heap
+
+
+class _Top:
+    """A robot's heap of offers and its best offer on its current route, kept between rounds: the heap
+    entry, its task (-1: none) and sort key, and the bid it makes."""
+
+    __slots__ = ("route", "heap", "is_open", "entry", "task", "key", "bid")
+
+    def __init__(self, route: _Route, board: _Board):
+        self.route, self.heap, self.is_open = route, board.first_heap(route), board.is_open
+        self.refresh()
+
+    def refresh(self) -> tuple:
+        """Drop offers on sold tasks and make stale ones again until the heap's top is current; its key."""
+        heap, is_open, offer, version = self.heap, self.is_open, self.route.offer, len(self.route.won)
+        if self.route.spent:
+            heap.clear()
+        while heap:
+            top = heap[0]
+            if not is_open[top[2]]:
+                heappop(heap)
+            elif top[4] == version:
+                self.entry, self.task, self.key, self.bid = top, top[2], top[:2], self.route.bid(top)
+                return self.key
+            elif (again := offer(top[2])) is None:
+                heappop(heap)
+            else:
+                heapreplace(heap, again)
+        self.entry, self.task, self.key, self.bid = None, -1, _NOBODY, None
+        return self.key
