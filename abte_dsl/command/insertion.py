@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import math
 from bisect import bisect_left
+from itertools import accumulate
 from collections.abc import Callable, Sequence
-from heapq import heapify, heappop, heapreplace
+from heapq import heapify, heappop, heappush, heapreplace
 
 from . import cost
 from .allocation import Bid, Round
@@ -44,7 +45,8 @@ def sell_by_insertion(states: Sequence[RobotState], tasks: Sequence[TaskSpec]) -
     """Each round sells the single best insertion over all robots and open tasks; returns each robot's
     route (team order) and the rounds.
 
-    heaps[i] = R_i's best insertion of every open task, keyed (class, added time, listed index)
+    heaps[i] = R_i's best insertion of every open task, keyed (class, added time, listed index): one heap
+               per class, keyed (added time, listed index), as floats compare faster than tuples
     tops[i]  = the top of heaps[i] made on R_i's current route (lazily: a stale top is made again and
                pushed back until the top is current), with its bid
     while some robot has an offer:
@@ -58,16 +60,16 @@ def sell_by_insertion(states: Sequence[RobotState], tasks: Sequence[TaskSpec]) -
     """
     board = _Board(list(tasks), states)
     tops = [_Top(_Route(s, board), board) for s in states]
-    keys = [top.key for top in tops]
+    keys, tasks_on_top, bids = [t.key for t in tops], [t.task for t in tops], [t.bid for t in tops]
     rounds = []
     while tops and keys[best := min(range(len(tops)), key=keys.__getitem__)] != _NOBODY:
-        j, position = tops[best].entry[2:4]
-        rounds.append(Round(board.tasks[j], states[best].id, tuple(t.bid for t in tops if t.bid is not None)))
+        j, position = tops[best].entry[1:3]
+        rounds.append(Round(board.tasks[j], states[best].id, tuple(filter(None, bids))))
         board.is_open[j] = False
         tops[best].route.win(board.tasks[j], position)
-        for i, top in enumerate(tops):
-            if i == best or top.task == j:
-                keys[i] = top.refresh()
+        for i in [i for i, k in enumerate(tasks_on_top) if k == j]:  # the winner's top was j too
+            top = tops[i]
+            keys[i], tasks_on_top[i], bids[i] = top.refresh(), top.task, top.bid
     return [top.route.won for top in tops], rounds
 
 
@@ -80,7 +82,7 @@ class _Board:
         self.tx, self.ty, self.limits = [t.x for t in tasks], [t.y for t in tasks], [t.time_limit for t in tasks]
         self.reach = max(map(abs, self.tx + self.ty + [s.x for s in states] + [s.y for s in states]), default=0.0)
         self._work: dict[tuple, tuple[list, list]] = {}
-        self._first: dict[tuple, list[tuple]] = {}
+        self._first: dict[tuple, list[list[tuple]]] = {}
 
     def work(self, state: RobotState) -> tuple[list[float | None], list[float | None]]:
         """The robot's time and energy to execute each task (None: it cannot), per set of capabilities."""
@@ -92,68 +94,73 @@ class _Board:
                 [cost.execution_energy(t.energy_rate, t.workload, k) if k > 0 else None for t, k in zip(self.tasks, c)])
         return self._work[state.capabilities]
 
-    def first_heap(self, route: _Route) -> list[tuple]:
-        """A copy of the heap of offers on ``route`` while it is empty, made once per starting state."""
+    def first_heaps(self, route: _Route) -> list[list[tuple]]:
+        """A copy of the heaps of offers on ``route`` while it is empty, made once per starting state."""
         s = route.state
         key = (s.speed, s.capabilities, s.x, s.y, s.energy, s.initial_energy, s.energy_factor)
         if key not in self._first:
             self._first[key] = _first_offers(route, self)
-        return list(self._first[key])
+        return [list(heap) for heap in self._first[key]]
 
 
 class _Route:
-    """A robot's route during the auction: its tasks in execution order, the energy left at the end, and
-    ``offer``, the best insertion of a task into the route as it stands (see :func:`_offers`)."""
+    """A robot's route during the auction: its tasks in execution order; the points it stands at (its
+    start, then each task) and the legs between them, per axis; when each task starts (``starts[p]``: the
+    finish of the one before) and the energy left before it (``left[p]``); each suffix's slack: how much
+    later it may start and keep its timed tasks in time (a task already late sets no slack); and
+    ``offer``, the best insertion of a task into the route as it stands until the next win (see
+    :func:`_offers`). A win updates the lists from the inserted task on, with the same sums as a replay of
+    the whole route."""
 
-    __slots__ = ("state", "caps", "board", "work_time", "work_energy", "cheapest", "won", "energy", "offer",
-                 "spent")
+    __slots__ = ("state", "caps", "board", "work_time", "work_energy", "cheapest", "won", "xs", "ys", "legx",
+                 "legy", "starts", "left", "own", "slack", "energy", "offer", "spent")
 
     def __init__(self, state: RobotState, board: _Board):
         self.state, self.caps, self.board, self.won = state, dict(state.capabilities), board, []
         self.work_time, self.work_energy = board.work(state)
         self.cheapest = min((e for e in self.work_energy if e is not None), default=math.inf)
-        self._schedule()
+        self.xs, self.ys, self.legx, self.legy = [state.x], [state.y], [], []
+        self.starts, self.left, self.own = [0.0], [state.energy], []
+        self._update(0)
 
-    def _schedule(self) -> None:
-        """The points the robot stands at (its start, then each task), when each task starts (``starts[p]``:
-        the finish of the one before), the energy left, and each suffix's slack: how much later it may
-        start and keep its timed tasks in time (a task already late sets no slack)."""
-        s = self.state
-        x, y, clock, energy = s.x, s.y, 0.0, s.energy
-        xs, ys, starts = [x], [y], [0.0]
-        for t in self.won:
-            c, d = self.caps[t.type], cost.path_cost(x, y, t.x, t.y)
-            clock += cost.task_time(d, s.speed, t.workload, c)
-            energy -= cost.task_energy(d, s.energy_factor, t.energy_rate, t.workload, c)
-            x, y = t.x, t.y
-            xs.append(x)
-            ys.append(y)
-            starts.append(clock)
-        slack = [math.inf] * len(xs)
-        for k in range(len(self.won) - 1, -1, -1):
-            limit, finish = self.won[k].time_limit, starts[k + 1]
-            slack[k] = min(slack[k + 1], limit - finish if limit is not None and finish <= limit else math.inf)
-        self.energy = energy
-        self.offer = _offers(self, xs, ys, starts, slack)
+    def win(self, task: TaskSpec, position: int) -> None:
+        """Insert ``task`` after the route's point ``position``: its two legs replace the one it splits."""
+        self.won.insert(position, task)
+        xs, ys = self.xs, self.ys
+        xs.insert(position + 1, task.x)
+        ys.insert(position + 1, task.y)
+        legs = range(position, min(position + 2, len(self.won)))
+        self.legx[position:position + 1] = [abs(xs[p + 1] - xs[p]) for p in legs]
+        self.legy[position:position + 1] = [abs(ys[p + 1] - ys[p]) for p in legs]
+        self._update(position)
+
+    def _update(self, first: int) -> None:
+        """The start times and energies from task ``first`` on, the slack, the offers and whether spent."""
+        s, won, starts, left, own = self.state, self.won, self.starts, self.left, self.own
+        del starts[first + 1:], left[first + 1:], own[first:]
+        for k in range(first, len(won)):
+            t, d = won[k], self.legx[k] + self.legy[k]
+            c, limit = self.caps[t.type], t.time_limit
+            starts.append(starts[k] + cost.task_time(d, s.speed, t.workload, c))
+            left.append(left[k] - cost.task_energy(d, s.energy_factor, t.energy_rate, t.workload, c))
+            own.append(limit - starts[-1] if limit is not None and starts[-1] <= limit else math.inf)
+        self.slack = list(accumulate(reversed(own), min, initial=math.inf))[::-1]
+        self.energy = left[-1]
+        self.offer = _offers(self)
         # Spent: even the cheapest task, with no travel, would break the reserve (up to rounding, as a
         # detour is >= 0), so every offer would be None.
-        tolerance = _ROUNDING * (1.0 + abs(energy) + 4.0 * s.energy_factor * self.board.reach)
-        self.spent = energy - self.cheapest < cost.RESERVE * s.initial_energy - tolerance
+        tolerance = _ROUNDING * (1.0 + abs(self.energy) + 4.0 * s.energy_factor * self.board.reach)
+        self.spent = self.energy - self.cheapest < cost.RESERVE * s.initial_energy - tolerance
 
     def bid(self, entry: tuple) -> Bid:
         """Eq. 4 on an offer: the energy share left after the insertion per unit of the time it adds."""
-        value = cost.bid(self.energy, entry[5], self.state.initial_energy, entry[1])
-        return Bid(self.state.id, self.board.tasks[entry[2]].id, value)
-
-    def win(self, task: TaskSpec, position: int) -> None:
-        self.won.insert(position, task)
-        self._schedule()
+        value = cost.bid(self.energy, entry[4], self.state.initial_energy, entry[0])
+        return Bid(self.state.id, self.board.tasks[entry[1]].id, value)
 
 
-def _offers(route: _Route, xs: list[float], ys: list[float], starts: list[float],
-            slack: list[float]) -> Callable[[int], tuple | None]:
+def _offers(route: _Route) -> Callable[[int], tuple | None]:
     """``offer(j)``: the heap entry of the best insertion of task ``j`` into ``route`` as it stands --
-    (class, added time, j, position, version, added energy), the version being the route's length -- or
+    (added time, j, position, version, added energy, class), the version being the route's length -- or
     None if the robot cannot do it within the reserve. What ``offer`` reads is bound here once: the winner
     makes many offers on one route.
 
@@ -166,9 +173,8 @@ def _offers(route: _Route, xs: list[float], ys: list[float], starts: list[float]
     """
     s, board, work_time, work_energy = route.state, route.board, route.work_time, route.work_energy
     tx, ty, limits, speed, factor, energy = board.tx, board.ty, board.limits, s.speed, s.energy_factor, route.energy
-    floor, version, last = cost.RESERVE * s.initial_energy, len(route.won), len(xs) - 1
-    legx = [abs(xs[p + 1] - xs[p]) for p in range(last)]
-    legy = [abs(ys[p + 1] - ys[p]) for p in range(last)]
+    xs, ys, legx, legy, starts, slack = route.xs, route.ys, route.legx, route.legy, route.starts, route.slack
+    floor, version, last = cost.RESERVE * s.initial_energy, len(route.won), len(route.won)
     margin = _ROUNDING * (1.0 + 4.0 * board.reach / speed)
 
     def offer(j: int) -> tuple | None:
@@ -191,21 +197,21 @@ def _offers(route: _Route, xs: list[float], ys: list[float], starts: list[float]
                 if dt <= slack[p] and (best < 0 or dt < best_dt) and energy - (factor * detour + work_energy[j]) >= floor:
                     best, best_dt, best_de = p, dt, factor * detour + work_energy[j]
             if best >= 0:
-                return IN_TIME, best_dt, j, best, version, best_de
+                return best_dt, j, best, version, best_de, IN_TIME
         d = abs(x - xs[last]) + abs(y - ys[last])
         added = factor * d + work_energy[j]
         if energy - added < floor:
             return None
-        return UNTIMED if limit is None else LATE, d / speed + work, j, last, version, added
+        return d / speed + work, j, last, version, added, UNTIMED if limit is None else LATE
 
     return offer
 
 
-def _first_offers(route: _Route, board: _Board) -> list[tuple]:
-    """``offer(j)`` of every task on the empty route, as a heap, in one pass: going straight there from the
+def _first_offers(route: _Route, board: _Board) -> list[list[tuple]]:
+    """``offer(j)`` of every task on the empty route, as heaps by class, in one pass: going straight there from the
     start at clock 0, a timed task is in time iff it ends by its limit (the added time is the whole time)."""
     s, floor = route.state, cost.RESERVE * route.state.initial_energy
-    heap = []
+    heaps: list[list[tuple]] = [[], [], []]
     for j, (work, work_energy, x, y, limit) in enumerate(zip(route.work_time, route.work_energy, board.tx,
                                                              board.ty, board.limits)):
         if work is not None:
@@ -213,36 +219,43 @@ def _first_offers(route: _Route, board: _Board) -> list[tuple]:
             added = s.energy_factor * d + work_energy
             if route.energy - added >= floor:
                 dt = d / s.speed + work
-                heap.append((UNTIMED if limit is None else IN_TIME if dt <= limit else LATE, dt, j, 0, 0, added))
-    heapify(heap)
-    return heap
+                kind = UNTIMED if limit is None else IN_TIME if dt <= limit else LATE
+                heaps[kind].append((dt, j, 0, 0, added, kind))
+    for heap in heaps:
+        heapify(heap)
+    return heaps
 
 
 class _Top:
-    """A robot's heap of offers and its best offer on its current route, kept between rounds: the heap
-    entry, its task (-1: none) and sort key, and the bid it makes."""
+    """A robot's heaps of offers (one per class) and its best offer on its current route, kept between
+    rounds: the heap entry, its task (-1: none) and sort key, and the bid it makes."""
 
-    __slots__ = ("route", "heap", "is_open", "entry", "task", "key", "bid")
+    __slots__ = ("route", "heaps", "is_open", "entry", "task", "key", "bid")
 
     def __init__(self, route: _Route, board: _Board):
-        self.route, self.heap, self.is_open = route, board.first_heap(route), board.is_open
+        self.route, self.heaps, self.is_open = route, board.first_heaps(route), board.is_open
         self.refresh()
 
     def refresh(self) -> tuple:
-        """Drop offers on sold tasks and make stale ones again until the heap's top is current; its key."""
-        heap, is_open, offer, version = self.heap, self.is_open, self.route.offer, len(self.route.won)
+        """Drop offers on sold tasks and make stale ones again until the best class's top is current; its
+        key. A stale offer made again may change class (and heap)."""
+        heaps, is_open, offer, version = self.heaps, self.is_open, self.route.offer, len(self.route.won)
         if self.route.spent:
-            heap.clear()
-        while heap:
+            for heap in heaps:
+                heap.clear()
+        while heap := heaps[0] or heaps[1] or heaps[2]:
             top = heap[0]
-            if not is_open[top[2]]:
+            if not is_open[top[1]]:
                 heappop(heap)
-            elif top[4] == version:
-                self.entry, self.task, self.key, self.bid = top, top[2], top[:2], self.route.bid(top)
+            elif top[3] == version:
+                self.entry, self.task, self.key, self.bid = top, top[1], (top[5], top[0]), self.route.bid(top)
                 return self.key
-            elif (again := offer(top[2])) is None:
+            elif (again := offer(top[1])) is None:
                 heappop(heap)
-            else:
+            elif again[5] == top[5]:
                 heapreplace(heap, again)
+            else:
+                heappop(heap)
+                heappush(heaps[again[5]], again)
         self.entry, self.task, self.key, self.bid = None, -1, _NOBODY, None
         return self.key
