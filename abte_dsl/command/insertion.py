@@ -81,17 +81,24 @@ class _Board:
         self.tasks, self.is_open = tasks, [True] * len(tasks)
         self.tx, self.ty, self.limits = [t.x for t in tasks], [t.y for t in tasks], [t.time_limit for t in tasks]
         self.reach = max(map(abs, self.tx + self.ty + [s.x for s in states] + [s.y for s in states]), default=0.0)
-        self._work: dict[tuple, tuple[list, list]] = {}
+        self.latest = max((limit for limit in self.limits if limit is not None), default=-math.inf)
+        kinds: dict[tuple, int] = {}  # (type, workload, energy rate): the work differs by nothing else
+        self.kind_of = [kinds.setdefault((t.type, t.workload, t.energy_rate), len(kinds)) for t in tasks]
+        self.kinds = list(kinds)
+        self._work: dict[tuple, tuple[list, list, float, float]] = {}
         self._first: dict[tuple, list[list[tuple]]] = {}
 
-    def work(self, state: RobotState) -> tuple[list[float | None], list[float | None]]:
-        """The robot's time and energy to execute each task (None: it cannot), per set of capabilities."""
+    def work(self, state: RobotState) -> tuple[list[float | None], list[float | None], float, float]:
+        """The robot's time and energy to execute each task (None: it cannot), and the least of each, per
+        set of capabilities."""
         if state.capabilities not in self._work:
             caps = dict(state.capabilities)
-            c = [caps.get(t.type, 0.0) for t in self.tasks]
-            self._work[state.capabilities] = (
-                [cost.execution_time(t.workload, k) if k > 0 else None for t, k in zip(self.tasks, c)],
-                [cost.execution_energy(t.energy_rate, t.workload, k) if k > 0 else None for t, k in zip(self.tasks, c)])
+            c = [caps.get(kind, 0.0) for kind, _, _ in self.kinds]
+            time = [cost.execution_time(w, k) if k > 0 else None for (_, w, _), k in zip(self.kinds, c)]
+            energy = [cost.execution_energy(r, w, k) if k > 0 else None for (_, w, r), k in zip(self.kinds, c)]
+            self._work[state.capabilities] = ([time[k] for k in self.kind_of], [energy[k] for k in self.kind_of],
+                                              min((t for t in time if t is not None), default=math.inf),
+                                              min((e for e in energy if e is not None), default=math.inf))
         return self._work[state.capabilities]
 
     def first_heaps(self, route: _Route) -> list[list[tuple]]:
@@ -113,12 +120,12 @@ class _Route:
     the whole route."""
 
     __slots__ = ("state", "caps", "board", "work_time", "work_energy", "cheapest", "won", "xs", "ys", "legx",
-                 "legy", "starts", "left", "own", "slack", "energy", "offer", "spent")
+                 "legy", "starts", "left", "own", "slack", "energy", "offer", "spent", "closed", "quickest", "margin")
 
     def __init__(self, state: RobotState, board: _Board):
         self.state, self.caps, self.board, self.won = state, dict(state.capabilities), board, []
-        self.work_time, self.work_energy = board.work(state)
-        self.cheapest = min((e for e in self.work_energy if e is not None), default=math.inf)
+        self.work_time, self.work_energy, self.quickest, self.cheapest = board.work(state)
+        self.margin = _ROUNDING * (1.0 + 4.0 * board.reach / state.speed)
         self.xs, self.ys, self.legx, self.legy = [state.x], [state.y], [], []
         self.starts, self.left, self.own = [0.0], [state.energy], []
         self._update(0)
@@ -135,7 +142,8 @@ class _Route:
         self._update(position)
 
     def _update(self, first: int) -> None:
-        """The start times and energies from task ``first`` on, the slack, the offers and whether spent."""
+        """The start times and energies from task ``first`` on, the slack, the offers, and whether spent or
+        closed."""
         s, won, starts, left, own = self.state, self.won, self.starts, self.left, self.own
         del starts[first + 1:], left[first + 1:], own[first:]
         for k in range(first, len(won)):
@@ -151,6 +159,10 @@ class _Route:
         # detour is >= 0), so every offer would be None.
         tolerance = _ROUNDING * (1.0 + abs(self.energy) + 4.0 * s.energy_factor * self.board.reach)
         self.spent = self.energy - self.cheapest < cost.RESERVE * s.initial_energy - tolerance
+        # Closed: even the quickest task could not be in time anywhere, not even by the latest limit (the
+        # first position whose slack holds it starts too late), so every timed offer is at the end.
+        quick = bisect_left(self.slack, self.quickest * (1.0 - _ROUNDING) - self.margin)
+        self.closed = quick > len(won) or starts[quick] + self.quickest > self.board.latest
 
     def bid(self, entry: tuple) -> Bid:
         """Eq. 4 on an offer: the energy share left after the insertion per unit of the time it adds."""
@@ -175,7 +187,7 @@ def _offers(route: _Route) -> Callable[[int], tuple | None]:
     tx, ty, limits, speed, factor, energy = board.tx, board.ty, board.limits, s.speed, s.energy_factor, route.energy
     xs, ys, legx, legy, starts, slack = route.xs, route.ys, route.legx, route.legy, route.starts, route.slack
     floor, version, last = cost.RESERVE * s.initial_energy, len(route.won), len(route.won)
-    margin = _ROUNDING * (1.0 + 4.0 * board.reach / speed)
+    margin = route.margin
 
     def offer(j: int) -> tuple | None:
         work, limit, x, y = work_time[j], limits[j], tx[j], ty[j]
@@ -243,6 +255,11 @@ class _Top:
         if self.route.spent:
             for heap in heaps:
                 heap.clear()
+        elif self.route.closed and heaps[IN_TIME]:
+            # what the loop below would do, one offer at a time: every in-time offer made again is late
+            heaps[LATE] += [again for e in heaps[IN_TIME] if is_open[e[1]] and (again := offer(e[1])) is not None]
+            heaps[IN_TIME].clear()
+            heapify(heaps[LATE])
         while heap := heaps[0] or heaps[1] or heaps[2]:
             top = heap[0]
             if not is_open[top[1]]:
