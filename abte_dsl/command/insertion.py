@@ -154,15 +154,15 @@ class _Route:
             own.append(limit - starts[-1] if limit is not None and starts[-1] <= limit else math.inf)
         self.slack = list(accumulate(reversed(own), min, initial=math.inf))[::-1]
         self.energy = left[-1]
+        # Closed: even the quickest task could not be in time anywhere, not even by the latest limit (the
+        # first position whose slack holds it starts too late), so every timed offer is at the end.
+        quick = bisect_left(self.slack, self.quickest * (1.0 - _ROUNDING) - self.margin)
+        self.closed = quick > len(won) or starts[quick] + self.quickest > self.board.latest
         self.offer = _offers(self)
         # Spent: even the cheapest task, with no travel, would break the reserve (up to rounding, as a
         # detour is >= 0), so every offer would be None.
         tolerance = _ROUNDING * (1.0 + abs(self.energy) + 4.0 * s.energy_factor * self.board.reach)
         self.spent = self.energy - self.cheapest < cost.RESERVE * s.initial_energy - tolerance
-        # Closed: even the quickest task could not be in time anywhere, not even by the latest limit (the
-        # first position whose slack holds it starts too late), so every timed offer is at the end.
-        quick = bisect_left(self.slack, self.quickest * (1.0 - _ROUNDING) - self.margin)
-        self.closed = quick > len(won) or starts[quick] + self.quickest > self.board.latest
 
     def bid(self, entry: tuple) -> Bid:
         """Eq. 4 on an offer: the energy share left after the insertion per unit of the time it adds."""
@@ -181,19 +181,19 @@ def _offers(route: _Route) -> Callable[[int], tuple | None]:
         skip unless starts[p] + d(P_p, task) / V + work <= limit
         added = (d(P_p, task) + d(task, P_p+1) - d(P_p, P_p+1)) / V + work
         keep the least added <= slack[p] (the first such p on ties) whose energy keeps the reserve
-    no such p, or an untimed task: at the end, late or untimed
+    no such p, or an untimed task, or a closed route: at the end, late or untimed
     """
     s, board, work_time, work_energy = route.state, route.board, route.work_time, route.work_energy
     tx, ty, limits, speed, factor, energy = board.tx, board.ty, board.limits, s.speed, s.energy_factor, route.energy
     xs, ys, legx, legy, starts, slack = route.xs, route.ys, route.legx, route.legy, route.starts, route.slack
     floor, version, last = cost.RESERVE * s.initial_energy, len(route.won), len(route.won)
-    margin = route.margin
+    margin, closed = route.margin, route.closed
 
     def offer(j: int) -> tuple | None:
         work, limit, x, y = work_time[j], limits[j], tx[j], ty[j]
         if work is None:
             return None
-        if limit is not None:
+        if limit is not None and not closed:
             best, best_dt, best_de = -1, 0.0, 0.0
             for p in range(bisect_left(slack, work * (1.0 - _ROUNDING) - margin), last + 1):
                 start = starts[p]
