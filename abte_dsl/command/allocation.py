@@ -25,8 +25,8 @@ class Bid(NamedTuple):
 class Round:
     """One sale: the task sold (or offered and unsold), its winner, and the bids made.
 
-    For ``priority``/``listed`` the bids are every robot's affordable bid on ``task``; for ``global`` they are
-    each robot's best offer of the round, on whichever task that was.
+    For ``priority``/``listed`` the bids are every robot's affordable bid on ``task``; for ``global`` and
+    ``insertion`` they are each robot's best offer of the round, on whichever task that was.
     """
 
     task: TaskSpec

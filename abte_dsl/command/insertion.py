@@ -7,30 +7,35 @@ end. An offer's class ranks first (in time, then untimed, then late), then the t
 the robot first in the team. The reserve rule holds for the whole route, and distances are Manhattan, as
 the auctioneer knows no map (:mod:`abte_dsl.command.cost`).
 
-Cost. Only the winner's route changes in a round, so only its offers go stale: each robot keeps a heap of
+Cost. Only the winner's route changes in a round, so only its offers go stale: each robot keeps heaps of
 its offers, and a stale one is made again only when it reaches the top (lazily). Which offer a round sells
 is the lazy heaps' -- an offer that improved below the top is taken when it surfaces -- and the speed-ups
 below keep every sale, position and price as they are (``tests/test_insertion.py`` pins them against the
-first implementation, kept in ``bench/reference_insertion.py``):
+first implementation, kept in ``bench/reference_insertion.py``, which ``bench/auction.py`` times):
 
 - each robot's top offer and its bid are kept between rounds and made again only for the winner and for
   the robots whose top was the task just sold, so a round reads O(robots) list entries, not O(robots)
   offers;
-- a route binds its points, legs, start times and each suffix's slack (how much later it may start and
-  keep its timed tasks in time) into its ``offer`` once per version, and an offer looks only at the
-  positions whose slack can hold the task's work time (slack never decreases along the route: one
-  bisection), up to the first that starts too late to finish in time;
-- the work time and energy per task are computed once per set of capabilities, and the first heap (on the
-  empty route) once per starting state: robots of one type that start together make the same offers.
+- a win updates the route from the inserted task on (the same sums as a replay of the whole route), and
+  the route binds its points, legs, start times and each suffix's slack (how much later it may start and
+  keep its timed tasks in time) into its ``offer`` once; an offer looks only at the positions whose slack
+  can hold the task's work time (slack never decreases along the route: one bisection), up to the first
+  that starts too late to finish in time;
+- one heap per class, so heap entries compare by a float first;
+- the work per task kind is computed once per set of capabilities, and the first heaps (on the empty
+  route) once per starting state: robots of one type that start together make the same offers;
+- a route whose window has closed (not even the quickest task fits anywhere by the latest limit) makes
+  every timed offer at its end without scanning, and moves its in-time offers to the late heap at once;
+  a robot too poor for even the cheapest task drops its heaps (all its offers would be None).
 """
 
 from __future__ import annotations
 
 import math
 from bisect import bisect_left
-from itertools import accumulate
 from collections.abc import Callable, Sequence
 from heapq import heapify, heappop, heappush, heapreplace
+from itertools import accumulate
 
 from . import cost
 from .allocation import Bid, Round
@@ -41,12 +46,13 @@ _NOBODY = (LATE + 1, math.inf)  # the key of a robot left without an offer: afte
 _ROUNDING = 1e-9  # relative: how far rounding may take an added time below the work time (a detour is >= 0)
 
 
-def sell_by_insertion(states: Sequence[RobotState], tasks: Sequence[TaskSpec]) -> tuple[list[list[TaskSpec]], list[Round]]:
+def sell_by_insertion(states: Sequence[RobotState],
+                      tasks: Sequence[TaskSpec]) -> tuple[list[list[TaskSpec]], list[Round]]:
     """Each round sells the single best insertion over all robots and open tasks; returns each robot's
     route (team order) and the rounds.
 
     heaps[i] = R_i's best insertion of every open task, keyed (class, added time, listed index): one heap
-               per class, keyed (added time, listed index), as floats compare faster than tuples
+               per class, keyed (added time, listed index)
     tops[i]  = the top of heaps[i] made on R_i's current route (lazily: a stale top is made again and
                pushed back until the top is current), with its bid
     while some robot has an offer:
@@ -119,8 +125,8 @@ class _Route:
     :func:`_offers`). A win updates the lists from the inserted task on, with the same sums as a replay of
     the whole route."""
 
-    __slots__ = ("state", "caps", "board", "work_time", "work_energy", "cheapest", "won", "xs", "ys", "legx",
-                 "legy", "starts", "left", "own", "slack", "energy", "offer", "spent", "closed", "quickest", "margin")
+    __slots__ = ("state", "caps", "board", "work_time", "work_energy", "quickest", "cheapest", "margin", "won",
+                 "xs", "ys", "legx", "legy", "starts", "left", "own", "slack", "energy", "offer", "closed", "spent")
 
     def __init__(self, state: RobotState, board: _Board):
         self.state, self.caps, self.board, self.won = state, dict(state.capabilities), board, []
@@ -206,7 +212,8 @@ def _offers(route: _Route) -> Callable[[int], tuple | None]:
                 if p < last:
                     detour += abs(xs[p + 1] - x) + abs(ys[p + 1] - y) - legx[p] - legy[p]
                 dt = detour / speed + work
-                if dt <= slack[p] and (best < 0 or dt < best_dt) and energy - (factor * detour + work_energy[j]) >= floor:
+                if dt <= slack[p] and (best < 0 or dt < best_dt) \
+                        and energy - (factor * detour + work_energy[j]) >= floor:
                     best, best_dt, best_de = p, dt, factor * detour + work_energy[j]
             if best >= 0:
                 return best_dt, j, best, version, best_de, IN_TIME
@@ -220,8 +227,9 @@ def _offers(route: _Route) -> Callable[[int], tuple | None]:
 
 
 def _first_offers(route: _Route, board: _Board) -> list[list[tuple]]:
-    """``offer(j)`` of every task on the empty route, as heaps by class, in one pass: going straight there from the
-    start at clock 0, a timed task is in time iff it ends by its limit (the added time is the whole time)."""
+    """``offer(j)`` of every task on the empty route, as heaps by class, in one pass: going straight there
+    from the start at clock 0, a timed task is in time iff it ends by its limit (the added time is the
+    whole time, and at least the work time)."""
     s, floor = route.state, cost.RESERVE * route.state.initial_energy
     heaps: list[list[tuple]] = [[], [], []]
     for j, (work, work_energy, x, y, limit) in enumerate(zip(route.work_time, route.work_energy, board.tx,
