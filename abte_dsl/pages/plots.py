@@ -33,37 +33,51 @@ def _pyplot():
     return plt
 
 
-def _svg(fig) -> str:
+def _svg(fig, tight: bool = True) -> str:
+    """The figure as SVG text; ``tight`` crops it to what is drawn (a second drawing pass: a figure laid out
+    by hand skips it)."""
     buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight", metadata={"Date": None})
+    fig.savefig(buf, format="svg", bbox_inches="tight" if tight else None, metadata={"Date": None})
     _pyplot().close(fig)
     text = buf.getvalue()
     return text[text.index("<svg"):]
 
 
 def fitness_curve(generations: list[dict], colour: str) -> str:
-    """Best and mean fitness per generation (lower is better), and the invalid individuals on a second axis."""
+    """Best and mean fitness per generation (lower is better), and the invalid individuals on a second axis.
+
+    A page draws one per robot, so this one is laid out by hand (no cropping pass) and its log axis has
+    plain labels at 1, 2 and 5 of each decade: mathtext labels and minor ticks cost more than the rest
+    of the drawing."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocator
+
     plt = _pyplot()
     x = [int(g["generation"]) for g in generations]
-    fig, ax = plt.subplots(figsize=(4.2, 2.4))
+    fig = plt.figure(figsize=(4.2, 2.6))
+    ax = fig.add_axes((0.2, 0.17, 0.62, 0.66))
     ax.plot(x, [float(g["best"]) for g in generations], color=colour, label="best")
     ax.plot(x, [float(g["mean"]) for g in generations], color=colour, linestyle="--", alpha=0.7, label="mean (valid)")
-    ax.set_xlabel("generation")
-    ax.set_ylabel("fitness (lower is better)")
+    ax.set_xlabel("generation", fontsize=8)
+    ax.set_ylabel("fitness (lower is better)", fontsize=8)
     if all(float(g["best"]) > 0 for g in generations):  # penalties put the mean orders of magnitude above
         ax.set_yscale("log")
+        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+        ax.yaxis.set_minor_locator(NullLocator())
     invalid = ax.twinx()
     edges = [x[0] - 0.5, *(g + 0.5 for g in x)]  # one filled step per generation: one artist, not a bar each
     invalid.stairs([int(g["invalids"]) for g in generations], edges, fill=True, color="#bbbbbb", alpha=0.5,
                    label="invalids")
-    invalid.set_ylabel("invalid individuals")
+    invalid.set_ylabel("invalid individuals", fontsize=8)
+    invalid.set_ylim(bottom=0, top=max(1, *(int(g["invalids"]) for g in generations)) * 1.05)
+    invalid.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_zorder(invalid.get_zorder() + 1)
     ax.patch.set_visible(False)
     handles = ax.get_legend_handles_labels()[0] + invalid.get_legend_handles_labels()[0]
     ax.legend(handles=handles, fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=3, frameon=False)
     ax.tick_params(labelsize=7)
     invalid.tick_params(labelsize=7)
-    return _svg(fig)
+    return _svg(fig, tight=False)
 
 
 def world_map(folder: RunFolder, colours: dict[str, str]) -> str:
