@@ -1,40 +1,97 @@
-"""PonyGE2 beside our engine on its string-match problem: the same grammar, budget, settings and fitness.
+"""PonyGE2 beside our engine on two of its problems: the same grammar, budget, settings and fitness.
 
 Both engines: population 100, 100 generations, tournament of 2, variable one-point crossover 0.75,
-int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17, phenotype cache,
-PonyGE2's ``string_match`` fitness (``tests/grammars/string_match.bnf``, lower-case letters; the target
-is ``--target``). PonyGE2 starts from PI grow at depth 10, as its own string-match parameters do. Ours
-runs twice: ``as PonyGE2`` (PI grow to depth 10, repeated phenotypes kept: the same algorithm) and with
-its defaults (sensible initialisation to depth 17, repeated phenotypes replaced). A run solves the problem
-when its best fitness reaches 0; its evaluations to solve are the distinct phenotypes it evaluated until
-then (PonyGE2's ``unique_inds``, our ``evaluations``). Both sides are checked to have run the same number
-of generations of the same population before their figures are printed.
+int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17, phenotype cache, no
+bound on the genome's length, PI grow at depth 10 (PonyGE2's own parameters for both problems). Ours runs
+twice: ``as PonyGE2`` (PI grow to depth 10, repeated phenotypes kept: the same algorithm) and with its
+defaults (sensible initialisation to depth 17, repeated phenotypes replaced). The problems
+(``--problem``):
+
+- ``string_match``: PonyGE2's ``string_match`` fitness, written out the same here, on
+  ``tests/grammars/string_match.bnf`` (lower-case letters); the target is ``--target``. Solved at 0.
+- ``symbolic_regression``: Koza's quartic x^4 + x^3 + x^2 + x on 20 evenly spaced points of [-1, 1],
+  from ``tests/grammars/quartic.bnf`` (Koza's function set in PonyGE2's dialect, its protected ``pdiv``
+  and ``rlog``). The fitness is PonyGE2's ``supervised_learning.regression`` with RMSE on those points,
+  which ``bench/symbolic_regression.py`` computes without ``eval``. Solved when the RMSE is below 0.01.
+
+A run's evaluations to solve are the distinct phenotypes it evaluated until its best first met the
+criterion (PonyGE2's ``unique_inds``, our ``evaluations``); wall is each engine's own clock around its
+run. Before the table is printed the script checks that every run had 100 generations of 100, that the
+two fitness implementations give the same score to every phenotype of our runs' final populations and
+PonyGE2's best ones, and that PonyGE2's mapper and ours map our final genomes to the same phenotypes.
 
 PonyGE2 is not on the package index: give a checkout of its repository (PonyGE/PonyGE2 on GitHub) and a
-Python that has its requirements, kept apart from the project's environment:
+Python that has its requirements, kept apart from the project's environment (PonyGE2 still writes
+``np.NaN``, so ``numpy<2``):
 
-    git clone <PonyGE2 repository> /tmp/PonyGE2
-    python3 -m venv /tmp/ponyge-venv && /tmp/ponyge-venv/bin/pip install numpy scipy pandas scikit-learn matplotlib
-    python bench/ponyge.py --ponyge /tmp/PonyGE2 --python /tmp/ponyge-venv/bin/python [--seeds 1-10]
+    git clone https://github.com/PonyGE/PonyGE2 /tmp/PonyGE2
+    python3 -m venv /tmp/ponyge-venv
+    /tmp/ponyge-venv/bin/pip install 'numpy<2' scipy pandas scikit-learn matplotlib
+    python bench/ponyge.py --ponyge /tmp/PonyGE2 --python /tmp/ponyge-venv/bin/python \\
+        [--problem string_match|symbolic_regression] [--seeds 1-10]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
+import math
 import random
+import shutil
+import statistics
 import subprocess
+import sys
 import tempfile
-from dataclasses import replace
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
-from abte_dsl.ge.evolution import EvolutionConfig, evolve
-from abte_dsl.ge.grammar import read_grammar
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from abte_dsl.ge.evolution import EvolutionConfig, evolve  # noqa: E402
+from abte_dsl.ge.grammar import read_grammar  # noqa: E402
+from abte_dsl.ge.mapping import map_genome  # noqa: E402
+from symbolic_regression import quartic, read_dataset  # noqa: E402  (bench/symbolic_regression.py)
 
 ROOT = Path(__file__).resolve().parent.parent
-GRAMMAR = ROOT / "tests" / "grammars" / "string_match.bnf"
+GRAMMARS = ROOT / "tests" / "grammars"
 BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2)
 AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=10, duplicates="keep")
+SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
+            "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
+            "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
+            "--max_genome_length", str(2 ** 62)]
+CHECKED = 300  # genomes of each of our final populations whose mapping is compared
+
+# Scores the phenotypes and maps the genomes of a job file with PonyGE2's own fitness and mapper.
+SCORER = """
+import json, sys
+from algorithm.parameters import params, set_params
+job, out = sys.argv[1:3]
+set_params(sys.argv[3:], create_files=False)
+from representation.individual import Individual
+class Phenotype:
+    def __init__(self, text):
+        self.phenotype, self.runtime_error = text, False
+def mapped(genome):
+    ind = Individual(genome, None)
+    return None if ind.invalid or ind.depth > params["MAX_TREE_DEPTH"] else ind.phenotype
+job = json.load(open(job))
+score = params["FITNESS_FUNCTION"]
+json.dump({"fitness": [float(score(Phenotype(p))) for p in job["phenotypes"]],
+           "mapped": [mapped(g) for g in job["genomes"]]}, open(out, "w"))
+"""
+
+
+@dataclass(frozen=True)
+class Problem:
+    title: str
+    grammar: Path
+    fitness: Callable[[str], float]
+    solved: Callable[[float], bool]
+    ponyge: tuple[str, ...]  # PonyGE2's arguments naming the problem
 
 
 def string_match(target: str):
@@ -47,57 +104,115 @@ def string_match(target: str):
     return fitness
 
 
-def ours(config: EvolutionConfig, target: str, seed: int) -> dict:
-    run = evolve(read_grammar(GRAMMAR), string_match(target), replace(config, seed=seed), rng=random.Random(seed))
+def problem(name: str, target: str, folder: Path) -> Problem:
+    if name == "string_match":
+        return Problem(f"string match '{target}'", GRAMMARS / "string_match.bnf", string_match(target),
+                       lambda best: best == 0, ("--parameters", "string_match.txt", "--target", target))
+    dataset = folder / "quartic.txt"
+    dataset.write_text(quartic())
+    return Problem("symbolic regression, Koza's quartic on 20 points of [-1, 1]", GRAMMARS / "quartic.bnf",
+                   read_dataset(dataset), lambda best: best < 0.01,
+                   ("--parameters", "regression.txt", "--fitness_function", "supervised_learning.regression",
+                    "--dataset_train", str(dataset), "--dataset_test", str(dataset), "--error_metric", "rmse"))
+
+
+def ours(problem: Problem, config: EvolutionConfig, seed: int) -> dict:
+    clock = time.perf_counter()
+    run = evolve(read_grammar(problem.grammar), problem.fitness, replace(config, seed=seed), rng=random.Random(seed))
+    seconds = time.perf_counter() - clock
     total, solved = 0, None
     for record in run.history:
         total += record.evaluations
-        if solved is None and record.best == 0:
+        if solved is None and problem.solved(record.best):
             solved = total
-    return {"solved": solved, "generations": len(run.history) - 1, "best": run.best.fitness}
+    return {"solved": solved, "generations": len(run.history) - 1, "best": run.best.fitness, "seconds": seconds,
+            "phenotypes": sorted({i.phenotype for i in run.population if i.phenotype is not None}),
+            "genomes": [list(i.genome) for i in run.population[:CHECKED]]}
 
 
-def ponyge(folder: Path, python: str, target: str, seed: int) -> dict:
+def ponyge_arguments(problem: Problem, grammar: Path) -> list[str]:
+    grammar.write_text("".join(l for l in problem.grammar.read_text().splitlines(True) if not l.startswith("#")))
+    return [*problem.ponyge, "--grammar_file", str(grammar), *SETTINGS]
+
+
+def ponyge(problem: Problem, folder: Path, python: str, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
-        grammar = Path(tmp) / "string_match.bnf"
-        grammar.write_text("".join(l for l in GRAMMAR.read_text().splitlines(True) if not l.startswith("#")))
         name = f"bench-{seed}-{Path(tmp).name}"
-        subprocess.run([python, "ponyge.py", "--parameters", "string_match.txt", "--grammar_file", str(grammar),
-                        "--target", target, "--random_seed", str(seed), "--population_size", "100",
-                        "--generations", "100", "--max_init_tree_depth", "10", "--max_tree_depth", "17",
-                        "--elite_size", "1", "--tournament_size", "2", "--crossover_probability", "0.75",
-                        "--mutation_probability", "0.01", "--codon_size", "100000", "--experiment_name", name,
-                        "--silent"], cwd=folder / "src", check=True, capture_output=True)
-    (stats,) = (folder / "results" / name).glob("*/stats.tsv")
+        subprocess.run([python, "ponyge.py", *ponyge_arguments(problem, Path(tmp) / "grammar.bnf"),
+                        "--random_seed", str(seed), "--experiment_name", name, "--silent"],
+                       cwd=folder / "src", check=True, capture_output=True)
+    results = folder / "results" / name
+    (stats,) = results.glob("*/stats.tsv")
     rows = list(csv.DictReader(stats.open(), delimiter="\t"))
-    solved = next((int(r["unique_inds"]) for r in rows if float(r["best_fitness"]) == 0), None)
-    return {"solved": solved, "generations": int(rows[-1]["gen"]), "best": float(rows[-1]["best_fitness"])}
+    best = (stats.parent / "best.txt").read_text().split("Phenotype:\n", 1)[1].split("\n", 1)[0]
+    shutil.rmtree(results)
+    solved = next((int(r["unique_inds"]) for r in rows if problem.solved(float(r["best_fitness"]))), None)
+    return {"solved": solved, "generations": int(rows[-1]["gen"]), "best": float(rows[-1]["best_fitness"]),
+            "seconds": float(rows[-1]["total_time"]), "phenotypes": [best], "genomes": [],
+            "individuals": int(rows[-1]["total_inds"])}
+
+
+def check_budget(results: dict[str, list[dict]]) -> None:
+    size = BUDGET.population * (BUDGET.generations + 1)
+    for name, runs in results.items():
+        if {r["generations"] for r in runs} != {BUDGET.generations} or {r.get("individuals", size) for r in runs} != {size}:
+            raise SystemExit(f"{name} did not run {BUDGET.generations} generations of {BUDGET.population}")
+
+
+def check_same_fitness(problem: Problem, folder: Path, python: str, results: dict[str, list[dict]]) -> str:
+    """Score every collected phenotype and map our genomes with PonyGE2's code; refuse any difference."""
+    phenotypes = sorted({p for runs in results.values() for r in runs for p in r["phenotypes"]})
+    genomes = [g for runs in results.values() for r in runs for g in r["genomes"]]
+    with tempfile.TemporaryDirectory() as tmp:
+        job, out = Path(tmp) / "job.json", Path(tmp) / "out.json"
+        job.write_text(json.dumps({"phenotypes": phenotypes, "genomes": genomes}))
+        subprocess.run([python, "-c", SCORER, str(job), str(out), *ponyge_arguments(problem, Path(tmp) / "g.bnf")],
+                       cwd=folder / "src", check=True, capture_output=True)
+        theirs = json.loads(out.read_text())
+    differ = [(p, f, t) for p, t in zip(phenotypes, theirs["fitness"])
+              if not _same_score(f := problem.fitness(p), t)]
+    grammar = read_grammar(problem.grammar)
+    unmapped = sum(map_genome(grammar, tuple(g), BUDGET.limits) != t for g, t in zip(genomes, theirs["mapped"]))
+    if differ or unmapped:
+        raise SystemExit(f"the two sides differ: {len(differ)} scores {differ[:3]}, {unmapped} mappings")
+    errors = sum(math.isnan(t) for t in theirs["fitness"])
+    return (f"checked: {len(phenotypes)} phenotypes score the same on both sides ({errors} runtime errors, "
+            f"inf here and NaN in PonyGE2), {len(genomes)} genomes map to the same phenotypes")
+
+
+def _same_score(ours: float, theirs: float) -> bool:
+    return (math.isinf(ours) and math.isnan(theirs)) or ours == theirs
 
 
 def summary(name: str, runs: list[dict]) -> str:
-    solved = [r["solved"] for r in runs if r["solved"] is not None]
-    mean = f"{sum(solved) / len(solved):.0f}" if solved else "-"
-    return f"| {name} | {len(solved)}/{len(runs)} | {mean} | {sum(r['best'] for r in runs) / len(runs):.3f} |"
+    solved = sorted(r["solved"] for r in runs if r["solved"] is not None)
+    evaluations = f"{statistics.mean(solved):.0f} ({solved[0]}–{solved[-1]})" if solved else "-"
+    best = sorted(r["best"] for r in runs)
+    spread = f"{statistics.median(best):.3g} ({best[0]:.3g}–{best[-1]:.3g})"
+    return (f"| {name} | {len(solved)}/{len(runs)} | {evaluations} | {spread} | "
+            f"{statistics.mean(r['seconds'] for r in runs):.1f} |")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ponyge", type=Path, required=True, help="a PonyGE2 checkout")
     parser.add_argument("--python", default="python3", help="a Python with PonyGE2's requirements")
+    parser.add_argument("--problem", choices=("string_match", "symbolic_regression"), default="string_match")
     parser.add_argument("--seeds", default="1-10")
-    parser.add_argument("--target", default="hello")
+    parser.add_argument("--target", default="hello", help="string match's target")
     args = parser.parse_args()
     low, _, high = args.seeds.partition("-")
     seeds = range(int(low), int(high or low) + 1)
-    results = {"PonyGE2": [ponyge(args.ponyge, args.python, args.target, s) for s in seeds],
-               "ours as PonyGE2": [ours(AS_PONYGE, args.target, s) for s in seeds],
-               "ours, defaults": [ours(BUDGET, args.target, s) for s in seeds]}
-    for name, runs in results.items():
-        if {r["generations"] for r in runs} != {BUDGET.generations}:
-            raise SystemExit(f"{name} did not run {BUDGET.generations} generations: {runs}")
-    print(f"string match '{args.target}', seeds {seeds[0]}-{seeds[-1]}, population 100, 100 generations\n")
-    print("| engine | solved | evaluations to solve (mean of solved) | mean final best |")
-    print("|---|---:|---:|---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        task = problem(args.problem, args.target, Path(tmp))
+        results = {"PonyGE2": [ponyge(task, args.ponyge, args.python, s) for s in seeds],
+                   "ours as PonyGE2 (PI grow to depth 10, repeats kept)": [ours(task, AS_PONYGE, s) for s in seeds],
+                   "ours, defaults": [ours(task, BUDGET, s) for s in seeds]}
+        check_budget(results)
+        checked = check_same_fitness(task, args.ponyge, args.python, results)
+    print(f"{task.title}, seeds {seeds[0]}-{seeds[-1]}, population 100, 100 generations\n{checked}\n")
+    print("| engine | solved | evaluations to solve: mean of solved (range) | final best: median (range) | wall s |")
+    print("|---|---:|---:|---:|---:|")
     for name, runs in results.items():
         print(summary(name, runs))
 
