@@ -2,8 +2,8 @@
 
 Both engines: population 100, 100 generations, tournament of 2, variable one-point crossover 0.75,
 int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17, phenotype cache, no
-bound on the genome's length, PI grow at depth 10 (PonyGE2's own parameters for both problems). Ours runs
-twice: ``as PonyGE2`` (PI grow to depth 10, repeated phenotypes kept: the same algorithm) and with its
+bound on the genome's length (PonyGE2's parameter files set 500; ours has none, so it is lifted). PonyGE2
+starts from PI grow at depth 10, as its parameter files for both problems do. Ours runs twice: ``as PonyGE2`` (PI grow to depth 10, repeated phenotypes kept: the same algorithm) and with its
 defaults (sensible initialisation to depth 17, repeated phenotypes replaced). The problems
 (``--problem``):
 
@@ -13,6 +13,8 @@ defaults (sensible initialisation to depth 17, repeated phenotypes replaced). Th
   from ``tests/grammars/quartic.bnf`` (Koza's function set in PonyGE2's dialect, its protected ``pdiv``
   and ``rlog``). The fitness is PonyGE2's ``supervised_learning.regression`` with RMSE on those points,
   which ``bench/symbolic_regression.py`` computes without ``eval``. Solved when the RMSE is below 0.01.
+  ``--dataset Vladislavleva4`` runs PonyGE2's default regression problem instead, from the checkout's own
+  grammar (``grammars/supervised_learning/Vladislavleva4.bnf``) and training set, with the same criterion.
 
 A run's evaluations to solve are the distinct phenotypes it evaluated until its best first met the
 criterion (PonyGE2's ``unique_inds``, our ``evaluations``); wall is each engine's own clock around its
@@ -28,7 +30,7 @@ Python that has its requirements, kept apart from the project's environment (Pon
     python3 -m venv /tmp/ponyge-venv
     /tmp/ponyge-venv/bin/pip install 'numpy<2' scipy pandas scikit-learn matplotlib
     python bench/ponyge.py --ponyge /tmp/PonyGE2 --python /tmp/ponyge-venv/bin/python \\
-        [--problem string_match|symbolic_regression] [--seeds 1-10]
+        [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4]] [--seeds 1-10]
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from abte_dsl.errors import AbteError  # noqa: E402
 from abte_dsl.ge.evolution import EvolutionConfig, evolve  # noqa: E402
 from abte_dsl.ge.grammar import read_grammar  # noqa: E402
 from abte_dsl.ge.mapping import map_genome  # noqa: E402
@@ -59,6 +62,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GRAMMARS = ROOT / "tests" / "grammars"
 BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2)
 AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=10, duplicates="keep")
+RAMP_10 = replace(BUDGET, max_init_depth=10)
 SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
             "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
             "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
@@ -104,21 +108,32 @@ def string_match(target: str):
     return fitness
 
 
-def problem(name: str, target: str, folder: Path) -> Problem:
+def problem(name: str, target: str, dataset: str, folder: Path, checkout: Path) -> Problem:
     if name == "string_match":
         return Problem(f"string match '{target}'", GRAMMARS / "string_match.bnf", string_match(target),
                        lambda best: best == 0, ("--parameters", "string_match.txt", "--target", target))
-    dataset = folder / "quartic.txt"
-    dataset.write_text(quartic())
+    regression = ("--parameters", "regression.txt", "--fitness_function", "supervised_learning.regression",
+                  "--error_metric", "rmse")
+    if dataset == "Vladislavleva4":
+        data = ("--dataset_train", "Vladislavleva4/Train.txt", "--dataset_test", "Vladislavleva4/Test.txt")
+        return Problem("symbolic regression, PonyGE2's Vladislavleva4 (its grammar, training set)",
+                       checkout / "grammars" / "supervised_learning" / "Vladislavleva4.bnf",
+                       read_dataset(checkout / "datasets" / "Vladislavleva4" / "Train.txt"), lambda best: best < 0.01,
+                       regression + data)
+    points = folder / "quartic.txt"
+    points.write_text(quartic())
     return Problem("symbolic regression, Koza's quartic on 20 points of [-1, 1]", GRAMMARS / "quartic.bnf",
-                   read_dataset(dataset), lambda best: best < 0.01,
-                   ("--parameters", "regression.txt", "--fitness_function", "supervised_learning.regression",
-                    "--dataset_train", str(dataset), "--dataset_test", str(dataset), "--error_metric", "rmse"))
+                   read_dataset(points), lambda best: best < 0.01,
+                   regression + ("--dataset_train", str(points), "--dataset_test", str(points)))
 
 
 def ours(problem: Problem, config: EvolutionConfig, seed: int) -> dict:
     clock = time.perf_counter()
-    run = evolve(read_grammar(problem.grammar), problem.fitness, replace(config, seed=seed), rng=random.Random(seed))
+    try:
+        run = evolve(read_grammar(problem.grammar), problem.fitness, replace(config, seed=seed), rng=random.Random(seed))
+    except AbteError as error:  # a run that stops is counted, never dropped
+        return {"error": str(error), "solved": None, "seconds": time.perf_counter() - clock, "phenotypes": [],
+                "genomes": []}
     seconds = time.perf_counter() - clock
     total, solved = 0, None
     for record in run.history:
@@ -155,7 +170,8 @@ def ponyge(problem: Problem, folder: Path, python: str, seed: int) -> dict:
 def check_budget(results: dict[str, list[dict]]) -> None:
     size = BUDGET.population * (BUDGET.generations + 1)
     for name, runs in results.items():
-        if {r["generations"] for r in runs} != {BUDGET.generations} or {r.get("individuals", size) for r in runs} != {size}:
+        runs = [r for r in runs if "error" not in r]
+        if {r["generations"] for r in runs} - {BUDGET.generations} or {r.get("individuals", size) for r in runs} - {size}:
             raise SystemExit(f"{name} did not run {BUDGET.generations} generations of {BUDGET.population}")
 
 
@@ -184,12 +200,14 @@ def _same_score(ours: float, theirs: float) -> bool:
     return (math.isinf(ours) and math.isnan(theirs)) or ours == theirs
 
 
-def summary(name: str, runs: list[dict]) -> str:
+def summary(name: str, runs: list[dict], seeds: range) -> str:
     solved = sorted(r["solved"] for r in runs if r["solved"] is not None)
     evaluations = f"{statistics.mean(solved):.0f} ({solved[0]}–{solved[-1]})" if solved else "-"
-    best = sorted(r["best"] for r in runs)
-    spread = f"{statistics.median(best):.3g} ({best[0]:.3g}–{best[-1]:.3g})"
-    return (f"| {name} | {len(solved)}/{len(runs)} | {evaluations} | {spread} | "
+    best = sorted(r["best"] for r in runs if "error" not in r)
+    spread = f"{statistics.median(best):.3g} ({best[0]:.3g}–{best[-1]:.3g})" if best else "-"
+    stopped = [str(seed) for seed, r in zip(seeds, runs) if "error" in r]
+    failed = f" (seeds {', '.join(stopped)} stopped with an error)" if stopped else ""
+    return (f"| {name} | {len(solved)}/{len(runs)}{failed} | {evaluations} | {spread} | "
             f"{statistics.mean(r['seconds'] for r in runs):.1f} |")
 
 
@@ -198,23 +216,30 @@ def main() -> None:
     parser.add_argument("--ponyge", type=Path, required=True, help="a PonyGE2 checkout")
     parser.add_argument("--python", default="python3", help="a Python with PonyGE2's requirements")
     parser.add_argument("--problem", choices=("string_match", "symbolic_regression"), default="string_match")
+    parser.add_argument("--dataset", choices=("quartic", "Vladislavleva4"), default="quartic",
+                        help="symbolic regression's problem")
     parser.add_argument("--seeds", default="1-10")
     parser.add_argument("--target", default="hello", help="string match's target")
     args = parser.parse_args()
     low, _, high = args.seeds.partition("-")
     seeds = range(int(low), int(high or low) + 1)
     with tempfile.TemporaryDirectory() as tmp:
-        task = problem(args.problem, args.target, Path(tmp))
+        task = problem(args.problem, args.target, args.dataset, Path(tmp), args.ponyge)
         results = {"PonyGE2": [ponyge(task, args.ponyge, args.python, s) for s in seeds],
                    "ours as PonyGE2 (PI grow to depth 10, repeats kept)": [ours(task, AS_PONYGE, s) for s in seeds],
-                   "ours, defaults": [ours(task, BUDGET, s) for s in seeds]}
+                   "ours, defaults": [ours(task, BUDGET, s) for s in seeds],
+                   "ours, defaults but the ramp to depth 10": [ours(task, RAMP_10, s) for s in seeds]}
         check_budget(results)
         checked = check_same_fitness(task, args.ponyge, args.python, results)
     print(f"{task.title}, seeds {seeds[0]}-{seeds[-1]}, population 100, 100 generations\n{checked}\n")
     print("| engine | solved | evaluations to solve: mean of solved (range) | final best: median (range) | wall s |")
     print("|---|---:|---:|---:|---:|")
     for name, runs in results.items():
-        print(summary(name, runs))
+        print(summary(name, runs, seeds))
+    for name, runs in results.items():
+        for seed, run in zip(seeds, runs):
+            if "error" in run:
+                print(f"{name}, seed {seed}: {run['error']}")
 
 
 if __name__ == "__main__":
