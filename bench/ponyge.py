@@ -1,11 +1,13 @@
 """PonyGE2 beside our engine on two of its problems: the same grammar, budget, settings and fitness.
 
 Both engines: population 100, 100 generations, tournament of 2, variable one-point crossover 0.75,
-int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17, phenotype cache, no
-bound on the genome's length (PonyGE2's parameter files set 500; ours has none, so it is lifted). PonyGE2
-starts from PI grow at depth 10, as its parameter files for both problems do. Ours runs twice: ``as PonyGE2`` (PI grow to depth 10, repeated phenotypes kept: the same algorithm) and with its
-defaults (sensible initialisation to depth 17, repeated phenotypes replaced). The problems
-(``--problem``):
+int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17 (PonyGE2 counts the
+terminal leaves as a level, ours does not: our bound is 16), phenotype cache, no bound on the genome's
+length (PonyGE2's parameter files set 500; ours has none, so it is lifted). PonyGE2 starts from PI grow at
+depth 10 (our 9), as its parameter files for both problems do. Ours runs three ways: ``as PonyGE2`` (PI
+grow to that depth, repeated phenotypes kept: the same algorithm), with its defaults (ramped half-and-half
+to the derivation bound, repeated phenotypes replaced), and with its defaults but the ramp to PonyGE2's
+depth 10. The problems (``--problem``):
 
 - ``string_match``: PonyGE2's ``string_match`` fitness, written out the same here, on
   ``tests/grammars/string_match.bnf`` (lower-case letters); the target is ``--target``. Solved at 0.
@@ -31,6 +33,9 @@ Python that has its requirements, kept apart from the project's environment (Pon
     /tmp/ponyge-venv/bin/pip install 'numpy<2' scipy pandas scikit-learn matplotlib
     python bench/ponyge.py --ponyge /tmp/PonyGE2 --python /tmp/ponyge-venv/bin/python \\
         [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4]] [--seeds 1-10]
+        [--engines ponyge,as-ponyge,ramp-10,defaults]
+
+Each run's figures go to stderr as it ends; the table and the checks' summary to stdout.
 """
 
 from __future__ import annotations
@@ -60,9 +65,10 @@ from symbolic_regression import quartic, read_dataset  # noqa: E402  (bench/symb
 
 ROOT = Path(__file__).resolve().parent.parent
 GRAMMARS = ROOT / "tests" / "grammars"
-BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2)
-AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=10, duplicates="keep")
-RAMP_10 = replace(BUDGET, max_init_depth=10)
+# PonyGE2 counts a derivation's terminal leaves as one more level than ours: its depth 17 is our 16.
+BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2, max_derivation_depth=16)
+AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=9, duplicates="keep")
+RAMP_10 = replace(BUDGET, max_init_depth=9)
 SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
             "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
             "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
@@ -211,6 +217,13 @@ def summary(name: str, runs: list[dict], seeds: range) -> str:
             f"{statistics.mean(r['seconds'] for r in runs):.1f} |")
 
 
+def logged(name: str, seed: int, run: dict) -> dict:
+    """Each run's figures on stderr as it ends (a long sweep shows its progress)."""
+    shown = {k: v for k, v in run.items() if k not in ("phenotypes", "genomes")}
+    print(json.dumps({"engine": name, "seed": seed, **shown}), file=sys.stderr, flush=True)
+    return run
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ponyge", type=Path, required=True, help="a PonyGE2 checkout")
@@ -220,15 +233,19 @@ def main() -> None:
                         help="symbolic regression's problem")
     parser.add_argument("--seeds", default="1-10")
     parser.add_argument("--target", default="hello", help="string match's target")
+    parser.add_argument("--engines", default="ponyge,as-ponyge,ramp-10,defaults",
+                        help="a comma-separated subset of the rows (default: all)")
     args = parser.parse_args()
     low, _, high = args.seeds.partition("-")
     seeds = range(int(low), int(high or low) + 1)
     with tempfile.TemporaryDirectory() as tmp:
         task = problem(args.problem, args.target, args.dataset, Path(tmp), args.ponyge)
-        results = {"PonyGE2": [ponyge(task, args.ponyge, args.python, s) for s in seeds],
-                   "ours as PonyGE2 (PI grow to depth 10, repeats kept)": [ours(task, AS_PONYGE, s) for s in seeds],
-                   "ours, defaults": [ours(task, BUDGET, s) for s in seeds],
-                   "ours, defaults but the ramp to depth 10": [ours(task, RAMP_10, s) for s in seeds]}
+        engines = {"ponyge": ("PonyGE2", lambda s: ponyge(task, args.ponyge, args.python, s)),
+                   "as-ponyge": ("ours as PonyGE2 (PI grow to depth 10, repeats kept)", lambda s: ours(task, AS_PONYGE, s)),
+                   "ramp-10": ("ours, defaults but the ramp to depth 10", lambda s: ours(task, RAMP_10, s)),
+                   "defaults": ("ours, defaults", lambda s: ours(task, BUDGET, s))}
+        results = {name: [logged(name, s, run(s)) for s in seeds]
+                   for key, (name, run) in engines.items() if key in args.engines.split(",")}
         check_budget(results)
         checked = check_same_fitness(task, args.ponyge, args.python, results)
     print(f"{task.title}, seeds {seeds[0]}-{seeds[-1]}, population 100, 100 generations\n{checked}\n")
