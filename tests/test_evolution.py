@@ -185,6 +185,16 @@ def test_duplicates_replace_keeps_every_generation_distinct():
         EvolutionConfig(duplicates="drop")
 
 
+def test_replacing_repeats_grows_where_full_cannot_fit():
+    """A grammar whose every recursive alternative splits in two (Koza's quartic) passes the node bound
+    long before a full derivation reaches depth 17, so a repeat replaced at that depth is grown instead.
+    Without the fallback the run stopped with "no derivation fits depth 17" on 7 of seeds 1-10."""
+    quartic = read_grammar(ROOT / "tests" / "grammars" / "quartic.bnf")
+    for seed in (1, 2):
+        run = evolve(quartic, len, EvolutionConfig(generations=30, seed=seed))
+        assert len(run.history) == 31
+
+
 # ------------------------------------------------------------------------- the paper's grammar, for real
 # The allocation of scenarios/disaster_rescue.xml and of paper_tasks.xml at 120 tasks, as the auction
 # gives it (it does not depend on the GE). R2-3's five Communication tasks begin behind an obstacle, so

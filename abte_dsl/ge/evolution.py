@@ -190,27 +190,36 @@ class _Engine:
 
     def fresh(self, count: int, seen: set, offset: int = 0) -> list[tuple[tuple[int, ...], tuple]]:
         """``count`` new derivations over the ramp of depths (from step ``offset``), each unlike ``seen``
-        if 50 attempts allow (``seen`` grows with them)."""
-        cfg, tables = self.config, self.mapper.tables
+        if 50 attempts allow (``seen`` grows with them). Where no ``full`` (or PI grow) derivation fits a
+        depth — a grammar whose every branch splits passes the node bound long before depth 17 — it is
+        grown instead, as the sampler does."""
+        cfg = self.config
         low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
         depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth)) + 1))
         out = []
         for i in range(offset, offset + count):
             method = "pi_grow" if cfg.init == "pi_grow" else ("grow", "full")[i % 2]
             target = depths[(i // 2) % len(depths)]
-            for attempt in range(50):
-                grown = grow_derivation(tables, self.rng, target, cfg.limits, method)
-                if grown is None:
-                    continue
-                genome = tuple(encode(grown[0], self.rng, cfg.codon_size, cfg.tail))
-                mapped = (grown[1], len(grown[0]), 0)  # what the mapper gives the genome (tests hold them to it)
-                if mapped[0] not in seen or attempt == 49:
-                    break
-            else:
+            found = self._derive(method, target, seen) or (method != "grow" and self._derive("grow", target, seen))
+            if not found:
                 raise AbteError(f"no derivation fits depth {target} within the limits", hint="raise max_init_depth")
-            seen.add(mapped[0])
-            out.append((genome, mapped))
+            seen.add(found[1][0])
+            out.append(found)
         return out
+
+    def _derive(self, method: str, target: int, seen: set) -> tuple[tuple[int, ...], tuple] | None:
+        """The first of 50 derivations whose phenotype is not in ``seen``, else the last one that fitted;
+        ``None`` if none did."""
+        cfg, found = self.config, None
+        for _ in range(50):
+            grown = grow_derivation(self.mapper.tables, self.rng, target, cfg.limits, method)
+            if grown is None:
+                continue
+            genome = tuple(encode(grown[0], self.rng, cfg.codon_size, cfg.tail))
+            found = genome, (grown[1], len(grown[0]), 0)  # what the mapper gives the genome (tests hold them to it)
+            if found[1][0] not in seen:
+                break
+        return found
 
     # ------------------------------------------------------------------ variation
 
