@@ -12,15 +12,20 @@ from ..bt.convert import converter
 from ..errors import AbteError
 from ..bt.tree import Node
 from .blackboard import EMPTY, Blackboard, _blackboard_key
-from .script import ScriptFailure, compile_script, compile_test, to_bool
+from . import numeric
+from .script import ScriptFailure, compile_script, to_bool
 from .status import FAILURE, SUCCESS, TickError, _Node
 
 
 class Code:
     """A script (``code``, ``if``, ``_skipIf``, ...), compiled at load. A ``{key}`` script port is refused:
-    BT.CPP reads the script when it builds the node, when no entry can hold a value yet."""
+    BT.CPP reads the script when it builds the node, when no entry can hold a value yet.
 
-    __slots__ = ("node", "what", "board", "text", "fn", "truth")
+    ``run()`` gives the script's value and ``truth()`` that value cast to bool (``.cast<bool>()``), both
+    with BT.CPP's errors as a TickError at the node; a statement on numbers runs on :mod:`.numeric`'s
+    fast path, which hands anything else to the general evaluation (``fn``, None for an empty script)."""
+
+    __slots__ = ("node", "what", "board", "text", "fn", "run", "truth")
 
     def __init__(self, node: Node, what: str, text: str, board: Blackboard, enums: Mapping[str, int]):
         if not what.startswith("_") and _blackboard_key(text) is not None:
@@ -31,37 +36,46 @@ class Code:
         self.text = text
         statements = script.check(text, what, node.pos) if text or condition else None
         self.fn = compile_script(statements, enums) if statements else None
-        self.truth = self._truth(statements and compile_test(statements, enums))
+        self.run = self._runner(statements or (), enums)
+        self.truth = self._truth(statements or (), enums)
 
     def __call__(self):
-        """The script's value; BT.CPP's errors as a TickError at the node."""
-        if self.fn is None:
-            raise TickError(f"<{self.node.tag}> {self.what}: there is no script to run", self.node.pos,
-                            "BT.CPP throws bad_function_call for an empty script")
-        try:
-            return self.fn(self.board)
-        except ScriptFailure as exc:
-            raise self._failed("error in script", exc) from None
+        return self.run()
 
-    def _truth(self, test):
-        """``truth()``: the script's value cast to bool (``.cast<bool>()``), built once: conditions run
-        on every tick. ``test`` is :func:`compile_test`'s shortcut, when the script has one."""
-        fn, board = self.fn, self.board
-        if fn is None:
-            return lambda: to_bool(self())
-        if test is not None:
-            def quick() -> bool:
-                try:
-                    return test(board)
-                except ScriptFailure as exc:
-                    raise self._failed("error in script", exc) from None
-            return quick
+    def _runner(self, statements: tuple, enums: Mapping[str, int]):
+        if not statements:
+            def nothing():
+                raise TickError(f"<{self.node.tag}> {self.what}: there is no script to run", self.node.pos,
+                                "BT.CPP throws bad_function_call for an empty script")
+            return nothing
+        steps = [self._statement(s, enums) for s in statements]
+        if len(steps) == 1:
+            return steps[0]
+        *first, last = steps
 
-        def truth() -> bool:
+        def run():
+            for step in first:
+                step()
+            return last()
+
+        return run
+
+    def _statement(self, statement: tuple, enums: Mapping[str, int]):
+        general, board = compile_script((statement,), enums), self.board
+
+        def slow():
             try:
-                v = fn(board)
+                return general(board)
             except ScriptFailure as exc:
                 raise self._failed("error in script", exc) from None
+
+        return numeric.statement(statement, enums, board, slow) or slow
+
+    def _truth(self, statements: tuple, enums: Mapping[str, int]):
+        run = self.run
+
+        def truth() -> bool:
+            v = run()
             if type(v) is float:  # a comparison's value: the common case
                 return v != 0.0
             try:
@@ -69,7 +83,8 @@ class Code:
             except ScriptFailure as exc:
                 raise self._failed("its value is not a bool", exc) from None
 
-        return truth
+        fast = numeric.test(statements[0], enums, self.board, truth) if len(statements) == 1 else None
+        return fast or truth
 
     def _failed(self, what: str, exc: Exception) -> TickError:
         return TickError(f"<{self.node.tag}> {self.what}: {what} [{self.text}]: {exc}", self.node.pos)

@@ -17,33 +17,42 @@ from __future__ import annotations
 
 from ..bt.xml import CONDITIONS
 from .actions import Code
-from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, _Wrapper
+from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
 PRE, POST = CONDITIONS[:4], CONDITIONS[4:]
 _TAKES = {"_failureIf": FAILURE, "_successIf": SUCCESS, "_skipIf": SKIPPED}
 
 
 def condition(built, scripts: dict[str, Code]):
-    """``built`` (a compiled node) wrapped to run ``scripts`` around its tick and halt."""
+    """``built`` (a compiled node) wrapped to run ``scripts`` around its tick and halt: by a wrapper whose
+    tick does only what its scripts need when they are all preconditions or all post-conditions."""
+    if len(scripts) == 1 and next(iter(scripts)) in _TAKES:
+        return _Guarded(built, scripts)
+    if all(k in ("_onSuccess", "_onFailure", "_post") for k in scripts):
+        return _Posted(built, scripts)
     return _Conditioned(built, scripts)
 
 
-class _Conditioned(_Wrapper):
-    """A compiled node with its condition scripts; it stands in for the node everywhere (status included)."""
+class _Conditioned:
+    """A compiled node with its condition scripts; it stands in for the node everywhere. Its status is its
+    own slot, a copy of the node's after every tick, halt and restart (a property would cost every parent's
+    read); a parent only ever resets it to IDLE, which reaches the node when it is next ticked or halted."""
 
-    __slots__ = ("node", "pre", "loop", "after", "post", "on_halted")
+    __slots__ = ("inner", "node", "status", "pre", "loop", "after", "post", "on_halted")
 
     def __init__(self, inner, scripts: dict[str, Code]):
-        self.inner, self.node = inner, inner.node
+        self.inner, self.node, self.status = inner, inner.node, inner.status
         self.pre = tuple((scripts[k].truth, _TAKES.get(k)) for k in PRE if k in scripts)
         self.loop = scripts["_while"].truth if "_while" in scripts else None
-        self.after = (None, None, scripts.get("_onSuccess"), scripts.get("_onFailure"))
-        self.post, self.on_halted = scripts.get("_post"), scripts.get("_onHalted")
+        run = {k: code.run for k, code in scripts.items()}
+        self.after = (None, None, run.get("_onSuccess"), run.get("_onFailure"))
+        self.post, self.on_halted = run.get("_post"), run.get("_onHalted")
 
     def tick(self) -> int:
         inner = self.inner
-        s, state = None, inner.status
+        s, state = None, self.status
         if state == IDLE:
+            inner.status = IDLE
             for holds, takes in self.pre:
                 if holds():
                     if takes is not None:
@@ -65,12 +74,69 @@ class _Conditioned(_Wrapper):
                 self.post()
         if s != SKIPPED:
             inner.status = s
+        self.status = inner.status
         return s
 
     def halt(self) -> None:
-        self.inner.halt()
+        inner = self.inner
+        if self.status == IDLE:
+            inner.status = IDLE
+        inner.halt()
+        self.status = inner.status
         if self.on_halted is not None:
             self.on_halted()
 
     def restart(self) -> None:
-        self.inner.restart()
+        inner = self.inner
+        if self.status == IDLE:
+            inner.status = IDLE
+        inner.restart()
+        self.status = inner.status
+
+
+class _Guarded(_Conditioned):
+    """One of ``_failureIf``, ``_successIf`` and ``_skipIf``: the general tick without ``_while`` or
+    after-scripts."""
+
+    __slots__ = ("holds", "takes")
+
+    def __init__(self, inner, scripts: dict[str, Code]):
+        super().__init__(inner, scripts)
+        (self.holds, self.takes), = self.pre
+
+    def tick(self) -> int:
+        inner = self.inner
+        if self.status == IDLE:
+            inner.status = IDLE
+            if self.holds():
+                takes = self.takes
+                if takes != SKIPPED:
+                    self.status = inner.status = takes
+                return takes
+        s = inner.tick()
+        if s != SKIPPED:
+            inner.status = s
+        self.status = inner.status
+        return s
+
+
+class _Posted(_Conditioned):
+    """Only ``_onSuccess``, ``_onFailure`` and ``_post``: the general tick without preconditions."""
+
+    __slots__ = ()
+
+    def tick(self) -> int:
+        inner = self.inner
+        if self.status == IDLE:
+            inner.status = IDLE
+        s = inner.tick()
+        if s == SUCCESS or s == FAILURE:
+            after = self.after[s]
+            if after is not None:
+                after()
+            if self.post is not None:
+                self.post()
+        if s != SKIPPED:
+            inner.status = s
+        self.status = inner.status
+        return s

@@ -115,28 +115,6 @@ def compile_script(statements: tuple, enums: Mapping[str, int] | None = None) ->
     return run
 
 
-def compile_test(statements: tuple, enums: Mapping[str, int] | None = None) -> Callable[[object], bool] | None:
-    """For the usual condition, ``name OP number``: ``test(board)``, the bool itself; None for others.
-    A value stored on the board itself is compared at once; anything else takes the general path."""
-    enums = enums or {}
-    node = statements[0] if len(statements) == 1 else None
-    if node is None or node[0] != "cmp" or len(node[1]) != 1:
-        return None
-    (kind, key), (what, number) = node[2]
-    if kind != "name" or key in enums or what != "lit" or not is_number(number):
-        return None
-    general, numeric, number, equal = _compile(node, enums), _NUMERIC[node[1][0]], float(number), node[1][0] == "=="
-
-    def test(board) -> bool:
-        data = board._data
-        a = data[key] if key in data else None
-        if type(a) is int or type(a) is float:
-            return abs(a - number) <= EPSILON if equal else numeric(a, number)
-        return general(board) != 0.0
-
-    return test
-
-
 def _compile(node: tuple, enums: Mapping[str, int]) -> Script:
     return _COMPILERS[node[0]](node, enums)
 
@@ -253,8 +231,6 @@ def _compare(node, enums):
     ops, operands = node[1], [_compile(x, enums) for x in node[2]]
     steps = [(op, _NUMERIC[op], _ORDER[op], operand) for op, operand in zip(ops, operands[1:])]
     first = operands[0]
-    if len(ops) == 1 and node[2][1][0] == "lit" and is_number(node[2][1][1]):
-        return _compare_with_number(ops[0], first, float(node[2][1][1]), enums)
 
     def run(board):
         a = first(board)
@@ -270,19 +246,6 @@ def _compare(node, enums):
                 return 0.0
             a = b
         return 1.0
-
-    return run
-
-
-def _compare_with_number(op: str, left, number: float, enums):
-    """``x OP <number literal>``, the usual condition, with the literal converted once."""
-    numeric = _NUMERIC[op]
-
-    def run(board):
-        a = left(board)
-        if type(a) is int or type(a) is float:
-            return 1.0 if numeric(float(a), number) else 0.0
-        return 1.0 if _mixed(op, numeric, a, number, enums) else 0.0
 
     return run
 
