@@ -36,7 +36,7 @@ from .errors import AbteError
 from .ge.evolution import EvolutionConfig, GenerationStats, Run, evolve
 from .ge.grammar import Grammar
 from .world.fitness import FORMULAS, WorldBound, eq14, reference
-from .world.loop import run
+from .world.loop import clock_of, run
 from .world.options import SimulationOptions
 from .world.rescue import TaskState, World, leaves, palette_for
 from .world.scenario import FitnessConfig, Scenario, SimulationConfig
@@ -170,7 +170,8 @@ class TeamFitness(WorldBound):
         entry = self._compiled.get(phenotype)
         if entry is None:
             node = self.parse(phenotype)
-            entry = {rid: runtime.load(node, table, self._palette) for rid, table in self._leaves.items()}, node_shape(node)
+            entry = {rid: runtime.load(node, table, self._palette, clock=clock_of(self._world.agent(rid)))
+                     for rid, table in self._leaves.items()}, node_shape(node)
             if len(self._compiled) >= COMPILED_CACHE:
                 del self._compiled[next(iter(self._compiled))]
             self._compiled[phenotype] = entry

@@ -50,7 +50,7 @@ def scripted_tree(size: int) -> Node:
     def annotate(node: Node, k: int = 0) -> Node:
         if not node.children:
             return Node(node.tag, {"_skipIf": f"k == {int(node.tag[1:]) % len(PATTERN)}"})
-        kids = tuple(annotate(c) for c in node.children)
+        kids = tuple(annotate(c, FANOUT * k + 1 + i) for i, c in enumerate(node.children))
         return Node(node.tag, {"_onFailure": "failures += 1"} if k % 2 else {}, kids)
     root = annotate(heap_tree(size))
     root = Node(root.tag, dict(root.attrs) | {"_post": f"k = k == {len(PATTERN) - 1} ? 0 : k + 1"}, root.children)

@@ -32,7 +32,7 @@ from ..runtime.fused import Fused, Fuser
 from ..bt.nodes import Palette
 from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
-from .loop import alone
+from .loop import alone, clock_of
 from .rescue import TaskState, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
 
@@ -112,7 +112,7 @@ class Fitness(WorldBound):
         bound = leaves(self._world, self.robot.id)
         if self._palette is None:
             self._palette = palette_for(self._world)
-        self._loader = runtime.Loader(bound, self._palette)
+        self._loader = runtime.Loader(bound, self._palette, clock=clock_of(self._world.agents[0]))
         self._parse = PhenotypeParser(self._palette)
         self._fuse = Fuser(bound, self._palette)  # the world's leaves return only SUCCESS or FAILURE
 

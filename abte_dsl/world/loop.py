@@ -13,7 +13,9 @@ root tick at a time::
         if robot i meets a stopping rule: record why, drop it
             if it failed (injected at a time, or out of energy) with allocated work left and a
             ``reassign`` is given: its unfinished tasks go to live robots, with their new trees
-        else: (an adopt hook may give it a new tree first) tick its tree once, push (its new clock, i)
+        else: (an adopt hook may give it a new tree first) tick its tree once; if the tree waits on
+            a timer (Delay, Sleep, Timeout: on the robot's clock), the robot idles until its deadline;
+            push (its new clock, i)
 
 A robot alone (one tree, untraced, no faults: the GE's fitness) needs no queue: :func:`alone` is that
 loop for one robot, with ticks that change nothing fast-forwarded; a property test
@@ -81,7 +83,7 @@ def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig
            failures: Mapping[str, float], reassigning: tuple[Reassign, Callable] | None = None,
            adopting: tuple[Adopt, Callable] | None = None) -> list[Tally]:
     """:func:`run` for any number of robots: always tick the robot whose clock is smallest."""
-    agents, failure, pop, push = world.agents, Status.FAILURE, heapq.heappop, heapq.heappush
+    agents, failure, running, pop, push = world.agents, Status.FAILURE, Status.RUNNING, heapq.heappop, heapq.heappush
     ticking = {a.index: trees[a.robot.id] for a in agents if a.robot.id in trees}
     ticks, fails = [0] * len(agents), [0] * len(agents)
     stops = ["" if a.index in ticking else "idle" for a in agents]  # "": still running
@@ -99,7 +101,10 @@ def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig
                 if adopting is not None:
                     _adopt(agent, ticking, fails, records, *adopting)
                 ticks[i] += 1
-                fails[i] += ticking[i].tick_once() is failure
+                status = ticking[i].tick_once()
+                fails[i] += status is failure
+                if status is running:
+                    wait(agent, ticking[i])
                 push(queue, (agent.clock, i))
                 continue
         stops[i] = reason
@@ -127,16 +132,19 @@ def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, 
     failures, max_failures, max_ticks = 0, config.max_root_failures, config.max_ticks
     if max_failures <= 0:
         return 0, 0
-    tick_once, work_done, failure = tree.tick_once, agent.work_done, Status.FAILURE
+    tick_once, work_done, failure, running = tree.tick_once, agent.work_done, Status.FAILURE, Status.RUNNING
     snapshot = agent.snapshot if getattr(tree, "memoryless", False) else None
     before = snapshot() if snapshot is not None else None  # the world before the next tick
     for tick in range(max_ticks):
         if work_done() or agent.energy <= stop_level:
             return tick, failures
-        failed = tick_once() is failure
+        status = tick_once()
+        failed = status is failure
         failures += failed
         if failures >= max_failures:
             return tick + 1, failures
+        if status is running:
+            wait(agent, tree)
         if snapshot is not None:
             after = snapshot()
             if after == before:
@@ -146,6 +154,21 @@ def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, 
                 return ticks, failures + ticks - (tick + 1)
             before = after
     return max_ticks, failures
+
+
+def clock_of(agent: Agent) -> Callable[[], float]:
+    """The robot's clock (simulated seconds) for the timed nodes of its tree: Delay, Sleep, Timeout."""
+    return lambda: agent.clock
+
+
+def wait(agent: Agent, tree: Tickable) -> None:
+    """After a RUNNING root tick: a tree waiting on a timer (a Delay, a Sleep, a Timeout over a running
+    child) of our runtime has nothing to do before the timer's deadline, so the robot idles until it.
+    (BT.CPP's timers run on wall time; its trees are ticked again at once, as before.)"""
+    next_deadline = getattr(tree, "next_deadline", None)
+    deadline = next_deadline() if next_deadline is not None else None
+    if deadline is not None and deadline > agent.clock:
+        agent.clock = deadline
 
 
 def _reassign(world: World, failed: Agent, ticking: dict, stops: list[str], records, reassign: Reassign,

@@ -43,7 +43,7 @@ from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
 from ..runtime import Status, btcpp
 from .events import FIELDS, Event, TraceRecord, columns
-from .loop import Adopt, Reassign, run
+from .loop import Adopt, Reassign, clock_of, run
 from .options import SimulationOptions
 from .rescue import Agent, TaskState, World, leaves
 from .scenario import Scenario, SimulationConfig
@@ -147,19 +147,23 @@ class _Paced:
         time.sleep(self.delay)
         return status
 
+    def next_deadline(self) -> float | None:
+        return self.tree.next_deadline() if isinstance(self.tree, runtime.Tree) else None
+
 
 def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
           records: list[TraceRecord] | None) -> runtime.Tree:
     agent = world.agent(robot_id)
+    clock = clock_of(agent)
     if records is None:
-        return runtime.load(tree, leaves(world, robot_id), palette)
+        return runtime.load(tree, leaves(world, robot_id), palette, clock=clock)
     agent.notes = []
 
     def on_tick(path, node: Node, status: Status) -> None:
         records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
         agent.notes.clear()
 
-    return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick)
+    return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock)
 
 
 def _load_btcpp(world: World, robot_id: str, tree: Node | Document, palette: Palette,
