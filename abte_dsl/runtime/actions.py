@@ -23,9 +23,10 @@ class Code:
 
     ``run()`` gives the script's value and ``truth()`` that value cast to bool (``.cast<bool>()``), both
     with BT.CPP's errors as a TickError at the node; a statement on numbers runs on :mod:`.numeric`'s
-    fast path, which hands anything else to the general evaluation (``fn``, None for an empty script)."""
+    fast path, which hands anything else to the general evaluation (``fn``, None for an empty script).
+    ``fast`` is the condition's fast path as source (:class:`~.numeric.Condition`), when it has one."""
 
-    __slots__ = ("node", "what", "board", "text", "fn", "run", "truth")
+    __slots__ = ("node", "what", "board", "text", "fn", "run", "fast", "truth")
 
     def __init__(self, node: Node, what: str, text: str, board: Blackboard, enums: Mapping[str, int]):
         if not what.startswith("_") and _blackboard_key(text) is not None:
@@ -83,8 +84,8 @@ class Code:
             except ScriptFailure as exc:
                 raise self._failed("its value is not a bool", exc) from None
 
-        fast = numeric.test(statements[0], enums, self.board, truth) if len(statements) == 1 else None
-        return fast or truth
+        self.fast = numeric.condition(statements[0], enums) if len(statements) == 1 else None
+        return truth if self.fast is None else numeric.test(self.fast, self.board, truth)
 
     def _failed(self, what: str, exc: Exception) -> TickError:
         return TickError(f"<{self.node.tag}> {self.what}: {what} [{self.text}]: {exc}", self.node.pos)

@@ -16,8 +16,10 @@ shared code then sees two types at the same attribute sites, and every node of t
 from __future__ import annotations
 
 from ..bt.xml import CONDITIONS
+from . import numeric
 from .actions import Code
-from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
+from .leaves import StatefulLeaf, _bad_result, _StatefulLeaf, _SyncLeaf
+from .status import _LEAF_RESULT, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
 PRE, POST = CONDITIONS[:4], CONDITIONS[4:]
 _TAKES = {"_failureIf": FAILURE, "_successIf": SUCCESS, "_skipIf": SKIPPED}
@@ -27,7 +29,8 @@ def condition(built, scripts: dict[str, Code]):
     """``built`` (a compiled node) wrapped to run ``scripts`` around its tick and halt: by a wrapper whose
     tick does only what its scripts need when they are all preconditions or all post-conditions."""
     if len(scripts) == 1 and next(iter(scripts)) in _TAKES:
-        return _Guarded(built, scripts)
+        (name, code), = scripts.items()
+        return _guarded_leaf(built, code, _TAKES[name]) or _Guarded(built, scripts)
     if all(k in ("_onSuccess", "_onFailure", "_post") for k in scripts):
         return _Posted(built, scripts)
     return _Conditioned(built, scripts)
@@ -140,3 +143,90 @@ class _Posted(_Conditioned):
             inner.status = s
         self.status = inner.status
         return s
+
+
+# ------------------------------------------------------------------------------------------ guarded leaves
+
+class _GuardedStateful(_StatefulLeaf):
+    """A StatefulLeaf with one of ``_failureIf``, ``_successIf``, ``_skipIf``, as one node: its ``tick`` is
+    written at load with the condition inline (:func:`_guarded_leaf`); halts are the leaf's own."""
+
+    __slots__ = ("tick",)
+
+
+class _GuardedSync(_SyncLeaf):
+    """A plain callable leaf with one precondition, as one node (see :class:`_GuardedStateful`)."""
+
+    __slots__ = ("tick",)
+
+
+def _guarded_leaf(built, code: Code, takes: int):
+    """``built``, a leaf bound to Python, with its precondition as one node whose tick tests the condition
+    on :mod:`.numeric`'s fast path inline, then runs the leaf as its class does; None for any other node or
+    a condition without a fast path. The tick is :class:`_Guarded`'s around the leaf's, nothing more."""
+    if code.fast is None or type(built) not in (_StatefulLeaf, _SyncLeaf):
+        return None
+    taken = "return 4" if takes == SKIPPED else f"leaf.status = {takes}\n    return {takes}"
+    held = code.fast.held("            ")
+    if type(built) is _StatefulLeaf:
+        leaf = _GuardedStateful(built.node, StatefulLeaf(built.on_start, built.on_running, built.on_halted))
+        calls = (leaf.on_start, leaf.on_running)
+        source = _STATEFUL_TICK.format(held=held, taken=_indented(taken, 16))
+    else:
+        leaf = _GuardedSync(built.node, built.fn)
+        calls = (leaf.fn, leaf.fn)
+        source = _SYNC_TICK.format(held=held, taken=_indented(taken, 16))
+    bind = numeric.define(source, IDLE=IDLE, RUNNING=RUNNING, SKIPPED=SKIPPED)
+    leaf.tick = bind(leaf, code.board._data, code.truth, *calls, _LEAF_RESULT, _bad_result)
+    return leaf
+
+
+def _indented(text: str, width: int) -> str:
+    return "".join(" " * width + line.strip() + "\n" for line in text.splitlines())
+
+
+# _StatefulLeaf.tick and _SyncLeaf.tick, with the precondition tested from IDLE (holds: the general test)
+_STATEFUL_TICK = """\
+def bind(leaf, data, holds, start, running, results, bad):
+    def tick():
+        prev = leaf.status
+        if prev == IDLE:
+{held}\
+            if held is None:
+                held = holds()
+            if held:
+{taken}\
+            r = start()
+        elif prev == RUNNING:
+            r = running()
+        else:
+            return prev
+        try:
+            s = results[r]
+        except (KeyError, TypeError):
+            raise bad(leaf.node, "on_start" if prev == IDLE else "on_running", r) from None
+        if s != SKIPPED:
+            leaf.status = s
+        return s
+    return tick
+"""
+
+_SYNC_TICK = """\
+def bind(leaf, data, holds, fn, _fn, results, bad):
+    def tick():
+        if leaf.status == IDLE:
+{held}\
+            if held is None:
+                held = holds()
+            if held:
+{taken}\
+        r = fn()
+        try:
+            s = results[r]
+        except (KeyError, TypeError):
+            raise bad(leaf.node, "returned", r) from None
+        if s != SKIPPED:
+            leaf.status = s
+        return s
+    return tick
+"""

@@ -18,6 +18,8 @@ Strings, ``..``, ``~`` and assignments inside an expression have no fast path: :
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from functools import lru_cache
 
 from .script import EPSILON, ScriptFailure, _divide, to_bool, to_int
 
@@ -41,17 +43,55 @@ def statement(node: tuple, enums: Mapping[str, int], board, slow: Callable[[], o
     return writer.function(body, board, slow)
 
 
-def test(node: tuple, enums: Mapping[str, int], board, slow: Callable[[], bool]) -> Callable[[], bool] | None:
-    """``holds()``, the bool of the condition ``node`` (a comparison, ``!`` or ``&&``/``||``, whose value is a
-    double that casts to bool as it is non-zero); None for any other statement or one without a fast path."""
+def test(fast: Condition, board, slow: Callable[[], bool]) -> Callable[[], bool]:
+    """``holds()``, the bool of the condition on ``board``, by ``slow`` where it leaves the fast path."""
+    source = (f"def bind(data, slow):\n"
+              f"    def holds():\n{fast.held('        ')}"
+              f"        return slow() if held is None else held\n"
+              f"    return holds\n")
+    return define(source)(board._data, slow)
+
+
+@dataclass(frozen=True)
+class Condition:
+    """The fast path of a condition (a comparison, ``!`` or ``&&``/``||``: a double that casts to bool as it
+    is non-zero) as source: ``test`` is its bool once each local of ``reads`` holds its entry's number."""
+
+    reads: tuple[tuple[str, str], ...]  # (entry, local)
+    test: str
+
+    def held(self, indent: str) -> str:
+        """Statements setting ``held`` to the condition's bool, or to None when it leaves the fast path;
+        they read the board's dict as ``data``."""
+        numbers = " and ".join(f"(type({v}) is int or type({v}) is float)" for _, v in self.reads) or "True"
+        lines = ["held = None", "try:", *(f"    {v} = data[{k!r}]" for k, v in self.reads),
+                 f"    if {numbers}:", f"        held = {self.test}", "except (KeyError, ScriptFailure):", "    pass"]
+        return "".join(f"{indent}{line}\n" for line in lines)
+
+
+def condition(node: tuple, enums: Mapping[str, int]) -> Condition | None:
+    """The fast path of the statement ``node`` as a condition; None for another statement or one outside
+    the fast path's subset."""
     if not _is_test(node):
         return None
     try:
         writer = _Writer(enums)
-        body = f"return {writer.test(node)}"
+        test = writer.test(node)
     except _Unsupported:
         return None
-    return writer.function(body, board, slow)
+    return Condition(tuple(writer.reads.items()), test)
+
+
+def define(source: str, **scope) -> Callable:
+    """The function ``bind`` that ``source`` (written here or by a caller from a :class:`Condition`) defines."""
+    scope.update(ScriptFailure=ScriptFailure, _divide=_divide, to_bool=to_bool, to_int=to_int)
+    exec(_compiled(source), scope)  # noqa: S102 - source written from a parsed script, never from input text
+    return scope["bind"]
+
+
+@lru_cache(maxsize=4096)
+def _compiled(source: str):
+    return compile(source, "<script>", "exec")
 
 
 def _is_test(node: tuple) -> bool:
@@ -79,9 +119,7 @@ class _Writer:
                   f"            pass\n"
                   f"        return slow()\n"
                   f"    return run\n")
-        scope = {"ScriptFailure": ScriptFailure, "_divide": _divide, "to_bool": to_bool, "to_int": to_int}
-        exec(compile(source, "<script>", "exec"), scope)  # noqa: S102 - source written above from a parsed script
-        return scope["bind"](board._data, board.types, board._writes, slow)
+        return define(source)(board._data, board.types, board._writes, slow)
 
     # ------------------------------------------------------------------ expressions: (source, type)
     # The type is "i" (int), "f" (double) or "n" (either: an entry's value).
@@ -184,20 +222,82 @@ class _Writer:
         if target[0] != "name":
             raise _Unsupported
         key = target[1]
-        new = self.value(value)[0] if op in (":=", "=") else self.arithmetic(op[0], ("source", "dst", "n"), value)
-        return (f"dst = data[{key!r}]\n"
-                f"if (type(dst) is int or type(dst) is float) and {key!r} not in types:\n"
-                f"    v = {new}\n"
-                f"    if type(v) is not type(dst):\n"
-                f"        if type(dst) is float:\n"
-                f"            v = float(v)\n"
-                f"        elif v.is_integer():\n"
-                f"            v = int(v)\n"
-                f"        else:\n"
-                f"            return slow()\n"
-                f"    data[{key!r}] = v\n"
-                f"    writes[{key!r}] = writes.get({key!r}, 0) + 1\n"
-                f"    return v")
+        dst = ("source", "dst", "n")
+        new = self.value(value)[0] if op in (":=", "=") else self.arithmetic(op[0], dst, value)
+        doubles = [f"v = {new}",
+                   "if type(v) is not type(dst):",
+                   "    if type(dst) is float:",
+                   "        v = float(v)",
+                   "    elif v.is_integer():",
+                   "        v = int(v)",
+                   "    else:",
+                   "        return slow()"]
+        exact = self.exact_assignment(op, dst, value)
+        if exact is not None:
+            doubles = [exact, "else:", *(f"    {line}" for line in doubles)]
+        return "\n".join([f"dst = data[{key!r}]",
+                          f"if (type(dst) is int or type(dst) is float) and {key!r} not in types:",
+                          *(f"    {line}" for line in "\n".join(doubles).splitlines()),
+                          f"    writes[{key!r}] += 1  # first: an entry never written yet takes the slow path",
+                          f"    data[{key!r}] = v",
+                          "    return v"])
+
+    # ------------------------------------------------------------------ exact ints
+    # Into an int entry, a value of + and - over ints is the int the doubles would round to, and Python's
+    # ints give it without a double: while every int is at most SMALL and there are at most TERMS of them,
+    # every double on the way is exact. The guard checks the ints; otherwise the doubles' path runs.
+
+    def exact_assignment(self, op: str, dst: tuple, value: tuple) -> str | None:
+        """``if <an int entry, small ints>: v = <the exact int>``; None when the value is not + and - of ints."""
+        try:
+            if _terms(value) + 1 > TERMS:
+                raise _Unsupported
+            new = self.exact(value) if op in (":=", "=") else self.exact(("bin", op[0], dst, value))
+        except _Unsupported:
+            return None
+        small = " and ".join(f"type({v}) is int and {-SMALL} <= {v} <= {SMALL}" for v in ("dst", *self.reads.values()))
+        return f"if {small}:\n    v = {new}"
+
+    def exact(self, node: tuple) -> str:
+        kind = node[0]
+        if kind == "lit" or (kind == "name" and node[1] in self.enums):
+            number = node[1] if kind == "lit" else self.enums[node[1]]
+            if type(number) is not int or abs(number) > SMALL:
+                raise _Unsupported
+            return repr(number)
+        if kind in ("name", "source"):
+            return self.value(node)[0]
+        if kind == "neg":
+            return f"(-{self.exact(node[1])})"
+        if kind == "bin" and node[1] in ("+", "-"):
+            return f"({self.exact(node[2])} {node[1]} {self.exact(node[3])})"
+        if kind == "if":
+            cond = self.exact_test(node[1]) if _is_test(node[1]) else f"{self.exact(node[1])} != 0"
+            return f"({self.exact(node[2])} if {cond} else {self.exact(node[3])})"
+        raise _Unsupported
+
+    def exact_test(self, node: tuple) -> str:
+        """A comparison of exact ints: as the doubles compare (within epsilon, for ints, is equal)."""
+        if node[0] == "not":
+            return f"({self.exact(node[1])} == 0)"
+        if node[0] != "cmp":
+            raise _Unsupported  # && and ||: an int casts to bool only as 0 or 1
+        operands = [self.exact(x) for x in node[2]]
+        return "(" + " ".join(f"{a} {op}" for a, op in zip(operands, node[1])) + f" {operands[-1]})"
+
+
+SMALL = 2**48
+TERMS = 16  # TERMS * SMALL < 2**53
+
+
+def _terms(node: tuple) -> int:
+    """How many numbers an expression combines, at most (its literals and entries)."""
+    kind = node[0]
+    if kind in ("lit", "name", "source"):
+        return 1
+    if kind == "cmp":
+        return sum(_terms(x) for x in node[2])
+    return sum(_terms(x) for x in node[1:] if type(x) is tuple)
 
 
 def _compare(op: str, a: tuple[str, str], b: tuple[str, str]) -> str:
