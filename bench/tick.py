@@ -11,12 +11,12 @@ their failures in ``_onFailure``.
 
 BT.CPP is ticked with ``tick_exactly_once``: its ``tick_once`` waits on the wake-up signal after every
 RUNNING root (about 85 us each), which these trees never raise, so the two give the same statuses. Before
-any figure is printed, each runtime ticks a fresh copy of each tree and the root statuses and the calls of
-every leaf must be equal to BT.CPP's (py_trees has its own semantics, so it is timed but never compared,
-and no ratio is printed against it). Figures are best of ``--repeat`` runs; ratios are against this run's
+any figure is printed, each runtime ticks a fresh copy of each tree and the root statuses, the calls of
+every leaf and the blackboard's entries must be equal to BT.CPP's (py_trees has its own semantics, so it
+is timed but never compared, and no ratio is printed against it). Figures are best of ``--repeat`` runs; ratios are against this run's
 own BT.CPP.
 
-    python bench/tick.py [--ticks 20000] [--repeat 3] [--profile]
+    python bench/tick.py [--ticks 20000] [--repeat 3] [--profile 15|200|scripted]
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from abte_dsl import runtime
 from abte_dsl.bt.tree import Node
 from abte_dsl.bt.xml import document, to_xml
 from abte_dsl.runtime import StatefulLeaf, Status
+from abte_dsl.runtime.script import to_text
 
 CONTROLS = ("Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback")
 PATTERN = ("SUCCESS", "SUCCESS", "FAILURE", "RUNNING", "SUCCESS")
@@ -85,7 +86,9 @@ def ours(tree: Node, stateful: bool, calls: dict | None = None):
         if calls is not None:
             step = counted(step, calls, name)
         leaves[name] = StatefulLeaf(step, step) if stateful else step
-    return _keep(runtime.load(tree, leaves).tick_once)
+    loaded = runtime.load(tree, leaves)
+    board = loaded.blackboard
+    return _keep(loaded.tick_once, board=lambda: {k: to_text(board[k]) for k in board.keys()})
 
 
 def btcpp(tree: Node, calls: dict | None = None):
@@ -100,15 +103,18 @@ def btcpp(tree: Node, calls: dict | None = None):
             callback = counted(step, calls, name)
         factory.register_simple_stateful_action(name, callback, callback)
     created = factory.create_tree_from_text(to_xml(document(tree)))
-    return _keep(created.tick_exactly_once, factory, created)
+    board = created.root_blackboard()
+    return _keep(created.tick_exactly_once, factory, created,
+                 board=lambda: {k: board.get_string(k) for k in board.get_keys()})
 
 
-def _keep(tick, *alive):
-    """``tick`` with the objects it needs kept alive (BT.CPP's factory must outlive its tree); the one
-    extra call is measured too, and is the same for every runner."""
+def _keep(tick, *alive, board=None):
+    """``tick`` with the objects it needs kept alive (BT.CPP's factory must outlive its tree) and ``board``,
+    the blackboard's entries as text, for the work check; the one extra call is measured too, and is the
+    same for every runner."""
     def run():
         return tick()
-    run.alive = alive
+    run.alive, run.board = alive, board
     return run
 
 
@@ -154,21 +160,23 @@ CHECKED = {"abte (StatefulLeaf)": lambda tree, calls: ours(tree, True, calls),
            "behaviortreepy": lambda tree, calls: btcpp(tree, calls)}
 
 
-def work(make, tree: Node, ticks: int) -> tuple[list, dict]:
-    """The root statuses and per-leaf call counts of ``ticks`` ticks of a fresh copy of ``tree``."""
+def work(make, tree: Node, ticks: int) -> tuple[list, dict, dict]:
+    """The root statuses, per-leaf call counts and final blackboard (as text) of ``ticks`` ticks of a fresh
+    copy of ``tree``."""
     calls = dict.fromkeys(leaf_names(tree), 0)
     tick = make(tree, calls)
-    return [int(tick()) for _ in range(ticks)], calls
+    return [int(tick()) for _ in range(ticks)], calls, tick.board()
 
 
 def check_same_work(tree: Node, ticks: int, runners: dict) -> None:
     """Every runtime of ``runners`` must do BT.CPP's work on ``tree``, tick for tick."""
     reference = work(runners["behaviortreepy"], tree, ticks)
     for label, make in runners.items():
-        statuses, calls = work(make, tree, ticks)
-        if (statuses, calls) != reference:
+        done = work(make, tree, ticks)
+        if done != reference:
             raise SystemExit(f"{label} did not do BT.CPP's work on this tree: statuses equal "
-                             f"{statuses == reference[0]}, leaf calls equal {calls == reference[1]}")
+                             f"{done[0] == reference[0]}, leaf calls equal {done[1] == reference[1]}, "
+                             f"blackboards equal {done[2] == reference[2]}")
 
 
 def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, float]:
@@ -192,7 +200,7 @@ def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, 
 
 
 def report(title: str, figures: dict[str, float]) -> None:
-    print(f"\n{title}, ticks per second (the same statuses and leaf calls as BT.CPP):")
+    print(f"\n{title}, ticks per second (the same statuses, leaf calls and blackboard as BT.CPP):")
     for label, value in figures.items():
         ratio = f"{value / figures['behaviortreepy']:5.2f}x behaviortreepy" if label.startswith("abte") else ""
         print(f"  {label:24s} {value:12,.0f}   {ratio}")
@@ -202,10 +210,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=20_000, help="ticks of the 15-node tree (200-node: a tenth)")
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--profile", action="store_true", help="cProfile our runtime on the 200-node tree")
+    parser.add_argument("--profile", choices=("15", "200", "scripted"), help="cProfile our runtime on a tree")
     args = parser.parse_args()
     if args.profile:
-        tick = ours(heap_tree(200), True)
+        tick = ours(scripted_tree(15) if args.profile == "scripted" else heap_tree(int(args.profile)), True)
         cProfile.runctx("for _ in range(2000): tick()", {"tick": tick}, {}, "/tmp/abte_tick.prof")
         pstats.Stats("/tmp/abte_tick.prof").sort_stats("tottime").print_stats(12)
         return
