@@ -13,8 +13,8 @@ BT.CPP is ticked with ``tick_exactly_once``: its ``tick_once`` waits on the wake
 RUNNING root (about 85 us each), which these trees never raise, so the two give the same statuses. Before
 any figure is printed, each runtime ticks a fresh copy of each tree and the root statuses, the calls of
 every leaf and the blackboard's entries must be equal to BT.CPP's (py_trees has its own semantics, so it
-is timed but never compared, and no ratio is printed against it). Figures are best of ``--repeat`` runs; ratios are against this run's
-own BT.CPP.
+is timed but never compared, and no ratio is printed against it). Figures are best of ``--repeat`` runs;
+ratios are against this run's own BT.CPP.
 
     python bench/tick.py [--ticks 20000] [--repeat 3] [--profile 15|200|scripted]
 """

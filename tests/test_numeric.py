@@ -201,8 +201,8 @@ def test_a_leaf_with_one_precondition_ticks_as_the_general_wrapper_does(xml: str
 def test_the_guarded_leaves_are_fused():
     xml = ('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence><L0 _skipIf="a == 1"/><L1 _successIf="b"/>'
            '<L2 _failureIf="a == \'x\'"/></Sequence></BehaviorTree></root>')
+    done = lambda: Status.SUCCESS  # noqa: E731
     tree = runtime.load(parse_tree(xml, palette=runtime_palette()),
-                        {"L0": lambda: Status.SUCCESS, "L1": StatefulLeaf(lambda: Status.SUCCESS, lambda: Status.SUCCESS),
-                         "L2": lambda: Status.SUCCESS})
+                        {"L0": done, "L1": StatefulLeaf(done, done), "L2": done})
     kinds = [type(n).__name__ for n in tree._nodes]
     assert kinds == ["_Sequence", "_GuardedSync", "_Guarded", "_Guarded"]  # b and a == 'x' have no fast path

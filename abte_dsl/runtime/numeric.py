@@ -12,7 +12,7 @@ computes the same value or raises BT.CPP's error. A fast statement changes nothi
 the write, so handing over at any point is exact.
 
 Strings, ``..``, ``~`` and assignments inside an expression have no fast path: :func:`statement` and
-:func:`test` return None for them, and the general evaluation runs alone.
+:func:`condition` return None for them, and the general evaluation runs alone.
 """
 
 from __future__ import annotations
@@ -63,9 +63,9 @@ class Condition:
     def held(self, indent: str) -> str:
         """Statements setting ``held`` to the condition's bool, or to None when it leaves the fast path;
         they read the board's dict as ``data``."""
-        numbers = " and ".join(f"(type({v}) is int or type({v}) is float)" for _, v in self.reads) or "True"
         lines = ["held = None", "try:", *(f"    {v} = data[{k!r}]" for k, v in self.reads),
-                 f"    if {numbers}:", f"        held = {self.test}", "except (KeyError, ScriptFailure):", "    pass"]
+                 f"    if {_numbers(v for _, v in self.reads)}:", f"        held = {self.test}",
+                 "except (KeyError, ScriptFailure):", "    pass"]
         return "".join(f"{indent}{line}\n" for line in lines)
 
 
@@ -94,6 +94,11 @@ def _compiled(source: str):
     return compile(source, "<script>", "exec")
 
 
+def _numbers(names) -> str:
+    """The guard of the fast path: every local read holds an int or a double (not a bool, not EMPTY)."""
+    return " and ".join(f"(type({v}) is int or type({v}) is float)" for v in names) or "True"
+
+
 def _is_test(node: tuple) -> bool:
     return node[0] in _TESTS or (node[0] == "bin" and node[1] in _LOGIC)
 
@@ -109,12 +114,11 @@ class _Writer:
     def function(self, body: str, board, slow):
         """The statement's function: the entries read and checked to be numbers, then ``body``."""
         reads = "".join(f"            {var} = data[{key!r}]\n" for key, var in self.reads.items())
-        numbers = " and ".join(f"(type({v}) is int or type({v}) is float)" for v in self.reads.values()) or "True"
         body = "".join(f"                {line}\n" for line in body.splitlines())
         source = (f"def bind(data, types, writes, slow):\n"
                   f"    def run():\n"
                   f"        try:\n{reads}"
-                  f"            if {numbers}:\n{body}"
+                  f"            if {_numbers(self.reads.values())}:\n{body}"
                   f"        except (KeyError, ScriptFailure):\n"
                   f"            pass\n"
                   f"        return slow()\n"

@@ -4,11 +4,13 @@
 Values are BT.CPP's ``Any`` as Python holds them: ``int`` (int64), ``float`` (double), ``str``, and
 :data:`~.blackboard.EMPTY` for an entry that exists without a value. The rules are
 ``scripting/operators.hpp``'s, with their surprises kept: arithmetic and comparisons give doubles
-(``1 + 2`` is 3.0, ``1 < 2`` is 1.0) while a literal stays an int; both operands are evaluated before ``&&`` or ``||`` looks at them; an int is a bool
-only if it is 0 or 1; ``==`` between doubles allows a float epsilon; a string meets a number through its
-leading digits (or ``true``/``false``, or an enum name); ``a .. b`` of two numbers is empty; an entry keeps
-its first type, so ``a := 1; a := 2.5`` fails and ``a := 1; a := '7'`` stores 7.0; a double becomes text
-with six decimals (``std::to_string``).
+(``1 + 2`` is 3.0, ``1 < 2`` is 1.0) while a literal stays an int; both operands are evaluated before
+``&&`` or ``||`` looks at them; an int is a bool only if it is 0 or 1; ``==`` between doubles allows a
+float epsilon; a string meets a number through its leading digits (or ``true``/``false``, or an enum
+name); ``a .. b`` of two numbers is empty; an entry keeps its first type, so ``a := 1; a := 2.5`` fails
+and ``a := 1; a := '7'`` stores 7.0; a double becomes text with six decimals (``std::to_string``).
+
+Statements on numbers also have a fast path, :mod:`.numeric`, which hands everything else to these.
 """
 
 from __future__ import annotations
