@@ -63,7 +63,10 @@ class AbteErrors(AbteError):
     """Every problem found in one file, reported together as a compiler does, in the order of the file."""
 
     def __init__(self, errors):
-        self.errors = tuple(sorted(errors, key=lambda e: (e.pos.line, e.pos.col)))
+        files: dict[str, int] = {}  # an included file's errors stay together, where it was first met
+        for e in errors:
+            files.setdefault(e.pos.path, len(files))
+        self.errors = tuple(sorted(errors, key=lambda e: (files[e.pos.path], e.pos.line, e.pos.col)))
         first = self.errors[0]
         super().__init__(first.message, first.pos, first.hint)
 
@@ -80,3 +83,19 @@ def raise_all(errors) -> None:
         raise errors[0]
     if errors:
         raise AbteErrors(errors)
+
+
+class Errors(list):
+    """The errors of one input found so far. Each check runs through :meth:`attempt`, which keeps its error
+    and lets reading go on, so that a file reports all its errors together, as a compiler does."""
+
+    def attempt(self, check, *args, default=None):
+        """``check(*args)``, or ``default`` with the error kept."""
+        try:
+            return check(*args)
+        except AbteError as err:
+            self.append(err)
+        return default
+
+    def raise_all(self) -> None:
+        raise_all(self)

@@ -180,22 +180,21 @@ def check_name(name: str, what: str, pos: Position) -> None:
 
 def models_from_element(elem: etree._Element, source) -> list[NodeModel]:
     """The node models of a ``<TreeNodesModel>`` element; ``source`` gives positions."""
-    models = []
-    for child in elem:
-        if not isinstance(child.tag, str):
-            continue
-        pos = source.pos(child)
-        if child.tag not in KINDS:
-            raise AbteError(f"<{child.tag}> is not a node kind", pos,
-                            did_you_mean(child.tag, KINDS, lambda s: f"<{s}>") or "use one of " + ", ".join(KINDS))
-        node_id = child.get("ID")
-        if not node_id:
-            raise AbteError(f"<{child.tag}> model has no ID", pos)
-        check_name(node_id, "node ID", source.pos(child, "ID"))
-        extra = tuple((k, v) for k, v in child.attrib.items() if k != "ID")
-        models.append(NodeModel(node_id, child.tag, _ports(child, source), description=_text(child), pos=pos,
-                                extra=extra))
-    return models
+    return [model_from_element(child, source) for child in elem if isinstance(child.tag, str)]
+
+
+def model_from_element(child: etree._Element, source) -> NodeModel:
+    """One model element of a ``<TreeNodesModel>`` (``<Action ID="…">`` and its ports)."""
+    pos = source.pos(child)
+    if child.tag not in KINDS:
+        raise AbteError(f"<{child.tag}> is not a node kind", pos,
+                        did_you_mean(child.tag, KINDS, lambda s: f"<{s}>") or "use one of " + ", ".join(KINDS))
+    node_id = child.get("ID")
+    if not node_id:
+        raise AbteError(f"<{child.tag}> model has no ID", pos)
+    check_name(node_id, "node ID", source.pos(child, "ID"))
+    extra = tuple((k, v) for k, v in child.attrib.items() if k != "ID")
+    return NodeModel(node_id, child.tag, _ports(child, source), description=_text(child), pos=pos, extra=extra)
 
 
 def _ports(elem, source) -> tuple[Port, ...]:

@@ -19,11 +19,11 @@ from pathlib import Path
 from lxml import etree
 
 from .. import atomic
-from ..errors import AbteError, did_you_mean
+from ..errors import AbteError, Errors, did_you_mean
 from . import comments, script
 from .comments import Comments, collect
 from .convert import converter, to_integer
-from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, models_from_element
+from .nodes import BUILTINS, KINDS, NodeModel, Palette, check_name, model_element, model_from_element
 from .tree import Node
 from .xmlsafe import Source, parse_xml, read_xml
 
@@ -97,10 +97,11 @@ def document(root: Node, tree_id: str = "MainTree", models=()) -> Document:
 # ---------------------------------------------------------------------------------------------- reading
 
 def read_tree(path: str | Path, palette: Palette = BUILTINS, root_dir: str | Path | None = None) -> Document:
-    """Read and check a BT.CPP v4 file; includes may not leave ``root_dir`` (default: the file's folder)."""
+    """Read and check a BT.CPP v4 file; includes may not leave ``root_dir`` (default: the file's folder).
+    Raises :class:`AbteError` with every error found, in the file's order."""
     path = Path(path)
     root_dir = Path(root_dir) if root_dir is not None else path.resolve().parent
-    return _Reader(palette, root_dir.resolve()).document(read_xml(path), path.resolve().parent, ())
+    return _Reader(palette, root_dir.resolve()).read(lambda: read_xml(path), path.resolve().parent)
 
 
 def parse_tree(text: str | bytes, path: str = "<string>", palette: Palette = BUILTINS,
@@ -108,7 +109,7 @@ def parse_tree(text: str | bytes, path: str = "<string>", palette: Palette = BUI
     """Parse and check XML text; ``base_dir`` resolves includes (default: the current folder)."""
     base = Path(base_dir if base_dir is not None else ".").resolve()
     root = Path(root_dir).resolve() if root_dir is not None else base
-    return _Reader(palette, root).document(parse_xml(text, path), base, ())
+    return _Reader(palette, root).read(lambda: parse_xml(text, path), base)
 
 
 def parse_fragment(text: str | bytes, palette: Palette = BUILTINS, path: str = "<fragment>") -> Node:
@@ -118,61 +119,72 @@ def parse_fragment(text: str | bytes, palette: Palette = BUILTINS, path: str = "
     source = parse_xml(text, path)
     reader = _Reader(palette, Path(".").resolve())
     node = reader.node(source.root, source, palette)
-    reader.check_node_tree(node, palette)
+    reader.errors.raise_all()
     return node
 
 
 class _Reader:
+    """One read of a file and its includes. Every check of a name, an attribute, a node or a reference
+    keeps its error and reading goes on (:class:`Errors`), so the file reports them all. What stops
+    reading is what leaves nothing to check: XML that is not well-formed (lxml stops at its first syntax
+    error), a top element that is not ``<root>``, an include that cannot be read, a limit."""
+
     def __init__(self, palette: Palette, root_dir: Path):
         self.base_palette = palette
         self.root_dir = root_dir
         self.loaded: dict[Path, tuple[Document, int]] = {}  # each included file, parsed once, and its expanded size
+        self.errors = Errors()
+        self.broken: set[str] = set()  # node and tree IDs whose definition had an error: not reported where used
+
+    def read(self, source, base: Path) -> Document:
+        """The document ``source()`` parses to, with its includes; raises every error of them all."""
+        doc = None
+        try:
+            doc = self.document(source(), base, ())
+        except AbteError as stop:
+            self.errors.append(stop)
+        self.errors.raise_all()
+        return doc
 
     def document(self, source: Source, base: Path, chain: tuple[Path, ...]) -> Document:
         root = source.root
         if root.tag != "root":
             raise AbteError(f"<{root.tag}> is not a BT.CPP document", source.pos(root),
                             "the top element must be <root BTCPP_format=\"4\">")
-        warnings = self._check_format(root, source)
+        for key in root.keys():
+            self.errors.attempt(_check_root_attribute, key, root, source)
         elems = [e for e in root if isinstance(e.tag, str)]
         for e in elems:
-            if e.tag not in ROOT_CHILDREN:
-                raise AbteError(f"<{e.tag}> cannot stand directly under <root>", source.pos(e),
-                                did_you_mean(e.tag, ROOT_CHILDREN, lambda s: f"<{s}>")
-                                or "use <BehaviorTree>, <TreeNodesModel> or <include>")
+            self.errors.attempt(_check_root_child, e, source)
         sections = [e for e in elems if e.tag == "TreeNodesModel"]
-        if len(sections) > 1:
-            raise AbteError("a second <TreeNodesModel>", source.pos(sections[1]),
-                            "BT.CPP reads only one; merge their models into the first")
+        self.errors.extend(AbteError("a second <TreeNodesModel>", source.pos(e),
+                                     "BT.CPP reads only one; merge their models into the first") for e in sections[1:])
         includes = tuple(self._include(e, source, base, chain) for e in elems if e.tag == "include")
         self._size(includes, base, source.pos(root))
-        models = [m for e in sections for m in models_from_element(e, source)]
-        doc = Document((), "", tuple(models), includes, source.path)
+        doc = Document((), "", tuple(self._models(sections, source)), includes, source.path)
         palette = doc.palette(self.base_palette)
         named = len(elems) > 1  # BT.CPP names a lone <BehaviorTree> itself, only when it is <root>'s one child
-        trees = tuple(self._behavior_tree(e, source, palette, named) for e in elems if e.tag == "BehaviorTree")
-        warnings += tuple(w for _, inc in includes for w in inc.warnings)
+        trees = tuple(t for e in elems if e.tag == "BehaviorTree"
+                      if (t := self._behavior_tree(e, source, palette, named)) is not None)
+        warnings = _format_warnings(root, source) + tuple(w for _, inc in includes for w in inc.warnings)
         doc = replace(doc, trees=trees, main=self._main(root, source, trees, doc), warnings=warnings,
                       comments=collect(root))
-        self._check_document(doc, palette, source)
+        self._check_document(doc)
         return doc
 
-    def _check_format(self, root, source: Source) -> tuple[str, ...]:
-        """BT.CPP 4 loads any ``BTCPP_format`` and warns when it is missing; so do we."""
-        for key in root.keys():
-            if key not in ("BTCPP_format", "main_tree_to_execute") and not key.startswith("_"):
-                raise AbteError(f"unknown attribute '{key}' on <root>", source.pos(root, key),
-                                "<root> takes BTCPP_format and main_tree_to_execute")
-        fmt = root.get("BTCPP_format")
-        if fmt is None:
-            return (f"{source.pos(root)}: warning: <root> has no BTCPP_format (BT.CPP 4 loads it as a v4 file; "
-                    'add BTCPP_format="4")',)
-        if fmt != "4":
-            return (f'{source.pos(root, "BTCPP_format")}: warning: BTCPP_format="{fmt}" is read as BT.CPP v4 '
-                    '(as BT.CPP 4 does)',)
-        return ()
+    def _models(self, sections, source: Source) -> list[NodeModel]:
+        models = []
+        for child in (c for e in sections for c in e if isinstance(c.tag, str)):
+            model = self.errors.attempt(model_from_element, child, source)
+            if model is None:
+                self.broken.add(child.get("ID") or "")
+            else:
+                models.append(model)
+        return models
 
     def _include(self, elem, source: Source, base: Path, chain: tuple[Path, ...]) -> tuple[str, Document]:
+        """An included document; one that cannot be read stops reading (its trees and nodes would be
+        reported missing everywhere), as a missing ``#include`` stops a C compiler."""
         pos = source.pos(elem)
         if elem.get("ros_pkg") is not None:
             raise AbteError("<include ros_pkg=...> needs ROS", pos, "use a path relative to this file")
@@ -202,96 +214,133 @@ class _Reader:
                             "include each file once, from one place")
         return size
 
-    def _behavior_tree(self, elem, source: Source, palette: Palette, named: bool) -> Node:
-        pos = source.pos(elem)
-        tree_id = elem.get("ID")
-        if tree_id is None and not named:
-            tree_id = "BehaviorTree_0"  # BT.CPP's own name for it
-        elif not tree_id:
-            raise AbteError("<BehaviorTree> has no ID", pos,
-                            "BT.CPP names a <BehaviorTree> only when it is the one element under <root>")
-        check_name(tree_id, "tree ID", source.pos(elem, "ID"))
-        if tree_id in palette and tree_id != "SubTree":
-            raise AbteError(f"tree ID '{tree_id}' is also a node ID", source.pos(elem, "ID"),
-                            "BT.CPP cannot tell them apart; rename the tree")
+    def _behavior_tree(self, elem, source: Source, palette: Palette, named: bool) -> Node | None:
+        """The tree, or ``None`` when it has no ID or no child (its nodes are checked all the same)."""
+        tree_id = self._tree_id(elem, source, palette, named)
         for key in elem.keys():
             if key != "ID" and not key.startswith("_") and key not in GROOT_METADATA:
-                raise AbteError(f"unknown attribute '{key}' on <BehaviorTree>", source.pos(elem, key))
-        kids = [c for c in elem if isinstance(c.tag, str)]
+                self.errors.append(AbteError(f"unknown attribute '{key}' on <BehaviorTree>", source.pos(elem, key)))
+        kids = tuple(self.node(c, source, palette) for c in elem if isinstance(c.tag, str))
         if len(kids) != 1:
-            raise AbteError(f"<BehaviorTree ID=\"{tree_id}\"> has {len(kids)} children", pos,
-                            "a BehaviorTree has exactly one child; wrap several in a <Sequence>")
-        attrs = dict(elem.attrib) | {"ID": tree_id}
-        return Node("BehaviorTree", attrs, (self.node(kids[0], source, palette),), pos)
+            named_tree = f'<BehaviorTree ID="{tree_id}">' if tree_id else "<BehaviorTree>"
+            self.errors.append(AbteError(f"{named_tree} has {len(kids)} children", source.pos(elem),
+                                         "a BehaviorTree has exactly one child; wrap several in a <Sequence>"))
+        if tree_id is None or not kids:
+            self.broken.add(tree_id or "")
+            return None
+        return Node("BehaviorTree", dict(elem.attrib) | {"ID": tree_id}, kids, source.pos(elem))
+
+    def _tree_id(self, elem, source: Source, palette: Palette, named: bool) -> str | None:
+        tree_id = elem.get("ID")
+        if tree_id is None and not named:
+            return "BehaviorTree_0"  # BT.CPP's own name for it
+        if not tree_id:
+            self.errors.append(AbteError("<BehaviorTree> has no ID", source.pos(elem),
+                                         "BT.CPP names a <BehaviorTree> only when it is the one element under <root>"))
+            return None
+        self.errors.attempt(check_name, tree_id, "tree ID", source.pos(elem, "ID"))
+        if tree_id in palette and tree_id != "SubTree":
+            self.errors.append(AbteError(f"tree ID '{tree_id}' is also a node ID", source.pos(elem, "ID"),
+                                         "BT.CPP cannot tell them apart; rename the tree"))
+        return tree_id
 
     def node(self, elem, source: Source, palette: Palette) -> Node:
-        """Convert one element (explicit syntax becomes compact) and check it against the palette."""
-        if not isinstance(elem.tag, str):
-            raise AbteError("unexpected XML content", source.pos(elem))
-        pos = source.pos(elem)
+        """Convert one element (explicit syntax becomes compact) and check it against the palette; the
+        checks of a node that is unknown or of the wrong kind are left out (they would only repeat it)."""
         attrs = dict(elem.attrib)
-        tag = elem.tag
-        if tag in KINDS and tag != "SubTree":
-            tag = attrs.pop("ID", None)
-            if not tag:
-                raise AbteError(f"<{elem.tag}> without ID", pos, f'write <{elem.tag} ID="NodeName"/> or <NodeName/>')
-            model = palette.require(tag, pos)
-            if model.kind != elem.tag:
-                raise AbteError(f"<{tag}> is a {model.kind}, not a {elem.tag}", pos)
-        model = palette.require(tag, pos)
-        if model.kind == "SubTree" and not attrs.get("ID"):
-            raise AbteError("<SubTree> has no ID", pos, "name the tree it runs: <SubTree ID=\"TreeID\"/>")
-        self._check_ports(model, attrs, elem, source)
-        children = tuple(self.node(c, source, palette) for c in elem if isinstance(c.tag, str))
-        return Node(tag, attrs, children, pos)
+        tag = attrs.pop("ID", None) or elem.tag if elem.tag in KINDS and elem.tag != "SubTree" else elem.tag
+        pos = source.pos(elem)
+        model = None if tag in self.broken else self.errors.attempt(_model, elem, tag, attrs, pos, palette)
+        if model is not None:
+            self._check_ports(model, attrs, elem, source)
+        node = Node(tag, attrs, tuple(self.node(c, source, palette) for c in elem if isinstance(c.tag, str)), pos)
+        if model is not None:
+            self.errors.attempt(check_children, node, model)
+        return node
 
     def _check_ports(self, model: NodeModel, attrs: dict, elem, source: Source) -> None:
         for key in attrs:
             if key in CONDITIONS:
-                script.check(attrs[key], key, source.pos(elem, key))
+                self.errors.attempt(script.check, attrs[key], key, source.pos(elem, key))
         if model.kind == "SubTree":
             return  # every attribute of a SubTree is a port remapping
         for key in attrs:
-            if key in ("name", "ID") or key.startswith("_"):
-                continue
-            if model.port(key) is None:
-                declared = ", ".join(p.name for p in model.ports)
-                hint = did_you_mean(key, [p.name for p in model.ports]) or (
-                    f"its ports are {declared}" if declared else f"<{model.id}> has no ports") 
-                hint += "; editor metadata goes in _-prefixed attributes"
-                raise AbteError(f"port '{key}' is not declared for <{model.id}>", source.pos(elem, key), hint)
-            if model.builtin:
-                _check_literal(model, key, attrs[key], source.pos(elem, key))
-            if model.builtin and (model.id, key) in SCRIPT_PORTS:
-                _check_script_port(model, key, attrs[key], source.pos(elem, key))
+            if key not in ("name", "ID") and not key.startswith("_"):
+                self.errors.attempt(_check_port, model, key, attrs[key], source.pos(elem, key))
 
     def _main(self, root, source: Source, trees: tuple[Node, ...], doc: Document) -> str:
         main = root.get("main_tree_to_execute")
         known = doc.all_trees() | {t.get("ID"): t for t in trees}
-        if main is not None:
-            if main not in known:
-                raise AbteError(f"main_tree_to_execute names no tree '{main}'",
-                                source.pos(root, "main_tree_to_execute"),
-                                did_you_mean(main, known) or "trees here: " + ", ".join(known))
-            return main
-        # several trees and no main: a library of subtrees, whose caller names the tree (as in BT.CPP)
-        return trees[0].get("ID") if len(trees) == 1 else ""
+        if main is None:
+            # several trees and no main: a library of subtrees, whose caller names the tree (as in BT.CPP)
+            return trees[0].get("ID") if len(trees) == 1 else ""
+        if main not in known and main not in self.broken:
+            self.errors.append(AbteError(f"main_tree_to_execute names no tree '{main}'",
+                                         source.pos(root, "main_tree_to_execute"),
+                                         did_you_mean(main, known) or "trees here: " + ", ".join(known)))
+        return main
 
-    def _check_document(self, doc: Document, palette: Palette, source: Source) -> None:
+    def _check_document(self, doc: Document) -> None:
         seen: dict[str, Node] = {}
         for _, inc in doc.includes:
             seen.update((t.get("ID"), t) for t in inc.trees)
         for t in doc.trees:
             if t.get("ID") in seen:
-                raise AbteError(f"tree ID '{t.get('ID')}' is defined twice", t.pos)
+                self.errors.append(AbteError(f"tree ID '{t.get('ID')}' is defined twice", t.pos))
             seen[t.get("ID")] = t
-        for t in doc.trees:
-            self.check_node_tree(t.children[0], palette)
-        check_subtrees(doc)
+        self.errors.extend(subtree_errors(doc, self.broken))
 
-    def check_node_tree(self, root: Node, palette: Palette) -> None:
-        for node in root.walk():
-            check_children(node, palette[node.tag])
+
+def _check_root_attribute(key: str, root, source: Source) -> None:
+    if key not in ("BTCPP_format", "main_tree_to_execute") and not key.startswith("_"):
+        raise AbteError(f"unknown attribute '{key}' on <root>", source.pos(root, key),
+                        "<root> takes BTCPP_format and main_tree_to_execute")
+
+
+def _check_root_child(elem, source: Source) -> None:
+    if elem.tag not in ROOT_CHILDREN:
+        raise AbteError(f"<{elem.tag}> cannot stand directly under <root>", source.pos(elem),
+                        did_you_mean(elem.tag, ROOT_CHILDREN, lambda s: f"<{s}>")
+                        or "use <BehaviorTree>, <TreeNodesModel> or <include>")
+
+
+def _format_warnings(root, source: Source) -> tuple[str, ...]:
+    """BT.CPP 4 loads any ``BTCPP_format`` and warns when it is missing; so do we."""
+    fmt = root.get("BTCPP_format")
+    if fmt is None:
+        return (f"{source.pos(root)}: warning: <root> has no BTCPP_format (BT.CPP 4 loads it as a v4 file; "
+                'add BTCPP_format="4")',)
+    if fmt != "4":
+        return (f'{source.pos(root, "BTCPP_format")}: warning: BTCPP_format="{fmt}" is read as BT.CPP v4 '
+                '(as BT.CPP 4 does)',)
+    return ()
+
+
+def _model(elem, tag: str, attrs: dict, pos, palette: Palette) -> NodeModel:
+    """The model of a node element whose compact tag is ``tag`` (``elem.tag`` may be its kind)."""
+    if elem.tag in KINDS and elem.tag != "SubTree":
+        if tag == elem.tag:
+            raise AbteError(f"<{elem.tag}> without ID", pos, f'write <{elem.tag} ID="NodeName"/> or <NodeName/>')
+        model = palette.require(tag, pos)
+        if model.kind != elem.tag:
+            raise AbteError(f"<{tag}> is a {model.kind}, not a {elem.tag}", pos)
+    model = palette.require(tag, pos)
+    if model.kind == "SubTree" and not attrs.get("ID"):
+        raise AbteError("<SubTree> has no ID", pos, "name the tree it runs: <SubTree ID=\"TreeID\"/>")
+    return model
+
+
+def _check_port(model: NodeModel, key: str, value: str, pos) -> None:
+    if model.port(key) is None:
+        declared = ", ".join(p.name for p in model.ports)
+        hint = did_you_mean(key, [p.name for p in model.ports]) or (
+            f"its ports are {declared}" if declared else f"<{model.id}> has no ports")
+        raise AbteError(f"port '{key}' is not declared for <{model.id}>", pos,
+                        hint + "; editor metadata goes in _-prefixed attributes")
+    if model.builtin:
+        _check_literal(model, key, value, pos)
+    if model.builtin and (model.id, key) in SCRIPT_PORTS:
+        _check_script_port(model, key, value, pos)
 
 
 def _check_script_port(model: NodeModel, key: str, value: str, pos) -> None:
@@ -346,32 +395,34 @@ def _check_parallel(node: Node) -> None:
                             "negative counts are taken from the child total: -1 means all")
 
 
-def check_subtrees(doc: Document) -> None:
-    """Every ``<SubTree ID>`` names a tree, and no tree reaches itself through SubTrees."""
+def subtree_errors(doc: Document, broken=frozenset()):
+    """Every ``<SubTree ID>`` that names no tree, and every way a tree reaches itself through SubTrees;
+    references to the ``broken`` trees (already reported) are left out."""
     trees = doc.all_trees()
     calls: dict[str, list[Node]] = {}
     for tree_id, root in trees.items():
-        calls[tree_id] = root.find_all("SubTree")
+        calls[tree_id] = [sub for sub in root.find_all("SubTree") if sub.get("ID") and sub.get("ID") not in broken]
         for sub in calls[tree_id]:
             if sub.get("ID") not in trees:
-                raise AbteError(f"<SubTree ID=\"{sub.get('ID')}\"> names no tree", sub.pos,
+                yield AbteError(f"<SubTree ID=\"{sub.get('ID')}\"> names no tree", sub.pos,
                                 did_you_mean(sub.get("ID"), trees) or "trees here: " + ", ".join(trees))
     state: dict[str, int] = {}
 
-    def visit(tree_id: str, stack: list[str]) -> None:
+    def visit(tree_id: str, stack: list[str]):
+        """Depth-first along the SubTree calls: a call to a tree on the stack closes a cycle."""
         state[tree_id] = 1
         for sub in calls[tree_id]:
             target = sub.get("ID")
             if state.get(target) == 1:
                 cycle = " -> ".join(stack[stack.index(target):] + [target])
-                raise AbteError(f"recursive SubTree: {cycle}", sub.pos, "a tree may not contain itself")
-            if target not in state:
-                visit(target, stack + [target])
+                yield AbteError(f"recursive SubTree: {cycle}", sub.pos, "a tree may not contain itself")
+            elif target in trees and target not in state:
+                yield from visit(target, stack + [target])
         state[tree_id] = 2
 
     for tree_id in trees:
         if tree_id not in state:
-            visit(tree_id, [tree_id])
+            yield from visit(tree_id, [tree_id])
 
 
 # ---------------------------------------------------------------------------------------------- writing

@@ -257,10 +257,7 @@ def read_grammar(path: str | Path) -> Grammar:
 def parse_grammar(text: str, path: str = "<string>") -> Grammar:
     """Parse BNF text; raise :class:`AbteError` on a syntax error, a duplicate or undefined rule, or a rule
     with no finite derivation."""
-    try:
-        tree = _bnf_parser().parse(text)
-    except UnexpectedInput as err:
-        raise _syntax_error(err, text, path) from None
+    tree = _parse_bnf(text, path)
     ponyge = any(t.type == "BARE" for t in tree.scan_values(lambda v: isinstance(v, Token)))
     if len(tree.children) > MAX_RULES:
         raise AbteError(f"grammar has {len(tree.children)} rules, over the limit of {MAX_RULES}", Position(path, 1, 1))
@@ -280,6 +277,28 @@ def parse_grammar(text: str, path: str = "<string>") -> Grammar:
     raise_all(_undefined(grammar))
     raise_all(_infinite(grammar))
     return grammar
+
+
+def _parse_bnf(text: str, path: str) -> Tree:
+    """The parse tree of BNF text, or every syntax error in it. Lark's LALR parser calls ``recover`` at each
+    error and goes on: the lexer skips the rest of a line it cannot read (an unterminated string is the
+    one such line, as no token spans lines), and the parser drops a token no rule can start with. Text
+    before the first rule is one error, however many tokens it holds."""
+    errors: list[UnexpectedInput] = []
+
+    def recover(err: UnexpectedInput) -> bool:
+        if isinstance(err, UnexpectedCharacters):
+            state = err.interactive_parser.lexer_thread.state
+            start = state.line_ctr.char_pos
+            end = text.find("\n", start)
+            state.line_ctr.feed(text[start:end if end >= 0 else len(text)] or text[start:start + 1])
+        if not (isinstance(err, UnexpectedToken) and any(isinstance(e, UnexpectedToken) for e in errors)):
+            errors.append(err)
+        return True
+
+    tree = _bnf_parser().parse(text, on_error=recover)
+    raise_all(_syntax_error(err, text, path) for err in errors)
+    return tree
 
 
 def _syntax_error(err: UnexpectedInput, text: str, path: str) -> AbteError:
