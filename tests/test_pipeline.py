@@ -178,6 +178,22 @@ def test_an_interrupted_run_says_so_and_writes_nothing(tmp_path, monkeypatch):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+def test_run_warns_of_a_walled_in_task_once_as_check_does(tmp_path):
+    # T2 at (16, 16) is walled in by four obstacles: check warns of it, and run says the same before it runs.
+    walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'
+                    for a, b, c, d in ((15, 17, 15, 15), (15, 17, 17, 17), (15, 15, 16, 16), (17, 17, 16, 16)))
+    text = TINY.read_text().replace("../grammars/", f"{ROOT}/grammars/").replace("</world>", walls + "</world>")
+    (tmp_path / "s.xml").write_text(text)
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    checked = CliRunner().invoke(main, ["check", str(tmp_path / "s.xml")])
+    warning = next(line for line in checked.stderr.splitlines() if "walled in" in line)
+    assert checked.exit_code == 0 and warning.startswith(f"{tmp_path / 's.xml'}:28:5: warning: task 'T2'")
+    ran = run_cli("run", str(tmp_path / "s.xml"), "--out", str(tmp_path / "out"), "--no-images", "--json")
+    assert ran.stderr.splitlines()[0] == warning and ran.stderr.count("walled in") == 1  # once, before the run
+    metrics = json.loads(ran.stdout)
+    assert metrics["tasks_accomplished"] < metrics["tasks_total"]
+
+
 # ------------------------------------------------------------------------------------------ the options
 
 @pytest.fixture(scope="module")

@@ -87,11 +87,15 @@ def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]
     return palette_files, str(command), str(greedy) if greedy.is_file() else None
 
 
-def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], **overrides):
-    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with."""
+def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], warn: bool = False,
+                 **overrides):
+    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with; ``warn`` prints
+    the scenario's warnings on stderr, as ``abte check`` does."""
     from ..pipeline import read_project
-    from ..world.scenario import read_scenario
+    from ..world.scenario import read_scenario_warned
 
-    scenario = read_scenario(scenario_path, **overrides)
+    scenario, warnings = read_scenario_warned(scenario_path, **overrides)
+    for warning in warnings if warn else ():
+        click.echo(warning, err=True)
     return scenario, read_project(*project_paths(scenario_path, command_path, palettes))
 

@@ -224,7 +224,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     from ..pipeline import RunOptions, run
     from ..report import metrics_json, write_files
 
-    scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
+    scenario, project = load_project(scenario_path, command_path, palettes, warn=True, **overrides)
     failures = known_failures(fail, scenario)
     inputs = run_inputs(scenario_path, scenario, command_path, palettes)
     if not no_images and shutil.which("dot") is None:

@@ -56,8 +56,14 @@ def read_scenario(path: str | Path, *, tasks: int | None = None, groups: int | N
     """Read and check a scenario; ``tasks`` keeps the first N of an explicit list (or generates N),
     ``groups`` replaces the team by that many generated groups, ``energy`` sets every robot's E0.
     Raises :class:`AbteError` with every error found."""
+    return read_scenario_warned(path, tasks=tasks, groups=groups, energy=energy)[0]
+
+
+def read_scenario_warned(path: str | Path, *, tasks: int | None = None, groups: int | None = None,
+                         energy: float | None = None) -> tuple[Scenario, list[str]]:
+    """:func:`read_scenario`, and the scenario's warnings as ``abte check`` gives them (walled-in tasks, …)."""
     check_overrides(tasks, groups, energy)
-    return _Reader(read_xml(path)).scenario(tasks, groups, energy)[0]
+    return _Reader(read_xml(path)).scenario(tasks, groups, energy)
 
 
 def check_file(path: str | Path, palette=None) -> list[str]:
