@@ -220,6 +220,57 @@ def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
     assert not (project / "out").exists() and leftovers(project) == []
 
 
+def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    """Every file below ``folder``: its bytes and its modification time."""
+    return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+HELD_DOT = """#!/bin/sh
+# graphviz's dot with its input held back: says it started, and the real dot waits {hold} s for the DOT source
+{{ : > "{ready}/$$"; sleep {hold}; cat; }} | "{dot}" "$@"
+"""
+
+
+@pytest.mark.requires("dot")
+@pytest.mark.parametrize("group, hold", [(True, 30), (False, 1)], ids=["ctrl-c-to-the-group", "sigint-to-abte"])
+def test_an_interrupt_while_dot_runs_keeps_the_previous_output_and_leaves_nothing(project, tmp_path_factory,
+                                                                                  group, hold):
+    # Ctrl-C at a terminal sends SIGINT to the whole process group, abte and its dot processes alike;
+    # `kill -INT` to abte alone leaves the running dot to finish its drawing, which abte must then drop.
+    # To land the signal while dot runs, every time, the `dot` first on PATH is the real one fed only after
+    # `hold` seconds, through a script that marks in `ready` when it starts; the test signals at the mark.
+    previous = project / "out" / "robots"  # what an earlier run wrote: abte's marker, a drawing, metrics
+    previous.mkdir(parents=True)
+    (project / "out" / atomic.MARKER).write_text(atomic.MARKER_TEXT)
+    (project / "out" / "metrics.json").write_text("{}\n")
+    (previous / "R1-1.svg").write_text("<svg/>\n")
+    before, inputs = snapshot(project / "out"), snapshot(project / "scenarios") | snapshot(project / "trees")
+    ready, held = tmp_path_factory.mktemp("ready"), tmp_path_factory.mktemp("bin")
+    (held / "dot").write_text(HELD_DOT.format(ready=ready, dot=shutil.which("dot"), hold=hold))
+    (held / "dot").chmod(0o755)
+    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "run", "scenarios/tiny.xml", "--out", "out"],
+                            cwd=project, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PATH": f"{held}{os.pathsep}{os.environ['PATH']}"},
+                            start_new_session=True)  # its own group, as a shell gives a command
+    deadline = time.monotonic() + 60
+    while not any(ready.iterdir()) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert any(ready.iterdir()), proc.communicate()
+    time.sleep(0.2)  # the real dot is up, waiting for its input
+    if group:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted: nothing was written to out" in err and "Traceback" not in err
+    assert snapshot(project / "out") == before  # the previous run's output, as it was: no drawing, no stray file
+    assert snapshot(project / "scenarios") | snapshot(project / "trees") == inputs
+    assert leftovers(project) == [] and sorted(p.name for p in project.iterdir()) == ["grammars", "out",
+                                                                                       "scenarios", "trees"]
+
+
 def test_an_interrupt_while_drawing_writes_no_drawing_afterwards(tmp_path, monkeypatch, palette):
     from abte_dsl import report
     from abte_dsl.bt import render
