@@ -30,7 +30,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ..bt.nodes import Palette
-from ..errors import AbteError, Position, did_you_mean, raise_all
+from ..errors import AbteError, Errors, Position, did_you_mean, raise_all
 
 INFINITE = math.inf
 MAX_TREE_DEPTH = 7          # Table 1: the behavior tree's depth (Node.depth() of the phenotype)
@@ -261,13 +261,9 @@ def parse_grammar(text: str, path: str = "<string>") -> Grammar:
     ponyge = any(t.type == "BARE" for t in tree.scan_values(lambda v: isinstance(v, Token)))
     if len(tree.children) > MAX_RULES:
         raise AbteError(f"grammar has {len(tree.children)} rules, over the limit of {MAX_RULES}", Position(path, 1, 1))
-    rules, errors = [], []
-    for node in tree.children:
-        try:
-            rules.append(_rule(node, text, path, ponyge))
-        except AbteError as err:
-            errors.append(err)
-    raise_all(errors)
+    errors = Errors()
+    rules = [rule for node in tree.children if (rule := errors.attempt(_rule, node, text, path, ponyge))]
+    errors.raise_all()
     if not rules:
         raise AbteError("grammar has no rules", Position(path, 1, 1), 'write one as <start> ::= "text" | <other>')
     if sum(len(r.alternatives) for r in rules) > MAX_ALTERNATIVES:
@@ -465,13 +461,10 @@ def _depth_errors(grammar: Grammar, max_derivation_depth: int, max_tree_depth: i
 
 def _tag_errors(grammar: Grammar, palette: Palette | None) -> list[AbteError]:
     """Each alternative of a tree grammar is balanced XML (so every phenotype is), naming palette nodes."""
-    errors = []
+    errors = Errors()
     for rule in grammar.rules:
         for alt in rule.alternatives:
-            try:
-                _check_balanced(rule, alt, palette)
-            except AbteError as err:
-                errors.append(err)
+            errors.attempt(_check_balanced, rule, alt, palette)
     return errors
 
 
