@@ -103,7 +103,7 @@ def read_tree(path: str | Path, palette: Palette = BUILTINS, root_dir: str | Pat
     Raises :class:`AbteError` with every error found, in the file's order."""
     path = Path(path)
     root_dir = Path(root_dir) if root_dir is not None else path.resolve().parent
-    return _Reader(palette, root_dir.resolve()).read(lambda: read_xml(path), path.resolve().parent)
+    return _Reader(palette, root_dir.resolve()).read(read_xml(path), path.resolve().parent)
 
 
 def parse_tree(text: str | bytes, path: str = "<string>", palette: Palette = BUILTINS,
@@ -111,7 +111,7 @@ def parse_tree(text: str | bytes, path: str = "<string>", palette: Palette = BUI
     """Parse and check XML text; ``base_dir`` resolves includes (default: the current folder)."""
     base = Path(base_dir if base_dir is not None else ".").resolve()
     root = Path(root_dir).resolve() if root_dir is not None else base
-    return _Reader(palette, root).read(lambda: parse_xml(text, path), base)
+    return _Reader(palette, root).read(parse_xml(text, path), base)
 
 
 def parse_fragment(text: str | bytes, palette: Palette = BUILTINS, path: str = "<fragment>") -> Node:
@@ -138,11 +138,11 @@ class _Reader:
         self.errors = Errors()
         self.broken: set[str] = set()  # node and tree IDs whose definition had an error: not reported where used
 
-    def read(self, source, base: Path) -> Document:
-        """The document ``source()`` parses to, with its includes; raises every error of them all."""
+    def read(self, source: Source, base: Path) -> Document:
+        """The document and its includes; raises every error of them all."""
         doc = None
         try:
-            doc = self.document(source(), base, ())
+            doc = self.document(source, base, ())
         except AbteError as stop:
             self.errors.append(stop)
         self.errors.raise_all()
