@@ -164,8 +164,8 @@ def test_sample_is_seeded_and_varied():
     assert len(set(first)) > 10
 
 
-@pytest.mark.parametrize("grammar, digest", [(PAPER, "1a1900af53a4fc3c"), (TEMPLATE, "879576f61d5639e2"),
-                                             (SYMBOLIC, "5e29c5c461300d3c")])
+@pytest.mark.parametrize("grammar, digest", [(PAPER, "7698376023c50960"), (TEMPLATE, "31c597cf8ddfc4af"),
+                                             (SYMBOLIC, "a5d55adc58d0e1ab")])
 def test_grown_genomes_are_pinned(grammar, digest):
     """Growing and encoding draw the same random numbers in the same order as when they were made fast."""
     rng, tables, out = random.Random(7), Mapper(grammar).tables, []

@@ -59,7 +59,7 @@ def test_the_target_scores_zero_to_rounding_and_x_its_distance(fitness):
 
 
 def test_sampled_phenotypes_score_exactly_as_ponyge_scores_them(fitness):
-    phenotypes = sample(QUARTIC, 150, random.Random(3), Limits(max_derivation_depth=9))
+    phenotypes = sample(QUARTIC, 150, random.Random(6), Limits(max_derivation_depth=9))
     for phenotype in phenotypes:
         ours, theirs = fitness(phenotype), ponyge_score(fitness, phenotype)
         assert ours == theirs or (math.isinf(ours) and math.isnan(theirs)), phenotype

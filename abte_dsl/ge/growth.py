@@ -114,8 +114,9 @@ def grow_derivation(tables: Tables, rng: random.Random | None, target: int, limi
 
     ``grow`` picks any alternative that still fits; ``full`` prefers recursive alternatives so that every
     branch reaches ``target``; ``pi_grow`` expands the frontier in random order (position independent) and
-    keeps one branch recursive until ``target`` is reached. ``pick`` chooses among the fitting
-    alternatives instead of ``rng`` (property tests draw them, so that failures shrink)."""
+    takes recursive alternatives everywhere until one branch reaches ``target`` (PonyGE2's PI grow).
+    ``pick`` chooses among the fitting alternatives instead of ``rng`` (property tests draw them, so that
+    failures shrink)."""
     growth = tables.growth
     draws = Draws(rng) if rng is not None else None
     root = growth.root(target, limits)
@@ -171,21 +172,25 @@ class _Grown:
 
 def _position_independent(growth: Growth, draws: Draws | None, pick, root: int, target: int,
                           max_nodes: int) -> Grown | None:
-    """PI grow: expand a random open rule each time; one branch stays recursive until ``target``."""
+    """PI grow, as PonyGE2's ``pi_grow``: expand a random open rule each time; while no branch of the tree
+    has reached ``target``, and whenever no other open rule could recurse, the rule takes a recursive
+    alternative that fits (any that fits otherwise). So every branch grows until one is deep enough."""
     tree = _Grown(root, 1)
-    frontier, deepest, expanded = [tree], 0, 0
+    frontier, deepest, expanded = [tree], 1, 0
+    recursive = [any(r) for r in growth.tables.recursive]
     while frontier:
         expanded += 1
         if expanded > max_nodes:
             return None
         node = frontier.pop(draws.below(len(frontier)))
-        deepest = max(deepest, node.depth)
         if not growth.options(node.state, False):
             return None
-        want_deep = deepest < target and node.depth >= max((f.depth for f in frontier), default=0)
+        want_deep = deepest < target or not any(recursive[growth.rule[f.state]] for f in frontier)
         node.choice = (pick or draws.choice)(growth.options(node.state, want_deep))
         node.children = [_Grown(e, node.depth + 1) for e in reversed(growth.pushes[node.state][node.choice])
                          if e >= 0]
+        if node.children:
+            deepest = max(deepest, node.depth + 1)
         frontier.extend(reversed(node.children))
     return _read(growth, tree)
 
