@@ -33,9 +33,6 @@ class Fused:
     def __init__(self, tick_once: Tick):
         self.tick_once = tick_once
 
-    def tick_exactly_once(self) -> Status:
-        return self.tick_once()
-
     def reset(self) -> None:
         """Nothing to do: a fused tree keeps no state."""
 
