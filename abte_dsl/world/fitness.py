@@ -28,10 +28,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .. import runtime
-from ..runtime.fused import Fused, Fuser
 from ..bt.nodes import Palette
 from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
+from ..runtime.fused import Fused, Fuser
 from .loop import alone, clock_of
 from .rescue import TaskState, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
