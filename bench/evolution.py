@@ -11,14 +11,18 @@ scenario:
 - ``done``: the share of robots whose team simulation ends ``done``;
 - ``coverage``: mean high-priority coverage of the team simulation (``coverage_pct``, as ``abte run``);
 - ``evals``: mean fitness evaluations until the run first reached its final best;
-- ``wall``: mean wall time of one robot's GE (seconds; on a loaded machine this is noisy).
+- ``cpu``: mean CPU time of one robot's GE (seconds, the worker process's own time, so a loaded machine
+  slows it less than it does wall time).
 
 The ``template`` row is the reference: the same engine on ``grammars/abte_template.bnf``.
 
     python bench/evolution.py [--quick] [--workers 2] [--seeds 1-10] [--variants a,b] [--scenarios a,b]
+                              [--runs FILE]
 
-``--quick``: seeds 1-2, the variants ``today``, ``default`` and ``template``. ``--json FILE`` keeps the
-rows; ``--table FILE...`` prints the table of kept rows again (several files are merged).
+``--quick``: seeds 1-2, the variants ``today``, ``default`` and ``template``. ``--runs FILE`` keeps every
+robot's run as one JSON line as soon as it ends, and a rerun with the same file skips the runs it holds,
+so a long ablation can be stopped and resumed (a line cut short by a kill is run again);
+``--table FILE...`` prints the table of the runs kept in those files, without running anything.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import argparse
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
@@ -74,12 +79,13 @@ def setup(scenario: str, variant: str, seed: int):
 def robot_run(scenario: str, variant: str, seed: int, robot: str, tasks: tuple[str, ...]) -> dict:
     """One robot's GE as ``abte run`` runs it, and what its best tree does alone in the world."""
     loaded, _ = setup(scenario, variant, seed)
-    start = time.perf_counter()
+    start = time.process_time()
     evolved = evolve_robot(loaded, read_grammar(loaded.grammar), robot, tasks)
-    wall = time.perf_counter() - start
+    cpu = time.process_time() - start
     result = Fitness(loaded, robot, tasks).evaluate_phenotype(evolved.phenotype)
-    return {"robot": robot, "phenotype": evolved.phenotype, "works": result.finished == len(tasks),
-            "evals": evaluations_to_best(evolved.history), "wall": wall}
+    return {"variant": variant, "scenario": scenario, "seed": seed, "robot": robot,
+            "phenotype": evolved.phenotype, "works": result.finished == len(tasks),
+            "evals": evaluations_to_best(evolved.history), "cpu": cpu}
 
 
 def evaluations_to_best(history) -> int:
@@ -110,24 +116,67 @@ def plans(scenarios: list[str]) -> dict[str, dict[str, tuple[str, ...]]]:
     return out
 
 
-def measure(variants, scenarios, seeds, workers: int) -> list[dict]:
+def measure(variants, scenarios, seeds, workers: int, runs: Path | None) -> list[dict]:
+    """Every robot's run of every (variant, scenario, seed), then each group's team simulation."""
     allocation = plans(scenarios)
     jobs = [(s, v, seed, rid, tasks) for v in variants for s in scenarios for seed in seeds
             for rid, tasks in allocation[s].items() if tasks]
-    with ProcessPoolExecutor(workers) as pool:
-        done = list(pool.map(robot_run, *zip(*jobs), chunksize=1))
-    groups: dict[tuple, list[dict]] = {}
-    for (s, v, seed, *_), result in zip(jobs, done):
-        groups.setdefault((v, s, seed), []).append(result)
-    rows = []
-    for (v, s, seed), robots in groups.items():
-        rows.append({"variant": v, "scenario": s, "seed": seed, "robots": robots, **team_run(s, v, seed, robots)})
-    return rows
+    kept = {key(r): r for r in read_runs(runs)} if runs else {}
+    todo = [job for job in jobs if key_of_job(job) not in kept]
+    with ProcessPoolExecutor(workers) as pool, (open_runs(runs) if runs else nullcontext()) as out:
+        for result in pool.map(robot_run, *zip(*todo), chunksize=1) if todo else ():
+            kept[key(result)] = result
+            if out:
+                out.write(json.dumps(result) + "\n")
+                out.flush()
+    return team_rows([kept[key_of_job(job)] for job in jobs], allocation)
+
+
+def key(run: dict) -> tuple:
+    return run["variant"], run["scenario"], run["seed"], run["robot"]
+
+
+def key_of_job(job: tuple) -> tuple:
+    scenario, variant, seed, robot, _ = job
+    return variant, scenario, seed, robot
+
+
+def open_runs(path: Path):
+    """The ``--runs`` file opened for appending, after the line a kill cut short (if any) is ended."""
+    out = path.open("a")
+    if out.tell() and not path.read_bytes().endswith(b"\n"):
+        out.write("\n")
+    return out
+
+
+def read_runs(path: Path) -> list[dict]:
+    """The runs kept in a ``--runs`` file; a last line cut short by a kill is left out."""
+    if not path.exists():
+        return []
+    runs = []
+    for line in path.read_text().splitlines():
+        try:
+            runs.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return runs
+
+
+def team_rows(runs: list[dict], allocation: dict) -> list[dict]:
+    """One row per (variant, scenario, seed) whose every robot has run: its robots' runs and the team
+    simulation of their trees."""
+    groups: dict[tuple, dict[str, dict]] = {}
+    for run in runs:
+        groups.setdefault((run["variant"], run["scenario"], run["seed"]), {})[run["robot"]] = run
+    whole = {k: robots for k, robots in groups.items()
+             if set(robots) == {rid for rid, tasks in allocation[k[1]].items() if tasks}}
+    return [{"variant": v, "scenario": s, "seed": seed, "robots": list(robots.values()),
+             **team_run(s, v, seed, list(robots.values()))} for (v, s, seed), robots in whole.items()]
 
 
 def table(rows: list[dict], variants, scenarios) -> str:
-    lines = ["| variant | scenario | works | done | coverage % (min-max) | evals to best | wall s/robot |",
-             "|---|---|---:|---:|---:|---:|---:|"]
+    lines = ["| variant | scenario | seeds | works | done | coverage % (min-max) | evals to best | CPU s/robot |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
     for v in variants:
         for s in scenarios:
             group = [r for r in rows if r["variant"] == v and r["scenario"] == s]
@@ -137,10 +186,15 @@ def table(rows: list[dict], variants, scenarios) -> str:
             covs = [r["coverage"] for r in group]
             works = sum(x["works"] for x in robots)
             done, total = sum(r["done"] for r in group), sum(r["team"] for r in group)
-            lines.append(f"| {v} | {s} | {works}/{len(robots)} | {done}/{total} | {mean(covs):.1f} "
-                         f"({min(covs):.1f}-{max(covs):.1f}) | {mean([x['evals'] for x in robots]):.0f} | "
-                         f"{mean([x['wall'] for x in robots]):.2f} |")
+            lines.append(f"| {v} | {s} | {seed_span(group)} | {works}/{len(robots)} | {done}/{total} | "
+                         f"{mean(covs):.1f} ({min(covs):.1f}-{max(covs):.1f}) | "
+                         f"{mean([x['evals'] for x in robots]):.0f} | {mean([x['cpu'] for x in robots]):.2f} |")
     return "\n".join(lines)
+
+
+def seed_span(group: list[dict]) -> str:
+    seeds = sorted(r["seed"] for r in group)
+    return f"{seeds[0]}-{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ",".join(map(str, seeds))
 
 
 def mean(values) -> float:
@@ -155,8 +209,8 @@ def seed_range(text: str) -> list[int]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="seeds 1-2 and the main variants")
-    parser.add_argument("--json", default=None, help="write the rows here")
-    parser.add_argument("--table", nargs="+", default=None, help="print the table of rows written before")
+    parser.add_argument("--runs", type=Path, default=None, help="keep each robot's run here; resume from it")
+    parser.add_argument("--table", type=Path, nargs="+", default=None, help="print the table of runs kept before")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seeds", default=None, help="e.g. 1-10 (default: 1-10, or 1-2 with --quick)")
     parser.add_argument("--variants", default=None, help="comma-separated, from: " + ", ".join(VARIANTS))
@@ -165,16 +219,15 @@ def main() -> None:
     variants = args.variants.split(",") if args.variants else list(QUICK if args.quick else VARIANTS)
     scenarios = args.scenarios.split(",") if args.scenarios else list(SCENARIOS)
     if args.table:
-        rows = [r for path in args.table for r in json.loads(Path(path).read_text())]
+        runs = [run for path in args.table for run in read_runs(path)]
+        rows = team_rows(runs, plans(sorted({run["scenario"] for run in runs})))
         variants = [v for v in VARIANTS if any(r["variant"] == v for r in rows)]
         scenarios = [s for s in SCENARIOS if any(r["scenario"] == s for r in rows)]
         print(table(rows, variants, scenarios))
         return report_failures(rows)
     seeds = seed_range(args.seeds or ("1-2" if args.quick else "1-10"))
     start = time.perf_counter()
-    rows = measure(variants, scenarios, seeds, args.workers)
-    if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1))
+    rows = measure(variants, scenarios, seeds, args.workers, args.runs)
     print(f"seeds {seeds[0]}-{seeds[-1]}, {args.workers} workers, {time.perf_counter() - start:.0f} s wall\n")
     print(table(rows, variants, scenarios))
     report_failures(rows)
