@@ -147,9 +147,10 @@
     <task id="T120" type="Excavation" x="56" y="80"/>
   </tasks>
   <auction order="priority" reply_timeout="1.0"/>
-  <!-- The GE searches grammars/abte_template.bnf: the family of trees around the fixed tree that
-       produced the published figures (reference/README.md); see docs/experiments.md. -->
-  <evolution grammar="../grammars/abte_template.bnf" population="100" generations="100"
+  <!-- The GE searches the paper's grammar (Eq. 5-13). grammars/abte_template.bnf, the family of trees
+       around the fixed tree that produced the published figures (reference/README.md), gives the same
+       figures: "abte experiment" with that grammar (docs/experiments.md). -->
+  <evolution grammar="../grammars/disaster_rescue.bnf" population="100" generations="100"
              max_depth="7" crossover="variable_onepoint" crossover_probability="0.75"
              mutation_probability="0.01" tournament_size="2" elite="1" seed="1"/>
   <fitness alpha="0.02" beta="0.05" gamma="1" unfinished_penalty="10000"/>

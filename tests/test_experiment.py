@@ -26,7 +26,10 @@ from abte_dsl.errors import AbteError
 from abte_dsl.experiment import EXPERIMENTS, METRICS, SUITES, Cell, parse_range, read_results, run_sweep, series
 
 ROOT = Path(__file__).resolve().parent.parent
-SMALL = ["coverage-vs-tasks", "--tasks-range", "12,16", "--seeds", "2", "--methods", "abte,greedy"]
+# These tests are about the sweep (cells, workers, resumption), not the grammar: they evolve from the
+# template grammar, whose GE converges on copies and so costs a fraction of the paper grammar's.
+TEMPLATE = ["--grammar", "grammars/abte_template.bnf"]
+SMALL = ["coverage-vs-tasks", "--tasks-range", "12,16", "--seeds", "2", "--methods", "abte,greedy", *TEMPLATE]
 
 
 def fake_metrics(cell: Cell) -> dict:
@@ -107,7 +110,8 @@ def kill_after_first_rows(args: list[str], results: Path, rows: int = 1, timeout
 
 def test_a_killed_sweep_resumes_keeping_finished_rows(tmp_path, monkeypatch):
     out = tmp_path / "sweep"
-    args = ["coverage-vs-tasks", "--tasks-range", "12:24:4", "--methods", "abte,greedy", "--out", str(out)]
+    args = ["coverage-vs-tasks", "--tasks-range", "12:24:4", "--methods", "abte,greedy", *TEMPLATE,
+            "--out", str(out)]
     kill_after_first_rows(args, out / "results.csv")
     before = (out / "results.csv").read_text().splitlines()
     cells = EXPERIMENTS["coverage-vs-tasks"].cells(("abte", "greedy"), (1,))
