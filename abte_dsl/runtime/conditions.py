@@ -18,6 +18,7 @@ from __future__ import annotations
 from ..bt.xml import CONDITIONS
 from . import numeric
 from .actions import Code
+from .controls import FOLDED
 from .leaves import StatefulLeaf, _bad_result, _StatefulLeaf, _SyncLeaf
 from .status import _LEAF_RESULT, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
@@ -32,8 +33,32 @@ def condition(built, scripts: dict[str, Code]):
         (name, code), = scripts.items()
         return _guarded_leaf(built, code, _TAKES[name]) or _Guarded(built, scripts)
     if all(k in ("_onSuccess", "_onFailure", "_post") for k in scripts):
+        if type(built) in FOLDED and built.after is None:
+            built.after = _after(scripts)
+            return built
         return _Posted(built, scripts)
     return _Conditioned(built, scripts)
+
+
+def _after(scripts: dict[str, Code]):
+    """``after(status)``: after a SUCCESS ``_onSuccess``, after a FAILURE ``_onFailure``, then ``_post``
+    (``TreeNode::checkPostConditions``), for a control that runs its post-conditions itself."""
+    post = [scripts["_post"].run] if "_post" in scripts else []
+    success, failure = ([scripts[k].run for k in (name,) if k in scripts] + post for name in ("_onSuccess", "_onFailure"))
+    if len(success) > 1 or len(failure) > 1:
+        runs = {SUCCESS: tuple(success), FAILURE: tuple(failure)}
+
+        def after(s: int) -> None:
+            for run in runs[s]:
+                run()
+        return after
+    on_success, on_failure = success[0] if success else None, failure[0] if failure else None
+
+    def after_one(s: int) -> None:  # at most one script each way: the common case, one call
+        run = on_success if s == SUCCESS else on_failure
+        if run is not None:
+            run()
+    return after_one
 
 
 class _Conditioned:

@@ -10,12 +10,17 @@ from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, TickError, _halt_c
 
 
 class _Control(_Node):
-    __slots__ = ("children", "n")
+    """``after``, when not None, is the control's post-conditions folded in (:mod:`.conditions`):
+    ``after(status)`` runs them when the control completes, as its last step. Only the Sequences and
+    Fallbacks (:data:`FOLDED`) call it; the other controls' post-conditions wrap them."""
+
+    __slots__ = ("children", "n", "after")
 
     def __init__(self, node: Node, children: list):
         self.node, self.status = node, IDLE  # _Node's, inlined
         self.children = tuple(children)
         self.n = len(children)
+        self.after = None
 
     def reset_children(self) -> None:
         """``ControlNode::resetChildren`` (also ``haltChildren(0)``)."""
@@ -54,6 +59,8 @@ class _Sequence(_Control):
                     c.status = IDLE
                 self.idx = 0
                 self.status = FAILURE
+                if self.after is not None:
+                    self.after(FAILURE)
                 return FAILURE
             if s == SKIPPED:
                 self.skipped += 1
@@ -70,6 +77,8 @@ class _Sequence(_Control):
         if all_skipped:
             return SKIPPED
         self.status = result
+        if self.after is not None:
+            self.after(result)
         return result
 
     def halt(self) -> None:
@@ -100,6 +109,8 @@ class _Fallback(_Sequence):
                     c.status = IDLE
                 self.idx = 0
                 self.status = SUCCESS
+                if self.after is not None:
+                    self.after(SUCCESS)
                 return SUCCESS
             if s == SKIPPED:
                 self.skipped += 1
@@ -145,6 +156,8 @@ class _SequenceWithMemory(_Sequence):
         for c in self.children[self.idx:]:
             _halt_child(c)
         self.status = stop
+        if self.after is not None:
+            self.after(stop)
         return stop
 
     def halt(self) -> None:
@@ -180,14 +193,18 @@ class _ReactiveSequence(_Control):
             if s == stop:
                 self.reset_children()
                 self.status = stop
+                if self.after is not None:
+                    self.after(stop)
                 return stop
             if s == SKIPPED:
                 _halt_child(c)
         self.reset_children()
         if all_skipped:
             return SKIPPED
-        self.status = self._through
-        return self._through
+        self.status = s = self._through
+        if self.after is not None:
+            self.after(s)
+        return s
 
 
 class _ReactiveFallback(_ReactiveSequence):
@@ -389,6 +406,8 @@ class _AsyncSequence(_SequenceWithMemory):
         self.reset_children()
         self.idx = 0
         self.status = stop
+        if self.after is not None:
+            self.after(stop)
         return stop
 
     halt = restart = _Sequence.halt
@@ -399,3 +418,8 @@ class _AsyncFallback(_AsyncSequence):
 
     __slots__ = ()
     _stop = SUCCESS
+
+
+# The controls that run their post-conditions themselves (``_Control.after``).
+FOLDED = frozenset({_Sequence, _Fallback, _SequenceWithMemory, _AsyncSequence, _AsyncFallback,
+                    _ReactiveSequence, _ReactiveFallback})

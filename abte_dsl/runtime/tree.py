@@ -34,9 +34,11 @@ class Tree:
         tick that completes. A completing control resets its children, halting the RUNNING ones, and a
         halt or a completion rewinds a Sequence or Fallback; what is left (the count of SKIPPED children)
         is cleared when the node is next ticked from IDLE. With leaves that return only SUCCESS or
-        FAILURE every tick completes, so each tick depends on nothing but what the leaves read."""
+        FAILURE every tick completes, so each tick depends on nothing but what the leaves read. (A control
+        with post-conditions folded in, ``after``, writes the board: not memoryless.)"""
         if self._memoryless is None:
-            self._memoryless = all(type(n) in _MEMORYLESS for n in self._nodes)
+            self._memoryless = all(type(n) in _MEMORYLESS and getattr(n, "after", None) is None
+                                   for n in self._nodes)
         return self._memoryless
 
     def tick_once(self) -> Status:
