@@ -24,6 +24,7 @@ from .status import _LEAF_RESULT, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
 PRE, POST = CONDITIONS[:4], CONDITIONS[4:]
 _TAKES = {"_failureIf": FAILURE, "_successIf": SUCCESS, "_skipIf": SKIPPED}
+_NAMES = {"IDLE": IDLE, "RUNNING": RUNNING, "SKIPPED": SKIPPED}  # written into the leaves' ticks
 
 
 def condition(built, scripts: dict[str, Code]):
@@ -196,12 +197,12 @@ def _guarded_leaf(built, code: Code, takes: int):
     if type(built) is _StatefulLeaf:
         leaf = _GuardedStateful(built.node, StatefulLeaf(built.on_start, built.on_running, built.on_halted))
         calls = (leaf.on_start, leaf.on_running)
-        source = _STATEFUL_TICK.format(held=held, taken=_indented(taken, 16))
+        source = _STATEFUL_TICK.format(held=held, taken=_indented(taken, 16), **_NAMES)
     else:
         leaf = _GuardedSync(built.node, built.fn)
         calls = (leaf.fn, leaf.fn)
-        source = _SYNC_TICK.format(held=held, taken=_indented(taken, 16))
-    bind = numeric.define(source, IDLE=IDLE, RUNNING=RUNNING, SKIPPED=SKIPPED)
+        source = _SYNC_TICK.format(held=held, taken=_indented(taken, 16), **_NAMES)
+    bind = numeric.define(source)
     leaf.tick = bind(leaf, code.board._data, code.truth, *calls, _LEAF_RESULT, _bad_result)
     return leaf
 
@@ -210,27 +211,28 @@ def _indented(text: str, width: int) -> str:
     return "".join(" " * width + line.strip() + "\n" for line in text.splitlines())
 
 
-# _StatefulLeaf.tick and _SyncLeaf.tick, with the precondition tested from IDLE (holds: the general test)
+# _StatefulLeaf.tick and _SyncLeaf.tick, with the precondition tested from IDLE (holds: the general test);
+# the statuses are written in as numbers, as the ticks' globals are numeric's
 _STATEFUL_TICK = """\
 def bind(leaf, data, holds, start, running, results, bad):
     def tick():
         prev = leaf.status
-        if prev == IDLE:
+        if prev == {IDLE}:
 {held}\
             if held is None:
                 held = holds()
             if held:
 {taken}\
             r = start()
-        elif prev == RUNNING:
+        elif prev == {RUNNING}:
             r = running()
         else:
             return prev
         try:
             s = results[r]
         except (KeyError, TypeError):
-            raise bad(leaf.node, "on_start" if prev == IDLE else "on_running", r) from None
-        if s != SKIPPED:
+            raise bad(leaf.node, "on_start" if prev == {IDLE} else "on_running", r) from None
+        if s != {SKIPPED}:
             leaf.status = s
         return s
     return tick
@@ -239,7 +241,7 @@ def bind(leaf, data, holds, start, running, results, bad):
 _SYNC_TICK = """\
 def bind(leaf, data, holds, fn, _fn, results, bad):
     def tick():
-        if leaf.status == IDLE:
+        if leaf.status == {IDLE}:
 {held}\
             if held is None:
                 held = holds()
@@ -250,7 +252,7 @@ def bind(leaf, data, holds, fn, _fn, results, bad):
             s = results[r]
         except (KeyError, TypeError):
             raise bad(leaf.node, "returned", r) from None
-        if s != SKIPPED:
+        if s != {SKIPPED}:
             leaf.status = s
         return s
     return tick

@@ -82,11 +82,19 @@ def condition(node: tuple, enums: Mapping[str, int]) -> Condition | None:
     return Condition(tuple(writer.reads.items()), test)
 
 
-def define(source: str, **scope) -> Callable:
-    """The function ``bind`` that ``source`` (written here or by a caller from a :class:`Condition`) defines."""
-    scope.update(ScriptFailure=ScriptFailure, _divide=_divide, to_bool=to_bool, to_int=to_int)
-    exec(_compiled(source), scope)  # noqa: S102 - source written from a parsed script, never from input text
+def define(source: str) -> Callable:
+    """The function ``bind`` that ``source`` (written here or by a caller from a :class:`Condition`) defines.
+
+    Every function written here has the same globals, :data:`_NAMES`, which are never changed: the same
+    source gives the same code object (:func:`_compiled`), and the interpreter's caches of a code object's
+    global and builtin names stay valid only while it always meets the same globals."""
+    scope: dict = {}
+    exec(_compiled(source), _NAMES, scope)  # noqa: S102 - source written from a parsed script, never from input text
     return scope["bind"]
+
+
+_NAMES = {"ScriptFailure": ScriptFailure, "_divide": _divide, "to_bool": to_bool, "to_int": to_int,
+          "__builtins__": __builtins__}
 
 
 @lru_cache(maxsize=4096)
