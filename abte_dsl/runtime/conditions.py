@@ -41,25 +41,24 @@ def condition(built, scripts: dict[str, Code]):
     return _Conditioned(built, scripts)
 
 
-def _after(scripts: dict[str, Code]):
-    """``after(status)``: after a SUCCESS ``_onSuccess``, after a FAILURE ``_onFailure``, then ``_post``
-    (``TreeNode::checkPostConditions``), for a control that runs its post-conditions itself."""
+def _after(scripts: dict[str, Code]) -> tuple:
+    """``after[status]`` for a control that runs its post-conditions itself: after a SUCCESS
+    ``_onSuccess``, after a FAILURE ``_onFailure``, then ``_post`` (``TreeNode::checkPostConditions``);
+    None where there is nothing to run."""
     post = [scripts["_post"].run] if "_post" in scripts else []
-    success, failure = ([scripts[k].run for k in (name,) if k in scripts] + post for name in ("_onSuccess", "_onFailure"))
-    if len(success) > 1 or len(failure) > 1:
-        runs = {SUCCESS: tuple(success), FAILURE: tuple(failure)}
+    runs = ([scripts[k].run for k in (name,) if k in scripts] + post for name in ("_onSuccess", "_onFailure"))
+    return (None, None, *(_in_turn(r) for r in runs))
 
-        def after(s: int) -> None:
-            for run in runs[s]:
-                run()
-        return after
-    on_success, on_failure = success[0] if success else None, failure[0] if failure else None
 
-    def after_one(s: int) -> None:  # at most one script each way: the common case, one call
-        run = on_success if s == SUCCESS else on_failure
-        if run is not None:
-            run()
-    return after_one
+def _in_turn(runs: list):
+    """One call running ``runs`` in turn: the only one itself, None for none."""
+    if len(runs) <= 1:
+        return runs[0] if runs else None
+
+    def run() -> None:
+        for step in runs:
+            step()
+    return run
 
 
 class _Conditioned:

@@ -10,8 +10,8 @@ from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, TickError, _halt_c
 
 
 class _Control(_Node):
-    """``after``, when not None, is the control's post-conditions folded in (:mod:`.conditions`):
-    ``after(status)`` runs them when the control completes, as its last step. Only the Sequences and
+    """``after``, when not None, is the control's post-conditions folded in (:mod:`.conditions`): when
+    the control completes with ``status``, ``after[status]`` (if not None) runs them, as its last step. Only the Sequences and
     Fallbacks (:data:`FOLDED`) call it; the other controls' post-conditions wrap them."""
 
     __slots__ = ("children", "n", "after")
@@ -44,27 +44,38 @@ class _Sequence(_Control):
         self.idx = self.skipped = 0
 
     def tick(self) -> int:
+        """The common case first; the place is kept in a local and stored where the tick ends, or where a
+        child raises (as BT.CPP's stays)."""
         if self.status == IDLE or self.status == SKIPPED:
             self.skipped = 0
         self.status = RUNNING
-        children, n = self.children, self.n
-        while self.idx < n:
-            s = children[self.idx].tick()
-            if s == RUNNING:
-                return RUNNING
-            if s == FAILURE:
-                for c in children:  # reset_children, inlined: this is the hot path
-                    if c.status == RUNNING:
-                        c.halt()
-                    c.status = IDLE
-                self.idx = 0
-                self.status = FAILURE
-                if self.after is not None:
-                    self.after(FAILURE)
-                return FAILURE
-            if s == SKIPPED:
-                self.skipped += 1
-            self.idx += 1
+        children, n, i = self.children, self.n, self.idx
+        try:
+            while i < n:
+                s = children[i].tick()
+                if s == SUCCESS:
+                    i += 1
+                elif s == RUNNING:
+                    self.idx = i
+                    return RUNNING
+                elif s == FAILURE:
+                    for c in children:  # reset_children, inlined: this is the hot path
+                        if c.status == RUNNING:
+                            c.halt()
+                        c.status = IDLE
+                    self.idx = 0
+                    self.status = FAILURE
+                    after = self.after
+                    if after is not None and after[FAILURE] is not None:
+                        after[FAILURE]()
+                    return FAILURE
+                else:
+                    if s == SKIPPED:
+                        self.skipped += 1
+                    i += 1
+        except BaseException:
+            self.idx = i
+            raise
         return self._done(SUCCESS)
 
     def _done(self, result: int) -> int:
@@ -77,8 +88,9 @@ class _Sequence(_Control):
         if all_skipped:
             return SKIPPED
         self.status = result
-        if self.after is not None:
-            self.after(result)
+        after = self.after
+        if after is not None and after[result] is not None:
+            after[result]()
         return result
 
     def halt(self) -> None:
@@ -97,24 +109,33 @@ class _Fallback(_Sequence):
         if self.status == IDLE or self.status == SKIPPED:
             self.skipped = 0
         self.status = RUNNING
-        children, n = self.children, self.n
-        while self.idx < n:
-            s = children[self.idx].tick()
-            if s == RUNNING:
-                return RUNNING
-            if s == SUCCESS:
-                for c in children:  # reset_children, inlined
-                    if c.status == RUNNING:
-                        c.halt()
-                    c.status = IDLE
-                self.idx = 0
-                self.status = SUCCESS
-                if self.after is not None:
-                    self.after(SUCCESS)
-                return SUCCESS
-            if s == SKIPPED:
-                self.skipped += 1
-            self.idx += 1
+        children, n, i = self.children, self.n, self.idx
+        try:
+            while i < n:
+                s = children[i].tick()
+                if s == FAILURE:
+                    i += 1
+                elif s == RUNNING:
+                    self.idx = i
+                    return RUNNING
+                elif s == SUCCESS:
+                    for c in children:  # reset_children, inlined: this is the hot path
+                        if c.status == RUNNING:
+                            c.halt()
+                        c.status = IDLE
+                    self.idx = 0
+                    self.status = SUCCESS
+                    after = self.after
+                    if after is not None and after[SUCCESS] is not None:
+                        after[SUCCESS]()
+                    return SUCCESS
+                else:
+                    if s == SKIPPED:
+                        self.skipped += 1
+                    i += 1
+        except BaseException:
+            self.idx = i
+            raise
         return self._done(FAILURE)
 
 
@@ -156,8 +177,9 @@ class _SequenceWithMemory(_Sequence):
         for c in self.children[self.idx:]:
             _halt_child(c)
         self.status = stop
-        if self.after is not None:
-            self.after(stop)
+        after = self.after
+        if after is not None and after[stop] is not None:
+            after[stop]()
         return stop
 
     def halt(self) -> None:
@@ -178,33 +200,45 @@ class _ReactiveSequence(_Control):
     def tick(self) -> int:
         self.status = RUNNING
         all_skipped = True
-        stop = self._stop
-        for c in self.children:
+        stop, through, children = self._stop, self._through, self.children
+        for c in children:
             s = c.tick()
-            if s != SKIPPED:
+            if s == through:
                 all_skipped = False
-            if s == RUNNING:
-                for other in self.children:  # haltChild, inlined: this is the hot path
+            elif s == RUNNING:
+                for other in children:  # haltChild, inlined: this is the hot path
                     if other is not c:
                         if other.status == RUNNING:
                             other.halt()
                         other.status = IDLE
                 return RUNNING
-            if s == stop:
-                self.reset_children()
+            elif s == stop:
+                for other in children:  # reset_children, inlined
+                    if other.status == RUNNING:
+                        other.halt()
+                    other.status = IDLE
                 self.status = stop
-                if self.after is not None:
-                    self.after(stop)
+                after = self.after
+                if after is not None and after[stop] is not None:
+                    after[stop]()
                 return stop
-            if s == SKIPPED:
-                _halt_child(c)
-        self.reset_children()
+            elif s == SKIPPED:
+                if c.status == RUNNING:  # _halt_child, inlined
+                    c.halt()
+                c.status = IDLE
+            else:
+                all_skipped = False
+        for c in children:  # reset_children, inlined
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
         if all_skipped:
             return SKIPPED
-        self.status = s = self._through
-        if self.after is not None:
-            self.after(s)
-        return s
+        self.status = through
+        after = self.after
+        if after is not None and after[through] is not None:
+            after[through]()
+        return through
 
 
 class _ReactiveFallback(_ReactiveSequence):
@@ -406,8 +440,9 @@ class _AsyncSequence(_SequenceWithMemory):
         self.reset_children()
         self.idx = 0
         self.status = stop
-        if self.after is not None:
-            self.after(stop)
+        after = self.after
+        if after is not None and after[stop] is not None:
+            after[stop]()
         return stop
 
     halt = restart = _Sequence.halt
