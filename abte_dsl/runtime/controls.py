@@ -76,7 +76,19 @@ class _Sequence(_Control):
         except BaseException:
             self.idx = i
             raise
-        return self._done(SUCCESS)
+        skipped = self.skipped  # _done, inlined
+        for c in children:
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
+        self.idx = self.skipped = 0
+        if skipped == n:
+            return SKIPPED
+        self.status = SUCCESS
+        after = self.after
+        if after is not None and after[SUCCESS] is not None:
+            after[SUCCESS]()
+        return SUCCESS
 
     def _done(self, result: int) -> int:
         all_skipped = self.skipped == self.n
@@ -136,7 +148,19 @@ class _Fallback(_Sequence):
         except BaseException:
             self.idx = i
             raise
-        return self._done(FAILURE)
+        skipped = self.skipped  # _done, inlined
+        for c in children:
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
+        self.idx = self.skipped = 0
+        if skipped == n:
+            return SKIPPED
+        self.status = FAILURE
+        after = self.after
+        if after is not None and after[FAILURE] is not None:
+            after[FAILURE]()
+        return FAILURE
 
 
 class _SequenceWithMemory(_Sequence):

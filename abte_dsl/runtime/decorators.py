@@ -156,15 +156,19 @@ class _RunOnce(_Decorator):
     """``RunOnceNode``: after the child first completes, SKIPPED (``then_skip``) or that status forever.
     A halt does not forget it; only ``Tree.reset`` does (a new BT.CPP tree)."""
 
-    __slots__ = ("then_skip", "ran", "result")
+    __slots__ = ("then_skip", "skips", "ran", "result")
 
     def __init__(self, node: Node, child, then_skip: _Port):
         super().__init__(node, child)
         self.then_skip, self.ran, self.result = then_skip, False, IDLE
+        self.skips = then_skip.value if then_skip.key is None else None  # a literal, read once
 
     def tick(self) -> int:
         if self.ran:
-            if self.then_skip.read():
+            skips = self.skips
+            if skips is None:
+                skips = self.then_skip.read()
+            if skips:
                 return SKIPPED
             self.status = self.result
             return self.result
