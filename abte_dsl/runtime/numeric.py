@@ -213,6 +213,7 @@ class _Writer:
         if node[0] == "bin":  # && and ||: both operands are cast, whatever the first gives
             return f"({self.truth(node[2])} {'&' if node[1] == '&&' else '|'} {self.truth(node[3])})"
         ops, operands = node[1], node[2]
+        exact = self.exact_comparison(ops, operands)
         left, tests = self.real_or_int(operands[0]), []
         for i, (op, operand) in enumerate(zip(ops, operands[1:])):
             right = self.real_or_int(operand)
@@ -223,7 +224,22 @@ class _Writer:
             else:
                 tests.append(_compare(op, left, right))
             left = right
-        return f"({' and '.join(tests)})"
+        doubles = f"({' and '.join(tests)})"
+        return doubles if exact is None else f"({exact[0]} if {exact[1]} else {doubles})"
+
+    def exact_comparison(self, ops: tuple, operands: tuple) -> tuple[str, str] | None:
+        """An entry compared with one int literal of at most SMALL: on an int entry Python's comparison
+        gives the doubles' (both exact, or too far apart for the epsilon to matter), without converting.
+        The comparison and its guard, or None."""
+        kinds = [x[0] for x in operands]
+        if len(ops) != 1 or sorted(kinds) != ["lit", "name"]:
+            return None
+        (_, key), (_, number) = sorted(operands, key=lambda x: x[0] != "name")
+        if type(number) is not int or abs(number) > SMALL or key in self.enums:
+            return None
+        v = self.name(key)[0]
+        a, b = (v, repr(number)) if kinds[0] == "name" else (repr(number), v)
+        return f"{a} {ops[0]} {b}", f"type({v}) is int"
 
     # ------------------------------------------------------------------ assignment
 
