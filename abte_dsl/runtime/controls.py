@@ -35,7 +35,13 @@ class _Control(_Node):
 
 
 class _Sequence(_Control):
-    """``SequenceNode`` (not async): resumes at the running child; a failure resets every child."""
+    """``SequenceNode`` (not async): resumes at the running child; a failure resets every child.
+
+    Between two resets the children are ticked in turn, so those after ``idx`` are IDLE and, when none was
+    skipped, those before it completed: none is RUNNING, and a completing Sequence resets them by setting
+    their statuses alone. A skipped child may be RUNNING (a control keeps the RUNNING it set when all its
+    children skip, as BT.CPP's do), so after a skip the full reset runs. (``skipped`` counts the skips
+    since the Sequence last started from IDLE, which its children always are then.)"""
 
     __slots__ = ("idx", "skipped")
 
@@ -59,10 +65,11 @@ class _Sequence(_Control):
                     self.idx = i
                     return RUNNING
                 elif s == FAILURE:
-                    for c in children:  # reset_children, inlined: this is the hot path
-                        if c.status == RUNNING:
-                            c.halt()
-                        c.status = IDLE
+                    if self.skipped:
+                        self.reset_children()
+                    else:  # none of them can be RUNNING: resetChildren, inlined
+                        for c in children:
+                            c.status = IDLE
                     self.idx = 0
                     self.status = FAILURE
                     after = self.after
@@ -77,10 +84,11 @@ class _Sequence(_Control):
             self.idx = i
             raise
         skipped = self.skipped  # _done, inlined
-        for c in children:
-            if c.status == RUNNING:
-                c.halt()
-            c.status = IDLE
+        if skipped:
+            self.reset_children()
+        else:
+            for c in children:
+                c.status = IDLE
         self.idx = self.skipped = 0
         if skipped == n:
             return SKIPPED
@@ -131,10 +139,11 @@ class _Fallback(_Sequence):
                     self.idx = i
                     return RUNNING
                 elif s == SUCCESS:
-                    for c in children:  # reset_children, inlined: this is the hot path
-                        if c.status == RUNNING:
-                            c.halt()
-                        c.status = IDLE
+                    if self.skipped:
+                        self.reset_children()
+                    else:  # none of them can be RUNNING: resetChildren, inlined
+                        for c in children:
+                            c.status = IDLE
                     self.idx = 0
                     self.status = SUCCESS
                     after = self.after
@@ -149,10 +158,11 @@ class _Fallback(_Sequence):
             self.idx = i
             raise
         skipped = self.skipped  # _done, inlined
-        for c in children:
-            if c.status == RUNNING:
-                c.halt()
-            c.status = IDLE
+        if skipped:
+            self.reset_children()
+        else:
+            for c in children:
+                c.status = IDLE
         self.idx = self.skipped = 0
         if skipped == n:
             return SKIPPED
@@ -252,9 +262,7 @@ class _ReactiveSequence(_Control):
                 c.status = IDLE
             else:
                 all_skipped = False
-        for c in children:  # reset_children, inlined
-            if c.status == RUNNING:
-                c.halt()
+        for c in children:  # each completed, or was skipped and reset: resetChildren, inlined
             c.status = IDLE
         if all_skipped:
             return SKIPPED
