@@ -59,12 +59,18 @@ class Condition:
 
     reads: tuple[tuple[str, str], ...]  # (entry, local)
     test: str
+    exact: str | None = None  # an entry against an int literal: the test when the entry is an int
 
     def held(self, indent: str) -> str:
         """Statements setting ``held`` to the condition's bool, or to None when it leaves the fast path;
         they read the board's dict as ``data``."""
-        lines = ["held = None", "try:", *(f"    {v} = data[{k!r}]" for k, v in self.reads),
-                 f"    if {_numbers(v for _, v in self.reads)}:", f"        held = {self.test}",
+        if self.exact is None:
+            tests = [f"    if {_numbers(v for _, v in self.reads)}:", f"        held = {self.test}"]
+        else:
+            (_, v), = self.reads
+            tests = [f"    if type({v}) is int:", f"        held = {self.exact}",
+                     f"    elif type({v}) is float:", f"        held = {self.test}"]
+        lines = ["held = None", "try:", *(f"    {v} = data[{k!r}]" for k, v in self.reads), *tests,
                  "except (KeyError, ScriptFailure):", "    pass"]
         return "".join(f"{indent}{line}\n" for line in lines)
 
@@ -79,7 +85,8 @@ def condition(node: tuple, enums: Mapping[str, int]) -> Condition | None:
         test = writer.test(node)
     except _Unsupported:
         return None
-    return Condition(tuple(writer.reads.items()), test)
+    exact = writer.exact_comparison(node[1], node[2]) if node[0] == "cmp" else None
+    return Condition(tuple(writer.reads.items()), test, exact and exact[0])
 
 
 def define(source: str) -> Callable:
