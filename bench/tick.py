@@ -13,10 +13,14 @@ BT.CPP is ticked with ``tick_exactly_once``: its ``tick_once`` waits on the wake
 RUNNING root (about 85 us each), which these trees never raise, so the two give the same statuses. Before
 any figure is printed, each runtime ticks a fresh copy of each tree and the root statuses, the calls of
 every leaf and the blackboard's entries must be equal to BT.CPP's (py_trees has its own semantics, so it
-is timed but never compared, and no ratio is printed against it). Figures are best of ``--repeat`` runs;
-ratios are against this run's own BT.CPP.
+is timed but never compared, and no ratio is printed against it).
 
-    python bench/tick.py [--ticks 20000] [--repeat 3] [--profile 15|200|scripted]
+Times are CPU time (``time.process_time``: BT.CPP runs in this process, on this thread), so other work on
+a loaded machine counts less. Each of ``--repeat`` rounds times every runtime once, one after the other;
+a figure is the best round's ticks per second, and a ratio the median over the rounds of that round's
+ratio to BT.CPP, so a change of load between rounds moves both sides of a ratio alike.
+
+    python bench/tick.py [--ticks 20000] [--repeat 5] [--profile 15|200|scripted]
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import argparse
 import cProfile
 import itertools
 import pstats
+import statistics
 import time
 
 from abte_dsl import runtime
@@ -145,14 +150,12 @@ def pytrees(tree: Node):
 
 # ------------------------------------------------------------------------------------------ measuring
 
-def rate(tick, ticks: int, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(ticks):
-            tick()
-        best = min(best, time.perf_counter() - start)
-    return ticks / best
+def rate(tick, ticks: int) -> float:
+    """Ticks per second of CPU time."""
+    start = time.process_time()
+    for _ in range(ticks):
+        tick()
+    return ticks / max(time.process_time() - start, 1e-9)
 
 
 CHECKED = {"abte (StatefulLeaf)": lambda tree, calls: ours(tree, True, calls),
@@ -179,7 +182,8 @@ def check_same_work(tree: Node, ticks: int, runners: dict) -> None:
                              f"blackboards equal {done[2] == reference[2]}")
 
 
-def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, float]:
+def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, list[float]]:
+    """Every runner's ticks per second in each of ``repeat`` rounds (the runners take turns in a round)."""
     runners = dict(CHECKED)
     try:
         import behaviortreepy  # noqa: F401
@@ -189,33 +193,39 @@ def bench(tree: Node, ticks: int, repeat: int, with_pytrees: bool) -> dict[str, 
     makers = {label: (lambda make=make: make(tree, None)) for label, make in runners.items()}
     if with_pytrees:
         makers["py_trees (not compared)"] = lambda: pytrees(tree)
-    figures = {}
+    ticking = {}
     for label, make in makers.items():
         try:
-            tick = make()
+            ticking[label] = make()
         except ImportError:
             continue
-        figures[label] = rate(tick, ticks, repeat)
-    return figures
+    rounds = [{label: rate(tick, ticks) for label, tick in ticking.items()} for _ in range(repeat)]
+    return {label: [r[label] for r in rounds] for label in ticking}
 
 
-def report(title: str, figures: dict[str, float]) -> None:
-    print(f"\n{title}, ticks per second (the same statuses, leaf calls and blackboard as BT.CPP):")
-    for label, value in figures.items():
-        ratio = f"{value / figures['behaviortreepy']:5.2f}x behaviortreepy" if label.startswith("abte") else ""
-        print(f"  {label:24s} {value:12,.0f}   {ratio}")
+def report(title: str, figures: dict[str, list[float]]) -> None:
+    baseline = figures["behaviortreepy"]
+    print(f"\n{title} (the same statuses, leaf calls and blackboard as BT.CPP): ticks per second of CPU "
+          f"time, best of {len(baseline)} rounds; ratio to BT.CPP, median of the rounds [lowest, highest]")
+    for label, values in figures.items():
+        ratio = ""
+        if label.startswith("abte"):
+            ratios = [ours / theirs for ours, theirs in zip(values, baseline)]
+            ratio = f"{statistics.median(ratios):5.2f}x behaviortreepy [{min(ratios):.2f}, {max(ratios):.2f}]"
+        print(f"  {label:24s} {max(values):12,.0f}   {ratio}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=20_000, help="ticks of the 15-node tree (200-node: a tenth)")
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5, help="rounds; each times every runtime once")
     parser.add_argument("--profile", choices=("15", "200", "scripted"), help="cProfile our runtime on a tree")
     args = parser.parse_args()
     if args.profile:
         tick = ours(scripted_tree(15) if args.profile == "scripted" else heap_tree(int(args.profile)), True)
-        cProfile.runctx("for _ in range(2000): tick()", {"tick": tick}, {}, "/tmp/abte_tick.prof")
-        pstats.Stats("/tmp/abte_tick.prof").sort_stats("tottime").print_stats(12)
+        profile = cProfile.Profile()
+        profile.runctx("for _ in range(2000): tick()", {"tick": tick}, {})
+        pstats.Stats(profile).sort_stats("tottime").print_stats(12)
         return
     cases = ((f"{size}-node tree", heap_tree(size), ticks, True)
              for size, ticks in ((15, args.ticks), (200, max(args.ticks // 10, 1))))
