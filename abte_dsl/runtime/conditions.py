@@ -191,23 +191,32 @@ def _guarded_leaf(built, code: Code, takes: int):
     a condition without a fast path. The tick is :class:`_Guarded`'s around the leaf's, nothing more."""
     if code.fast is None or type(built) not in (_StatefulLeaf, _SyncLeaf):
         return None
-    taken = "return 4" if takes == SKIPPED else f"leaf.status = {takes}\n    return {takes}"
-    held = code.fast.held("            ")
+    taken = ["return 4"] if takes == SKIPPED else [f"leaf.status = {takes}", f"return {takes}"]
+    guard = "".join(f"            {line}\n" for line in _guard(code.fast, taken))
     if type(built) is _StatefulLeaf:
         leaf = _GuardedStateful(built.node, StatefulLeaf(built.on_start, built.on_running, built.on_halted))
         calls = (leaf.on_start, leaf.on_running)
-        source = _STATEFUL_TICK.format(held=held, taken=_indented(taken, 16), **_NAMES)
+        source = _STATEFUL_TICK.format(guard=guard, **_NAMES)
     else:
         leaf = _GuardedSync(built.node, built.fn)
         calls = (leaf.fn, leaf.fn)
-        source = _SYNC_TICK.format(held=held, taken=_indented(taken, 16), **_NAMES)
+        source = _SYNC_TICK.format(guard=guard, **_NAMES)
     bind = numeric.define(source)
     leaf.tick = bind(leaf, code.board._data, code.truth, *calls, _LEAF_RESULT, _bad_result)
     return leaf
 
 
-def _indented(text: str, width: int) -> str:
-    return "".join(" " * width + line.strip() + "\n" for line in text.splitlines())
+def _guard(fast: numeric.Condition, taken: list[str]) -> list[str]:
+    """The lines that run ``taken`` when the condition holds (``holds()``: its general test). An int entry
+    against an int literal is compared at once; any other value of the entry (a double, a string, none)
+    takes the general test, which gives the same answer or BT.CPP's error."""
+    inner = [f"    {line}" for line in taken]
+    if fast.exact is None:
+        return [*fast.held("").splitlines(), "if held is None:", "    held = holds()", "if held:", *inner]
+    (key, v), = fast.reads
+    return ["try:", f"    {v} = data[{key!r}]", "except KeyError:", f"    {v} = None",
+            f"if type({v}) is int:", f"    if {fast.exact}:", *(f"    {line}" for line in inner),
+            "elif holds():", *inner]
 
 
 # _StatefulLeaf.tick and _SyncLeaf.tick, with the precondition tested from IDLE (holds: the general test);
@@ -217,11 +226,7 @@ def bind(leaf, data, holds, start, running, results, bad):
     def tick():
         prev = leaf.status
         if prev == {IDLE}:
-{held}\
-            if held is None:
-                held = holds()
-            if held:
-{taken}\
+{guard}\
             r = start()
         elif prev == {RUNNING}:
             r = running()
@@ -241,11 +246,7 @@ _SYNC_TICK = """\
 def bind(leaf, data, holds, fn, _fn, results, bad):
     def tick():
         if leaf.status == {IDLE}:
-{held}\
-            if held is None:
-                held = holds()
-            if held:
-{taken}\
+{guard}\
         r = fn()
         try:
             s = results[r]
