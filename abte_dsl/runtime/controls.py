@@ -30,7 +30,10 @@ class _Control(_Node):
             c.status = IDLE
 
     def halt(self) -> None:
-        self.reset_children()
+        for c in self.children:  # reset_children, inlined: halts reach down a whole branch
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
         self.status = IDLE
 
 
@@ -115,7 +118,11 @@ class _Sequence(_Control):
 
     def halt(self) -> None:
         self.idx = self.skipped = 0
-        _Control.halt(self)
+        for c in self.children:  # _Control.halt, inlined
+            if c.status == RUNNING:
+                c.halt()
+            c.status = IDLE
+        self.status = IDLE
 
     restart = halt
 
