@@ -11,8 +11,9 @@ from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, TickError, _halt_c
 
 class _Control(_Node):
     """``after``, when not None, is the control's post-conditions folded in (:mod:`.conditions`): when
-    the control completes with ``status``, ``after[status]`` (if not None) runs them, as its last step. Only the Sequences and
-    Fallbacks (:data:`FOLDED`) call it; the other controls' post-conditions wrap them."""
+    the control completes with ``status``, ``after[status]`` (if not None) runs them after its tick's
+    work and before it sets ``status``, as ``executeTick`` does. Only the Sequences and Fallbacks
+    (:data:`FOLDED`) call it; the other controls' post-conditions wrap them."""
 
     __slots__ = ("children", "n", "after")
 
@@ -73,11 +74,11 @@ class _Sequence(_Control):
                     else:  # none of them can be RUNNING: resetChildren, inlined
                         for c in children:
                             c.status = IDLE
-                    self.idx = 0
-                    self.status = FAILURE
+                    self.idx = i = 0  # also if a post-condition raises
                     after = self.after
                     if after is not None and after[FAILURE] is not None:
                         after[FAILURE]()
+                    self.status = FAILURE
                     return FAILURE
                 else:
                     if s == SKIPPED:
@@ -95,10 +96,10 @@ class _Sequence(_Control):
         self.idx = self.skipped = 0
         if skipped == n:
             return SKIPPED
-        self.status = SUCCESS
         after = self.after
         if after is not None and after[SUCCESS] is not None:
             after[SUCCESS]()
+        self.status = SUCCESS
         return SUCCESS
 
     def _done(self, result: int) -> int:
@@ -110,10 +111,10 @@ class _Sequence(_Control):
         self.idx = self.skipped = 0
         if all_skipped:
             return SKIPPED
-        self.status = result
         after = self.after
         if after is not None and after[result] is not None:
             after[result]()
+        self.status = result
         return result
 
     def halt(self) -> None:
@@ -151,11 +152,11 @@ class _Fallback(_Sequence):
                     else:  # none of them can be RUNNING: resetChildren, inlined
                         for c in children:
                             c.status = IDLE
-                    self.idx = 0
-                    self.status = SUCCESS
+                    self.idx = i = 0  # also if a post-condition raises
                     after = self.after
                     if after is not None and after[SUCCESS] is not None:
                         after[SUCCESS]()
+                    self.status = SUCCESS
                     return SUCCESS
                 else:
                     if s == SKIPPED:
@@ -173,10 +174,10 @@ class _Fallback(_Sequence):
         self.idx = self.skipped = 0
         if skipped == n:
             return SKIPPED
-        self.status = FAILURE
         after = self.after
         if after is not None and after[FAILURE] is not None:
             after[FAILURE]()
+        self.status = FAILURE
         return FAILURE
 
 
@@ -217,10 +218,10 @@ class _SequenceWithMemory(_Sequence):
         """A failure keeps the place: only the failed child and those after it are reset."""
         for c in self.children[self.idx:]:
             _halt_child(c)
-        self.status = stop
         after = self.after
         if after is not None and after[stop] is not None:
             after[stop]()
+        self.status = stop
         return stop
 
     def halt(self) -> None:
@@ -258,10 +259,10 @@ class _ReactiveSequence(_Control):
                     if other.status == RUNNING:
                         other.halt()
                     other.status = IDLE
-                self.status = stop
                 after = self.after
                 if after is not None and after[stop] is not None:
                     after[stop]()
+                self.status = stop
                 return stop
             elif s == SKIPPED:
                 if c.status == RUNNING:  # _halt_child, inlined
@@ -273,10 +274,10 @@ class _ReactiveSequence(_Control):
             c.status = IDLE
         if all_skipped:
             return SKIPPED
-        self.status = through
         after = self.after
         if after is not None and after[through] is not None:
             after[through]()
+        self.status = through
         return through
 
 
@@ -478,10 +479,10 @@ class _AsyncSequence(_SequenceWithMemory):
     def _stopped(self, stop: int) -> int:
         self.reset_children()
         self.idx = 0
-        self.status = stop
         after = self.after
         if after is not None and after[stop] is not None:
             after[stop]()
+        self.status = stop
         return stop
 
     halt = restart = _Sequence.halt
