@@ -24,7 +24,7 @@ from .status import _LEAF_RESULT, FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS
 
 PRE, POST = CONDITIONS[:4], CONDITIONS[4:]
 _TAKES = {"_failureIf": FAILURE, "_successIf": SUCCESS, "_skipIf": SKIPPED}
-_NAMES = {"IDLE": IDLE, "RUNNING": RUNNING, "SKIPPED": SKIPPED}  # written into the leaves' ticks
+_STATUSES = {"IDLE": IDLE, "RUNNING": RUNNING, "SKIPPED": SKIPPED}  # written into the leaves' ticks
 
 
 def condition(built, scripts: dict[str, Code]):
@@ -196,11 +196,11 @@ def _guarded_leaf(built, code: Code, takes: int):
     if type(built) is _StatefulLeaf:
         leaf = _GuardedStateful(built.node, StatefulLeaf(built.on_start, built.on_running, built.on_halted))
         calls = (leaf.on_start, leaf.on_running)
-        source = _STATEFUL_TICK.format(guard=guard, **_NAMES)
+        source = _STATEFUL_TICK.format(guard=guard, **_STATUSES)
     else:
         leaf = _GuardedSync(built.node, built.fn)
         calls = (leaf.fn, leaf.fn)
-        source = _SYNC_TICK.format(guard=guard, **_NAMES)
+        source = _SYNC_TICK.format(guard=guard, **_STATUSES)
     bind = numeric.define(source)
     leaf.tick = bind(leaf, code.board._data, code.truth, *calls, _LEAF_RESULT, _bad_result)
     return leaf

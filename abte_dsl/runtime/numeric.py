@@ -17,6 +17,7 @@ Strings, ``..``, ``~`` and assignments inside an expression have no fast path: :
 
 from __future__ import annotations
 
+import builtins
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -101,7 +102,7 @@ def define(source: str) -> Callable:
 
 
 _NAMES = {"ScriptFailure": ScriptFailure, "_divide": _divide, "to_bool": to_bool, "to_int": to_int,
-          "__builtins__": __builtins__}
+          "__builtins__": builtins}
 
 
 @lru_cache(maxsize=4096)
