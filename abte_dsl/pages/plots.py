@@ -1,112 +1,113 @@
-"""The page's plots, drawn by matplotlib as inline SVG so the page scales and prints: each robot's GE
-curve and the world map. SVG text is stable for the same input (fixed hash salt, no date)."""
+"""The page's plots as inline SVG, so the page scales and prints: each robot's GE curve and the world map,
+written directly (:mod:`.svg`), the same text for the same run."""
 
 from __future__ import annotations
 
-import io
+import colorsys
+import math
 
+from . import svg
 from .folder import RunFolder
 from .trace import paths
 
 MARKERS = "osD^v<>phP*X"  # one per task type, in the scenario's order
+TAB20 = ("#1f77b4", "#aec7e8", "#ff7f0e", "#ffbb78", "#2ca02c", "#98df8a", "#d62728", "#ff9896", "#9467bd", "#c5b0d5",
+         "#8c564b", "#c49c94", "#e377c2", "#f7b6d2", "#7f7f7f", "#c7c7c7", "#bcbd22", "#dbdb8d", "#17becf", "#9edae5")
 
 
 def robot_colours(team: list[str]) -> dict[str, str]:
     """One colour per robot, stable for a team and distinct for any size: tab20's ten strong colours, then
     its ten light ones, then (past 20 robots) evenly spaced hues."""
-    from matplotlib import colormaps, colors
-
     if len(team) > 20:
-        hues = colormaps["hsv"].resampled(len(team) + 1)
-        return {rid: colors.to_hex(hues(i)) for i, rid in enumerate(team)}
-    tab20 = colormaps["tab20"].colors
-    return {rid: colors.to_hex(tab20[2 * i % 20 + (i >= 10)]) for i, rid in enumerate(team)}
+        return dict(zip(team, hues(len(team))))
+    return {rid: TAB20[2 * i % 20 + (i >= 10)] for i, rid in enumerate(team)}
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams["svg.hashsalt"] = "abte"
-    return plt
-
-
-def _svg(fig, tight: bool = True) -> str:
-    """The figure as SVG text; ``tight`` crops it to what is drawn (a second drawing pass: a figure laid out
-    by hand skips it)."""
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", bbox_inches="tight" if tight else None, metadata={"Date": None})
-    _pyplot().close(fig)
-    text = buf.getvalue()
-    return text[text.index("<svg"):]
+def hues(count: int) -> list[str]:
+    """``count`` colours evenly spaced around the colour wheel (of ``count + 1``, so the last is not red)."""
+    rgb = (colorsys.hsv_to_rgb(i / (count + 1), 1.0, 1.0) for i in range(count))
+    return ["#" + "".join(f"{round(255 * c):02x}" for c in colour) for colour in rgb]
 
 
 def fitness_curve(generations: list[dict], colour: str) -> str:
-    """Best and mean fitness per generation (lower is better), and the invalid individuals on a second axis.
-
-    A page draws one per robot, so this one is laid out by hand (no cropping pass) and its log axis has
-    plain labels at 1, 2 and 5 of each decade: mathtext labels and minor ticks cost more than the rest
-    of the drawing."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocator
-
-    plt = _pyplot()
+    """Best and mean fitness per generation (lower is better; a log axis when every best is positive, as
+    penalties put the mean orders of magnitude above), and the invalid individuals, grey, on a second axis."""
     x = [int(g["generation"]) for g in generations]
-    fig = plt.figure(figsize=(4.2, 2.6))
-    ax = fig.add_axes((0.2, 0.17, 0.62, 0.66))
-    ax.plot(x, [float(g["best"]) for g in generations], color=colour, label="best")
-    ax.plot(x, [float(g["mean"]) for g in generations], color=colour, linestyle="--", alpha=0.7, label="mean (valid)")
-    ax.set_xlabel("generation", fontsize=8)
-    ax.set_ylabel("fitness (lower is better)", fontsize=8)
-    if all(float(g["best"]) > 0 for g in generations):  # penalties put the mean orders of magnitude above
-        ax.set_yscale("log")
-        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-        ax.yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
-        ax.yaxis.set_minor_locator(NullLocator())
-    invalid = ax.twinx()
-    edges = [x[0] - 0.5, *(g + 0.5 for g in x)]  # one filled step per generation: one artist, not a bar each
-    invalid.stairs([int(g["invalids"]) for g in generations], edges, fill=True, color="#bbbbbb", alpha=0.5,
-                   label="invalids")
-    invalid.set_ylabel("invalid individuals", fontsize=8)
-    invalid.set_ylim(bottom=0, top=max(1, *(int(g["invalids"]) for g in generations)) * 1.05)
-    invalid.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_zorder(invalid.get_zorder() + 1)
-    ax.patch.set_visible(False)
-    handles = ax.get_legend_handles_labels()[0] + invalid.get_legend_handles_labels()[0]
-    ax.legend(handles=handles, fontsize=7, loc="lower left", bbox_to_anchor=(0, 1.0), ncol=3, frameon=False)
-    ax.tick_params(labelsize=7)
-    invalid.tick_params(labelsize=7)
-    return _svg(fig, tight=False)
+    best, mean = ([float(g[k]) for g in generations] for k in ("best", "mean"))
+    invalids = [int(g["invalids"]) for g in generations]
+    log = all(b > 0 for b in best)
+    canvas, box = svg.Canvas(302, 187), svg.Box(60, 32, 248, 155)
+    gx = svg.Scale(*svg.padded([x[0] - 0.5, x[-1] + 0.5], margin=0.0), box.left, box.right)
+    fy = svg.Scale(*svg.padded(best + mean, log), box.bottom, box.top, log)
+    iy = svg.Scale(0.0, max(1, *invalids) * 1.05, box.bottom, box.top)
+    edges = [x[0] - 0.5, *(g + 0.5 for g in x)]
+    steps = [(gx(edges[0]), iy(0))] + [(gx(e), iy(n)) for i, n in enumerate(invalids) for e in edges[i:i + 2]]
+    canvas.add("polygon", points=svg.points([*steps, (gx(edges[-1]), iy(0))]), fill="#bbbbbb", fill_opacity="0.5")
+    clip = lambda values: [(gx(g), fy(v)) for g, v in zip(x, values) if math.isfinite(v) and (v > 0 or not log)]
+    canvas.polyline(clip(mean), colour, stroke_dasharray="5,2.5", stroke_opacity="0.7")
+    canvas.polyline(clip(best), colour)
+    svg.frame(canvas, box)
+    svg.x_axis(canvas, box, gx, [t for t in svg.linear_ticks(x[0], x[-1], True) if t >= x[0]], "generation")
+    svg.y_axis(canvas, box, fy, fy.ticks(), "fitness (lower is better)")
+    svg.y_axis(canvas, box, iy, iy.ticks(integer=True), "invalid individuals", right=True)
+    svg.legend(canvas, [svg.Entry("best", _line(colour)), svg.Entry("mean (valid)", _line(colour, "5,2.5")),
+                        svg.Entry("invalids", _patch("#bbbbbb", opacity="0.5"))], box.left, box.top - 14, 3)
+    return canvas.svg()
+
+
+def _line(colour: str, dashes: str | None = None):
+    return lambda canvas, x, y: canvas.line(x - 7, y, x + 7, y, colour, 1.5, stroke_dasharray=dashes)
+
+
+def _patch(colour: str, **style):
+    return lambda canvas, x, y: canvas.rect(x - 7, y - 3.5, 14, 7, fill=colour, **style)
 
 
 def world_map(folder: RunFolder, colours: dict[str, str]) -> str:
-    """Obstacles, tasks by type (marker shape; filled when accomplished), each robot's path in its colour."""
-    from matplotlib.patches import Rectangle
-
-    plt = _pyplot()
+    """Obstacles, tasks by type (marker shape; filled when accomplished), each robot's path in its colour,
+    the start a gold star; the legend at the right."""
     scenario, states = folder.scenario, _task_states(folder)
     world = scenario["world"]
-    fig, ax = plt.subplots(figsize=(7, 6))
+    unit = min(400 / (world["width"] + 4), 400 / (world["height"] + 4))
+    box = svg.Box(34, 10, 34 + unit * (world["width"] + 4), 10 + unit * (world["height"] + 4))
+    wx, wy = svg.Scale(-2, world["width"] + 2, box.left, box.right), svg.Scale(-2, world["height"] + 2, box.bottom, box.top)
+    entries = []
+    canvas = svg.Canvas(0, 0)
     for o in world["obstacles"]:
-        ax.add_patch(Rectangle((o["x_min"], o["y_min"]), o["x_max"] - o["x_min"], o["y_max"] - o["y_min"],
-                               color="#888888", alpha=0.5, label="obstacle" if o is world["obstacles"][0] else None))
+        canvas.rect(wx(o["x_min"]), wy(o["y_max"]), wx(o["x_max"]) - wx(o["x_min"]), wy(o["y_min"]) - wy(o["y_max"]),
+                    fill="#888888", fill_opacity="0.5")
+    if world["obstacles"]:
+        entries.append(svg.Entry("obstacle", _patch("#888888", fill_opacity="0.5")))
     for robot, way in paths(folder).items():
-        xs, ys = _manhattan(way)
-        ax.plot(xs, ys, linewidth=1.1, alpha=0.85, color=colours[robot], label=robot)
+        canvas.polyline([(wx(x), wy(y)) for x, y in zip(*_manhattan(way))], colours[robot], 1.1, stroke_opacity="0.85")
+        entries.append(svg.Entry(robot, _line(colours[robot])))
     for i, kind in enumerate(scenario["task_types"]):
-        tasks = [t for t in scenario["tasks"] if t["type"]["name"] == kind["name"]]
-        for done in (True, False):
-            chosen = [t for t in tasks if (states.get(t["id"]) == "accomplished") == done]
-            ax.scatter([t["x"] for t in chosen], [t["y"] for t in chosen], marker=MARKERS[i % len(MARKERS)], s=36,
-                       facecolors="black" if done else "white", edgecolors="black", zorder=4,
-                       label=f"{kind['name']} ({'done in time' if done else 'not done in time'})" if chosen else None)
-    ax.scatter(*world["start"], marker="*", s=160, color="gold", edgecolors="black", label="start", zorder=5)
-    ax.set_xlim(-2, world["width"] + 2)
-    ax.set_ylim(-2, world["height"] + 2)
-    ax.set_aspect("equal")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), ncol=1 if len(colours) <= 16 else 2)
-    return _svg(fig)
+        entries += _tasks(canvas, scenario, kind, MARKERS[i % len(MARKERS)], states, wx, wy)
+    sx, sy = world["start"]
+    svg.marker(canvas, "*", wx(sx), wy(sy), 13, "gold", "black")
+    entries.append(svg.Entry("start", lambda c, x, y: svg.marker(c, "*", x, y, 9, "gold", "black")))
+    svg.frame(canvas, box)
+    svg.x_axis(canvas, box, wx, svg.linear_ticks(-2, world["width"] + 2, True), "")
+    svg.y_axis(canvas, box, wy, svg.linear_ticks(-2, world["height"] + 2, True), "")
+    columns = 1 if len(colours) <= 16 else 2
+    height = svg.legend(canvas, entries, box.right + 12, box.top, columns)
+    canvas.width = box.right + 20 + svg.legend_width(entries, columns)
+    canvas.height = max(box.bottom + 24, box.top + height + 10)
+    return canvas.svg()
+
+
+def _tasks(canvas, scenario: dict, kind: dict, shape: str, states: dict[str, str], wx, wy) -> list[svg.Entry]:
+    """One task type's tasks as markers, filled black when done in time; their legend entries."""
+    entries = []
+    tasks = [t for t in scenario["tasks"] if t["type"]["name"] == kind["name"]]
+    for done, fill, words in ((True, "black", "done in time"), (False, "white", "not done in time")):
+        chosen = [t for t in tasks if (states.get(t["id"]) == "accomplished") == done]
+        for t in chosen:
+            svg.marker(canvas, shape, wx(t["x"]), wy(t["y"]), 7, fill, "black")
+        if chosen:
+            entries.append(svg.Entry(f"{kind['name']} ({words})",
+                                     lambda c, x, y, fill=fill: svg.marker(c, shape, x, y, 7, fill, "black")))
+    return entries
 
 
 def _task_states(folder: RunFolder) -> dict[str, str]:

@@ -16,9 +16,12 @@ The other events (``select``) take no time. Times are simulated seconds, the rob
 from __future__ import annotations
 
 from dataclasses import dataclass
+from html import escape
 
 from ..world.events import Kind
+from . import svg
 from .folder import RunFolder
+from .plots import hues
 from .trace import FAILED, events
 
 SPANS = {Kind.ARRIVE: "travel", Kind.BLOCKED: "travel", Kind.DETOUR: "detour",
@@ -109,101 +112,104 @@ STOPPED = ("|", "#222222", "stopped (cause beside it)")
 FELL = ("X", LATE, "stopped by a failure rule or a fault")
 
 
+DARK2 = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666")
+ROW = 21.6  # points per robot
+HATCHES = {"detour": ("white", "M0,6 L6,0"), "late": (LATE, "M0,6 L6,0 M0,0 L6,6")}
+
+
 def type_colours(types: tuple[str, ...]) -> dict[str, str]:
     """One colour per task type, in the scenario's order: Dark2's eight (not the robots' tab20), then
     evenly spaced hues."""
-    from matplotlib import colormaps, colors
-
-    if len(types) > 8:
-        hues = colormaps["hsv"].resampled(len(types) + 1)
-        return {t: colors.to_hex(hues(i)) for i, t in enumerate(types)}
-    return {t: colors.to_hex(c) for t, c in zip(types, colormaps["Dark2"].colors)}
+    return dict(zip(types, hues(len(types)) if len(types) > 8 else DARK2))
 
 
 def gantt(line: Timeline, x_max: float, flagged: set[str], robot_colours: dict[str, str]) -> str:
     """``line`` as an SVG Gantt chart up to ``x_max`` seconds: a row per robot (flagged ones in red), each
     kind of bar one group whose id names the method, robot and kind (``gantt-abte-R1-1-work-Search``)."""
-    from matplotlib.transforms import offset_copy
-
-    from .plots import _pyplot, _svg
-
-    plt = _pyplot()
     colours = type_colours(line.types)
-    with plt.rc_context({"svg.fonttype": "none", "hatch.linewidth": 0.8}):  # text stays text: smaller, findable
-        fig, ax = plt.subplots(figsize=(11, 0.6 + 0.3 * len(line.team)))
-        for row, rid in enumerate(line.team):
-            _row(ax, line, rid, row, _styles(colours))
-        _limits(ax, line)
-        _robots(ax, line.team, flagged, robot_colours)
-        ax.set_xlim(0, x_max)
-        ax.set_xlabel("simulated time (s)")
-        ax.grid(axis="x", color="#eeeeee")
-        ax.set_axisbelow(True)
-        below = offset_copy(ax.transAxes, fig, y=-28, units="points")  # under the axis label, whatever the rows
-        ax.legend(handles=_legend(line, colours), fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 0),
-                  bbox_transform=below, ncol=5, frameon=False)
-        return _svg(fig)
+    names = [f"{r} (fell short)" if r in flagged else r for r in line.team]
+    left = 24 + max(svg.text_width(n, 8) for n in names) if names else 40
+    box = svg.Box(left, 24, 777, 24 + ROW * (len(line.team) + 0.2))
+    x, y = svg.Scale(0, x_max, box.left, box.right), svg.Scale(-0.6, len(line.team) - 0.4, box.top, box.bottom)
+    canvas = svg.Canvas(792, 0)
+    canvas.add("defs", "".join(_hatch(line.method, kind) for kind in HATCHES))
+    ticks = [t for t in svg.linear_ticks(0, x_max) if t <= x_max]
+    svg.x_axis(canvas, box, x, ticks, "simulated time (s)", 8, grid="#eeeeee")
+    for row, rid in enumerate(line.team):
+        _row(canvas, line, rid, row, _styles(colours), (x, y))
+    _limits(canvas, line, box, x)
+    _robots(canvas, line.team, names, flagged, robot_colours, box, y)
+    svg.frame(canvas, box)
+    entries = _legend(line, colours)
+    canvas.width = max(canvas.width, svg.legend_width(entries, 5) + 10)
+    middle = canvas.width / 2
+    canvas.height = box.bottom + 44 + svg.legend(canvas, entries, middle, box.bottom + 36, 5, centre=True)
+    return canvas.svg()
 
 
-def _styles(colours: dict[str, str]) -> list[tuple[str, str, bool, dict]]:
-    """Each kind of bar (activity, task type, late) and how it is drawn."""
-    styles = [("travel", "", False, dict(facecolor=TRAVEL)),
-              ("detour", "", False, dict(facecolor=TRAVEL, hatch="////", hatchcolor="white")),
-              ("idle", "", False, dict(facecolor=IDLE))]
-    return styles + [("work", t, late, dict(facecolor=c, **(dict(hatch="xxx", hatchcolor=LATE) if late else {})))
-                     for t, c in colours.items() for late in (False, True)]
+def _hatch(method: str, kind: str) -> str:
+    colour, lines = HATCHES[kind]
+    return (f'<pattern id="hatch-{escape(method)}-{kind}" patternUnits="userSpaceOnUse" width="6" height="6">'
+            f'<path d="{lines}" stroke="{colour}" stroke-width="0.8"/></pattern>')
 
 
-def _row(ax, line: Timeline, rid: str, row: int, styles: list[tuple[str, str, bool, dict]]) -> None:
-    """One robot's bars, one collection per kind of bar, then its marks."""
-    for activity, kind, late, style in styles:
+def _styles(colours: dict[str, str]) -> list[tuple[str, str, bool, str, str]]:
+    """Each kind of bar (activity, task type, late), its fill and its hatch (a pattern of :data:`HATCHES`)."""
+    styles = [("travel", "", False, TRAVEL, ""), ("detour", "", False, TRAVEL, "detour"), ("idle", "", False, IDLE, "")]
+    return styles + [("work", t, late, c, "late" if late else "") for t, c in colours.items() for late in (False, True)]
+
+
+def _row(canvas: svg.Canvas, line: Timeline, rid: str, row: int, styles, scales) -> None:
+    """One robot's bars, one group per kind of bar (its hatch a group after it), then its marks."""
+    x, y = scales
+    for activity, kind, late, fill, hatch in styles:
         spans = line.bars(rid, activity, kind, late)
-        if spans:
-            height = 0.2 if activity == "idle" else 0.6
-            gid = "-".join(filter(None, ("gantt", line.method, rid, activity, "late" if late else "", kind)))
-            ax.broken_barh([(s.start, s.end - s.start) for s in spans], (row - height / 2, height),
-                           linewidth=0.6, edgecolor="white", gid=gid, **style)
+        if not spans:
+            continue
+        half = (0.1 if activity == "idle" else 0.3)
+        top, bottom = y(row - half), y(row + half)
+        paths = "".join(f'<path d="M {svg.points([(x(s.start), top), (x(s.end), top), (x(s.end), bottom), (x(s.start), bottom)])} Z"/>'
+                        .replace(",", " ") for s in spans)
+        gid = "-".join(filter(None, ("gantt", line.method, rid, activity, "late" if late else "", kind)))
+        canvas.add("g", paths, id=gid, style=f"fill: {fill}; stroke: white; stroke-width: 0.6")
+        if hatch:
+            canvas.add("g", paths, style=f"fill: url(#hatch-{line.method}-{hatch}); stroke: none")
     stops = [m for m in line.marks[rid] if m.kind is Kind.STOP]
     for mark in line.marks[rid]:
-        _mark(ax, mark, row, final=mark is stops[-1])
+        _mark(canvas, mark, (x(mark.time), y(row), y(row - 0.3)), final=mark is stops[-1])
 
 
-def _mark(ax, mark: Mark, row: int, final: bool) -> None:
+def _mark(canvas: svg.Canvas, mark: Mark, at: tuple[float, float, float], final: bool) -> None:
     """A stop with its cause beside it (above the row when the robot went on: it took tasks over), or a
     small mark above the bar."""
+    x, y, above = at
     if mark.kind is Kind.STOP:
         symbol, colour, _ = FELL if mark.cause in FAILED else STOPPED
-        ax.plot([mark.time], [row], marker=symbol, color=colour, markersize=9, markeredgewidth=1.6, zorder=4)
-        ax.annotate(mark.cause, (mark.time, row), xytext=(5, -3) if final else (3, 7), textcoords="offset points",
-                    fontsize=7, color=colour)
+        svg.marker(canvas, symbol, x, y, 9, colour, width=1.6)
+        canvas.text(x + 5, y + 3, mark.cause, 7, colour=colour, baseline="auto") if final else \
+            canvas.text(x + 3, y - 7, mark.cause, 7, colour=colour, baseline="auto")
     else:
         symbol, colour, _ = MARKED[mark.kind]
-        ax.plot([mark.time], [row - 0.3], marker=symbol, color=colour, markersize=6, zorder=4, linestyle="none")
+        svg.marker(canvas, symbol, x, above, 6, colour)
 
 
-def _robots(ax, team: tuple[str, ...], flagged: set[str], robot_colours: dict[str, str]) -> None:
+def _robots(canvas: svg.Canvas, team, names, flagged: set[str], robot_colours: dict[str, str], box: svg.Box, y) -> None:
     """The rows' labels, top to bottom in team order, each with the robot's colour beside it."""
-    from matplotlib.transforms import blended_transform_factory
-
-    ax.set_yticks(range(len(team)), [f"{r} (fell short)" if r in flagged else r for r in team])
-    for label, rid in zip(ax.get_yticklabels(), team):
-        label.set_color(LATE if rid in flagged else "#222222")
-    ax.tick_params(axis="y", pad=9)
-    ax.scatter([-0.008] * len(team), range(len(team)), marker="s", s=40, clip_on=False, zorder=5,
-               transform=blended_transform_factory(ax.transAxes, ax.transData),
-               c=[robot_colours.get(r, "#000000") for r in team])
-    ax.set_ylim(len(team) - 0.4, -0.6)
+    for row, (rid, name) in enumerate(zip(team, names)):
+        canvas.rect(box.left - 10, y(row) - 3.2, 6.4, 6.4, fill=robot_colours.get(rid, "#000000"))
+        canvas.text(box.left - 14, y(row), name, 8, "end", LATE if rid in flagged else svg.INK)
 
 
-def _limits(ax, line: Timeline) -> None:
+def _limits(canvas: svg.Canvas, line: Timeline, box: svg.Box, x) -> None:
     """A dashed vertical line per time limit τ, labelled above the chart with its task types."""
     by_limit: dict[float, list[str]] = {}
     for kind, limit in line.limits.items():
         by_limit.setdefault(limit, []).append(kind)
     for limit, kinds in sorted(by_limit.items()):
-        ax.axvline(limit, color=LATE, linestyle="--", linewidth=1, zorder=3)
-        ax.annotate(f"τ = {limit:g} s: {', '.join(kinds)}", (limit, 1), xycoords=("data", "axes fraction"),
-                    xytext=(0, 2), textcoords="offset points", fontsize=7, color=LATE, ha="center", va="bottom")
+        canvas.line(x(limit), box.top, x(limit), box.bottom, LATE, 1, stroke_dasharray="3.7,1.6")
+        words = f"τ = {limit:g} s: {', '.join(kinds)}"
+        anchor = "end" if x(limit) + svg.text_width(words, 7) / 2 > box.right + 12 else "middle"
+        canvas.text(x(limit), box.top - 2, words, 7, anchor, LATE, baseline="auto")
 
 
 def x_max(lines: list[Timeline]) -> float:
@@ -211,18 +217,18 @@ def x_max(lines: list[Timeline]) -> float:
     return 1.03 * max(0.0, *(line.end for line in lines), *(t for line in lines for t in line.limits.values())) or 1.0
 
 
-def _legend(line: Timeline, colours: dict[str, str]) -> list:
+def _legend(line: Timeline, colours: dict[str, str]) -> list[svg.Entry]:
     """Every task type's colour (the same in every chart), then the bars and marks this chart has."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
     late = any(s.late for spans in line.spans.values() for s in spans)
     marks = [m for marks in line.marks.values() for m in marks]
-    handles = [Patch(facecolor=c, label=f"work: {t}") for t, c in colours.items()]
-    handles += [Patch(facecolor="white", hatch="xxx", hatchcolor=LATE, label="work done late (after τ)")] * late
-    handles += [Patch(facecolor=TRAVEL, label="travel"),
-                Patch(facecolor=TRAVEL, hatch="////", hatchcolor="white", label="detour around an obstacle"),
-                Patch(facecolor=IDLE, label="idle (stopped, the team still at work)")]
+    patch = lambda fill, hatch="": lambda c, x, y: [c.rect(x - 7, y - 3.5, 14, 7, fill=fill, stroke="#cccccc",
+                                                           stroke_width="0.4"),
+                                                    hatch and c.rect(x - 7, y - 3.5, 14, 7, fill=f"url(#hatch-{line.method}-{hatch})")]
+    entries = [svg.Entry(f"work: {t}", patch(c)) for t, c in colours.items()]
+    entries += [svg.Entry("work done late (after τ)", patch("white", "late"))] * late
+    entries += [svg.Entry("travel", patch(TRAVEL)), svg.Entry("detour around an obstacle", patch(TRAVEL, "detour")),
+                svg.Entry("idle (stopped, the team still at work)", patch(IDLE))]
     shown = [STOPPED] + [FELL] * any(m.kind is Kind.STOP and m.cause in FAILED for m in marks)
     shown += [MARKED[k] for k in MARKED if any(m.kind is k for m in marks)]
-    return handles + [Line2D([], [], marker=s, color=c, linestyle="none", label=label) for s, c, label in shown]
+    return entries + [svg.Entry(words, lambda c, x, y, s=s, colour=colour: svg.marker(c, s, x, y, 7, colour, width=1.4))
+                      for s, colour, words in shown]
