@@ -25,6 +25,7 @@ import io
 import json
 import os
 import shutil
+import subprocess
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, astuple, fields
@@ -52,21 +53,24 @@ def write_run(result: RunResult, out: str | Path | atomic.OutputFolder, command:
 def write_files(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool = True,
                 compare: Mapping[str, RunResult] | None = None) -> None:
     """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`); ``compare``
-    holds the baselines' results by method, written into ``compare/<method>/``, then the page from them all."""
-    _write_all(result, folder, command, palette, images)
-    for method, other in (compare or {}).items():
-        _write_all(other, folder / "compare" / str(method), command, palette, False)
+    holds the baselines' results by method, written into ``compare/<method>/``, then the page from them all.
+    The drawings' ``dot`` processes run while the other files are written."""
+    with Drawings() as drawings:
+        _write_all(result, folder, command, palette, drawings if images else None)
+        for method, other in (compare or {}).items():
+            _write_all(other, folder / "compare" / str(method), command, palette, None)
     (folder / "report.html").write_text(pages.report_html(folder))
 
 
-def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette, images: bool) -> None:
+def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette,
+               drawings: Drawings | None) -> None:
     robots = folder / "robots"
     robots.mkdir(parents=True)
     docs = {robot.id: result.trees.get(robot.id, command) for robot in result.scenario.robots}
+    if drawings:
+        drawings.start(docs, robots, palette)
     for rid, doc in docs.items():
         atomic.child(robots, rid, ".xml").write_text(btxml.to_xml(doc, palette))
-    if images:
-        draw_all(docs, robots, palette)
     (folder / "allocation.json").write_text(json.dumps(result.allocation.to_json(), indent=2) + "\n")
     (folder / "metrics.json").write_text(json.dumps(metrics_json(result), indent=2) + "\n")
     (folder / "trace.csv").write_text(trace_csv(result.simulation.trace))
@@ -78,19 +82,53 @@ def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette
         atomic.child(folder / where, leaf).write_text(text)
 
 
-def draw_all(docs: dict[str, btxml.Document], folder: Path, palette: Palette) -> dict[str, str]:
-    """Each robot's SVG and PNG (without graphviz, the DOT source, which any graphviz renders later); the
-    SVG text by robot. Every drawing is one ``dot`` process, so they run side by side in threads; on an
+class Drawings:
+    """Each robot's SVG and PNG (without graphviz, the DOT source, which any graphviz renders later), drawn
+    in threads while the block goes on: one ``dot`` process per distinct tree writes both formats, and a
+    robot whose tree another has drawn gets copies. Leaving the block awaits them; on an error or an
     interrupt the drawings not started are cancelled and the running ones awaited, so none is written
     after the folder is discarded."""
-    suffixes = (".svg", ".png") if shutil.which("dot") else (".dot",)
-    jobs = [(doc, atomic.child(folder, rid, suffix)) for rid, doc in docs.items() for suffix in suffixes]
-    pool = ThreadPoolExecutor(min(len(jobs), os.cpu_count() or 1) or 1)
-    try:
-        list(pool.map(lambda job: render.render(*job, palette), jobs))
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-    return {rid: atomic.child(folder, rid, ".svg").read_text() for rid in docs} if ".svg" in suffixes else {}
+
+    def __enter__(self) -> Drawings:
+        self.pool, self.jobs = ThreadPoolExecutor(os.cpu_count() or 1), []
+        return self
+
+    def start(self, docs: Mapping[str, btxml.Document], folder: Path, palette: Palette) -> None:
+        suffixes = (".svg", ".png") if shutil.which("dot") else (".dot",)
+        alike: dict[str, list[str]] = {}
+        for rid, doc in docs.items():
+            alike.setdefault(render.to_dot(doc, palette).source, []).append(rid)
+        for source, rids in alike.items():
+            outputs = [[atomic.child(folder, rid, suffix) for suffix in suffixes] for rid in rids]
+            self.jobs.append(self.pool.submit(draw, source, outputs))
+
+    def __exit__(self, kind, err, tb) -> None:
+        try:
+            if kind is None:
+                for job in self.jobs:
+                    job.result()
+        finally:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+def draw(source: str, outputs: list[list[Path]]) -> None:
+    """The DOT ``source`` into the first list of ``outputs`` (each file's format by its suffix) by one ``dot``
+    process, then copied to the others."""
+    first = outputs[0]
+    if first[0].suffix == ".dot":
+        first[0].write_text(source)
+    else:
+        formats = [arg for path in first for arg in (f"-T{path.suffix[1:]}", f"-o{path}")]
+        subprocess.run(["dot", *formats], input=source.encode(), check=True, capture_output=True)
+    for copies in outputs[1:]:
+        for original, copy in zip(first, copies):
+            shutil.copyfile(original, copy)
+
+
+def draw_all(docs: Mapping[str, btxml.Document], folder: Path, palette: Palette) -> None:
+    """Each robot's drawings into ``folder`` (:class:`Drawings`), returning when they are written."""
+    with Drawings() as drawings:
+        drawings.start(docs, folder, palette)
 
 
 def metrics_json(result: RunResult) -> dict:
@@ -124,7 +162,6 @@ def _relative(path: Path) -> str:
 def versions() -> dict[str, str]:
     """This package's, Python's, and the libraries' and programs' that shape the outputs."""
     import platform
-    import subprocess
     from importlib import metadata
 
     found = {"abte_dsl": metadata.version("abte_dsl"), "python": platform.python_version()}

@@ -273,22 +273,23 @@ def test_an_interrupt_while_dot_runs_keeps_the_previous_output_and_leaves_nothin
 
 def test_an_interrupt_while_drawing_writes_no_drawing_afterwards(tmp_path, monkeypatch, palette):
     from abte_dsl import report
-    from abte_dsl.bt import render
-    from abte_dsl.bt.xml import read_tree
+    from abte_dsl.bt.tree import Node
+    from abte_dsl.bt.xml import document
 
-    doc = read_tree(ROOT / "trees" / "greedy.xml", palette)
     slow = []
 
-    def draw(doc, output, palette, evolved="ExecutionBehaviors"):
-        if Path(output).stem == "A":
+    def draw(source, outputs):
+        if outputs[0][0].stem == "A":
             raise KeyboardInterrupt
         time.sleep(0.2)
-        slow.append(output)
-        atomic.write_text(output, "drawing")
+        slow.append(outputs)
+        for path in outputs[0]:
+            path.write_text("drawing")
 
-    monkeypatch.setattr(render, "render", draw)
+    monkeypatch.setattr(report, "draw", draw)
+    docs = {rid: document(Node("AlwaysSuccess", {"name": rid})) for rid in ("A", *(f"R{k}" for k in range(6)))}
     with pytest.raises(KeyboardInterrupt):
-        report.draw_all({"A": doc, **{f"R{k}": doc for k in range(6)}}, tmp_path, palette)
+        report.draw_all(docs, tmp_path, palette)
     written = sorted(p.name for p in tmp_path.iterdir())
     time.sleep(0.5)
     assert sorted(p.name for p in tmp_path.iterdir()) == written  # nothing lands after draw_all returned

@@ -171,7 +171,7 @@ def test_an_interrupted_run_says_so_and_writes_nothing(tmp_path, monkeypatch):
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(report, "draw_all", interrupted)
+    monkeypatch.setattr(report, "draw", interrupted)
     out = tmp_path / "o"
     result = CliRunner().invoke(main, ["run", str(TINY), "--out", str(out)])
     assert result.exit_code == 130 and "interrupted: nothing was written" in result.stderr
