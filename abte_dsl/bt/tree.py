@@ -12,10 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from dataclasses import replace as _replace
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from ..errors import NOWHERE, Position
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 Path = tuple[int, ...]
 Match = str | Callable[["Node"], bool]
@@ -112,6 +114,8 @@ class Node:
 
     def to_graph(self) -> nx.DiGraph:
         """A ``networkx`` view: node ids are dotted paths (``"0"`` the root, ``"0.2.1"``), edges parent→child."""
+        import networkx as nx  # only here: it takes longer to import than the rest of a run's start
+
         graph = nx.DiGraph()
         for path, node in self.walk_paths():
             key = path_id(path)
