@@ -28,7 +28,7 @@ import shutil
 import subprocess
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import asdict, astuple, fields
+from dataclasses import asdict, fields
 from pathlib import Path
 
 from . import atomic, pages
@@ -54,12 +54,13 @@ def write_files(result: RunResult, folder: Path, command: btxml.Document, palett
                 compare: Mapping[str, RunResult] | None = None) -> None:
     """Every file of the output folder, into ``folder`` (a staging folder: see :func:`write_run`); ``compare``
     holds the baselines' results by method, written into ``compare/<method>/``, then the page from them all.
-    The drawings' ``dot`` processes run while the other files are written."""
+    The drawings' ``dot`` processes run while the other files and the page are written."""
     with Drawings() as drawings:
         _write_all(result, folder, command, palette, drawings if images else None)
         for method, other in (compare or {}).items():
             _write_all(other, folder / "compare" / str(method), command, palette, None)
-    (folder / "report.html").write_text(pages.report_html(folder))
+        page = pages.report_html(folder, [str(path.relative_to(folder)) for path in drawings.outputs])
+    (folder / "report.html").write_text(page)
 
 
 def _write_all(result: RunResult, folder: Path, command: btxml.Document, palette: Palette,
@@ -90,7 +91,7 @@ class Drawings:
     after the folder is discarded."""
 
     def __enter__(self) -> Drawings:
-        self.pool, self.jobs = ThreadPoolExecutor(os.cpu_count() or 1), []
+        self.pool, self.jobs, self.outputs = ThreadPoolExecutor(os.cpu_count() or 1), [], []
         return self
 
     def start(self, docs: Mapping[str, btxml.Document], folder: Path, palette: Palette) -> None:
@@ -100,6 +101,7 @@ class Drawings:
             alike.setdefault(render.to_dot(doc, palette).source, []).append(rid)
         for source, rids in alike.items():
             outputs = [[atomic.child(folder, rid, suffix) for suffix in suffixes] for rid in rids]
+            self.outputs += [path for paths in outputs for path in paths]
             self.jobs.append(self.pool.submit(draw, source, outputs))
 
     def __exit__(self, kind, err, tb) -> None:
@@ -179,9 +181,9 @@ def evolution_csv(result: RunResult) -> str:
     """Per evolved tree (each robot in team order, or the team's one tree for geese), per generation."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(["robot", *(f.name for f in fields(GenerationStats))])
+    names = [f.name for f in fields(GenerationStats)]  # flat records: getattr, not astuple's deep copies
+    writer.writerow(["robot", *names])
     team = [r.id for r in result.scenario.robots]
     for who in sorted(result.evolved, key=lambda k: team.index(k) if k in team else len(team)):
-        for record in result.evolved[who].history:
-            writer.writerow([who, *astuple(record)])
+        writer.writerows([who, *(getattr(record, name) for name in names)] for record in result.evolved[who].history)
     return out.getvalue()

@@ -1,25 +1,27 @@
-"""End-to-end benchmark of ``abte run``: wall time with 1 and 2 workers, where the time goes, peak memory.
+"""The README's main job, ``abte run scenarios/disaster_rescue.xml --workers 2``, timed whole and by stage,
+beside a baseline checkout (by default ``main``) measured in the same run.
 
-The scenario is by default the paper's (12 robots, 60 tasks, Table 1 GE).
+    python bench/run.py [--baseline main] [--repeat 3] [--scenario scenarios/disaster_rescue.xml] [--workers 2]
+                        [--no-bytecode] [--profile] [--geese]
 
-    python bench/run.py [--scenario scenarios/disaster_rescue.xml] [--workers 1,2] [--repeat 1] [--no-profile] [--top 15]
+Run from the project root. The baseline is a temporary ``git worktree`` of ``--baseline`` (removed
+afterwards), run from its own folder with its own package first on the path; this tree is the other
+side. The two run alternately, ``--repeat`` times each, so a change in the machine's load falls on both:
 
-Run from the project root. For each worker count:
+- **whole**: the real command, ``python -m abte_dsl run SCENARIO --workers N --out TMP``, in a subprocess:
+  its wall time and its CPU time (user + system of it and everything it waited for: the worker
+  processes and the ``dot`` processes);
+- **stages**: the same run in a fresh process, each stage timed: the interpreter's start (launch to the
+  first line), the imports, reading the project, the pipeline's own stages (``RunResult.timings``), then
+  the output folder: the files and drawings, and the page (``pages.report_html``, timed inside it).
 
-- the real command, ``python -m abte_dsl run SCENARIO --out TMP``, in a subprocess: its wall time, its CPU
-  time (user + system over all its processes: CPU / wall is how many CPUs it kept busy), and the peak
-  resident memory of its process tree (the CLI and its worker processes, summed, sampled every 20 ms
-  with psutil; without psutil, only the largest single process's peak, from ``getrusage``);
-- the same run in stages, in a fresh process: the pipeline's own ``RunResult.timings`` plus the output
-  writing (``report.write_run``), split into the tree drawings (wall time of ``report.draw_all``, with the
-  number of ``render.render`` calls, one ``dot`` process each), the world map (matplotlib) and the rest
-  (XML, JSON, CSV, HTML).
-
-The baseline, measured in the same run, is the 1-worker run: the 2-worker time is printed as a ratio of it.
-Then the 1-worker staged run is profiled with cProfile (top costs by own time and by cumulative time).
-Targets: under 15 s with 2 workers, peak memory under 500 MB. Then the GEESE row: ``abte run
-scenarios/paper_tasks.xml --tasks 60 --method geese`` (12 robots, 60 tasks), target at most 10 s, beside
-greedy on the same team and tasks, measured in the same run.
+Figures are medians over the repeats. Before any ratio is printed, both sides must have done the same
+work: the same ``metrics.json``, ``allocation.json`` and ``trace.csv``. By default both checkouts have
+their bytecode compiled first and the runs may write it, as on a user's machine after the first run;
+``--no-bytecode`` runs with ``PYTHONDONTWRITEBYTECODE=1`` and no compiled bytecode of the package, so every
+start compiles its sources. ``--profile`` adds a cProfile of this tree's staged run; ``--geese`` the GEESE
+row (``paper_tasks.xml --tasks 60 --method geese`` beside greedy, target 10 s). Target for the main job:
+5 s whole. The machine may be shared: the load average is printed before and after.
 """
 
 from __future__ import annotations
@@ -31,76 +33,68 @@ import json
 import os
 import pstats
 import resource
+import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
-TARGET_S = 15.0
-TARGET_MB = 500.0
-SAMPLE_S = 0.02
+TARGET_S = 5.0
+SAME_WORK = ("metrics.json", "allocation.json", "trace.csv")
 GEESE_SCENARIO, GEESE_TASKS, GEESE_TARGET_S = "scenarios/paper_tasks.xml", 60, 10.0
 
 
 # ---------------------------------------------------------------------------------------------- the child
 
-def staged_run(scenario_path: str, workers: int, out: Path) -> dict[str, float]:
-    """What ``abte run`` does, each stage timed: load, the pipeline's stages, and the output writing."""
-    start = time.perf_counter()
-    from abte_dsl import report
-    from abte_dsl.bt import render
-    from abte_dsl.cli import load_project
+def staged_run(scenario_path: str, workers: int, out: Path, launched: float) -> dict[str, float]:
+    """What ``abte run`` does, each stage timed from ``launched`` (the parent's clock when it started us)."""
+    stages = {"start": time.time() - launched}
+    begin = time.perf_counter()
+    from abte_dsl import pages, report
+    from abte_dsl.cli import load_project, main  # noqa: F401 (the command line, as `abte run` imports it)
     from abte_dsl.pipeline import RunOptions, run
 
+    stages["imports"] = lap(begin)
+    begin = time.perf_counter()
     scenario, project = load_project(scenario_path, None, ())
-    stages = {"load": time.perf_counter() - start}
+    stages["load"] = lap(begin)
     result = run(scenario, project, RunOptions(workers=workers))
     stages.update(result.timings)
-    undo = [timed(report, "draw_all", stages, "write: drawings"), timed(report, "world_map", stages, "write: world map"),
-            timed(render, "render", stages, "dot")]
-    begin = time.perf_counter()
-    report.write_run(result, out, project.command, project.palette)
-    written = time.perf_counter() - begin
-    for step in undo:
-        step()
-    stages["write: drawings calls"] = stages.pop("dot calls")
-    del stages["dot"]
-    stages["write: rest"] = written - stages["write: drawings"] - stages["write: world map"]
-    return stages
+    page, original = [0.0], pages.report_html
 
-
-def timed(module, name: str, stages: dict[str, float], stage: str):
-    """Wrap ``module.name`` so its calls add up in ``stages[stage]``; returns the undo."""
-    original = getattr(module, name)
-    stages[stage] = 0.0
-    stages[f"{stage} calls"] = 0
-
-    def wrapper(*args, **kwargs):
-        begin = time.perf_counter()
+    def timed_page(*args, **kwargs):
+        start = time.perf_counter()
         try:
             return original(*args, **kwargs)
         finally:
-            stages[stage] += time.perf_counter() - begin
-            stages[f"{stage} calls"] += 1
+            page[0] += lap(start)
 
-    setattr(module, name, wrapper)
-    return lambda: setattr(module, name, original)
+    pages.report_html = timed_page
+    begin = time.perf_counter()
+    report.write_files(result, out, project.command, project.palette)
+    stages["write: files, drawings"] = lap(begin) - page[0]
+    stages["write: page"] = page[0]
+    return stages
+
+
+def lap(begin: float) -> float:
+    return time.perf_counter() - begin
 
 
 def child(args: argparse.Namespace) -> None:
-    """One staged run (optionally profiled); JSON on the last line of stdout, the profile above it."""
+    """One staged run (optionally profiled); its stages as JSON on the last line of stdout."""
     with tempfile.TemporaryDirectory() as tmp:
         profile = cProfile.Profile() if args.profile else None
         if profile:
             profile.enable()
-        stages = staged_run(args.scenario, args.child, Path(tmp) / "out")
+        stages = staged_run(args.scenario, args.child, Path(tmp) / "out", args.launched)
         if profile:
             profile.disable()
-            print(profile_text(profile, args.top))
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    workers = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    print(json.dumps({"stages": stages, "maxrss_mb": own, "children_maxrss_mb": workers}))
+            print(profile_text(profile, 30))
+    print(json.dumps(stages))
 
 
 def profile_text(profile: cProfile.Profile, top: int) -> str:
@@ -113,25 +107,56 @@ def profile_text(profile: cProfile.Profile, top: int) -> str:
     return out.getvalue()
 
 
-# ---------------------------------------------------------------------------------------------- the parent
+# ---------------------------------------------------------------------------------------------- the sides
 
-def cli_run(scenario: str, workers: int, extra: tuple[str, ...] = ()) -> dict:
-    """Wall time, CPU time (the tree's user + system) and peak tree memory (MB) of the real ``abte run``,
-    and its ``metrics.json``."""
+@contextmanager
+def baseline_checkout(ref: str):
+    """A temporary worktree of ``ref``; its path and commit."""
+    commit = git("rev-parse", "--short", ref)
+    where = Path(tempfile.mkdtemp(prefix="abte-baseline-")) / "tree"
+    git("worktree", "add", "--detach", "--quiet", str(where), ref)
+    try:
+        yield where, commit
+    finally:
+        git("worktree", "remove", "--force", str(where))
+        shutil.rmtree(where.parent, ignore_errors=True)
+
+
+def git(*args: str) -> str:
+    return subprocess.run(["git", *args], check=True, capture_output=True, text=True).stdout.strip()
+
+
+def environment(checkout: Path, bytecode: bool) -> dict[str, str]:
+    """The checkout's package first on the path; bytecode written and read, or neither."""
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env if bytecode else env | {"PYTHONDONTWRITEBYTECODE": "1"}
+
+
+def prepare(checkout: Path, bytecode: bool) -> None:
+    """Compile the package's bytecode (as a first run or an install would), or remove it."""
+    if bytecode:
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(checkout / "abte_dsl")], check=True)
+    else:
+        for cache in (checkout / "abte_dsl").rglob("__pycache__"):
+            shutil.rmtree(cache)
+
+
+# ---------------------------------------------------------------------------------------------- measuring
+
+def whole(checkout: Path, env: dict[str, str], args: argparse.Namespace, extra: tuple[str, ...] = ()) -> dict:
+    """Wall and CPU time of the real ``abte run`` in ``checkout``, and the files that show its work."""
     with tempfile.TemporaryDirectory() as tmp:
-        command = [sys.executable, "-m", "abte_dsl", "run", scenario, "--out", str(Path(tmp) / "out"),
-                   "--workers", str(workers), *extra]
+        out = Path(tmp) / "out"
+        command = [sys.executable, "-m", "abte_dsl", "run", args.scenario, "--out", str(out),
+                   "--workers", str(args.workers), *extra]
         cpu, start = cpu_of_children(), time.perf_counter()
-        process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        peak, how = watch(process)
-        stderr = process.communicate()[1]
+        done = subprocess.run(command, cwd=checkout, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         wall, cpu = time.perf_counter() - start, cpu_of_children() - cpu
-        metrics = json.loads((Path(tmp) / "out" / "metrics.json").read_text()) if process.returncode == 0 else {}
-    if process.returncode != 0:
-        sys.exit(f"abte run failed ({process.returncode}):\n{stderr.decode()}")
-    if how.startswith("rusage"):
-        peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return {"wall": wall, "cpu": cpu, "peak": peak, "how": how, "metrics": metrics}
+        if done.returncode != 0:
+            sys.exit(f"abte run in {checkout} failed ({done.returncode}):\n{done.stderr.decode()}")
+        work = {name: (out / name).read_text() for name in SAME_WORK}
+    return {"wall": wall, "cpu": cpu, "work": work}
 
 
 def cpu_of_children() -> float:
@@ -139,101 +164,108 @@ def cpu_of_children() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def watch(process: subprocess.Popen) -> tuple[float, str]:
-    """The largest sum of resident memory over ``process`` and its descendants, sampled until it ends."""
-    try:
-        import psutil
-    except ImportError:
-        process.wait()
-        return 0.0, "rusage, largest process"
-    peak, root = 0, psutil.Process(process.pid)
-    while process.poll() is None:
-        try:
-            tree = [root, *root.children(recursive=True)]
-            peak = max(peak, sum(p.memory_info().rss for p in tree if p.is_running()))
-        except psutil.Error:
-            pass
-        time.sleep(SAMPLE_S)
-    return peak / 2**20, "psutil"
-
-
-def staged(scenario: str, workers: int, profile: bool, top: int) -> tuple[dict, str]:
-    command = [sys.executable, __file__, "--child", str(workers), "--scenario", scenario, "--top", str(top)]
-    done = subprocess.run(command + (["--profile"] if profile else []), capture_output=True, text=True)
+def staged(checkout: Path, env: dict[str, str], args: argparse.Namespace, profile: bool = False) -> tuple[dict, str]:
+    command = [sys.executable, str(Path(__file__).resolve()), "--child", str(args.workers), "--scenario",
+               args.scenario, "--launched", repr(time.time()), *(["--profile"] if profile else [])]
+    done = subprocess.run(command, cwd=checkout, env=env, capture_output=True, text=True)
     if done.returncode != 0:
-        sys.exit(f"staged run failed:\n{done.stderr}")
+        sys.exit(f"staged run in {checkout} failed:\n{done.stderr}")
     *text, last = done.stdout.rstrip("\n").split("\n")
     return json.loads(last), "\n".join(text)
 
 
-def print_stages(workers: int, figures: dict) -> None:
-    stages = figures["stages"]
-    total = sum(v for k, v in stages.items() if not k.endswith("calls"))
-    print(f"  stages, {workers} worker{'s' * (workers > 1)} (in-process, {total:.2f} s in all):")
-    for name, seconds in stages.items():
-        if name.endswith("calls"):
-            continue
-        calls = stages.get(f"{name} calls")
-        each = f"  ({int(calls)} call{'s' * (calls != 1)}, {1e3 * seconds / calls:.0f} ms per call)" if calls else ""
-        print(f"    {name:24} {seconds:7.2f} s  {100 * seconds / total:5.1f} %{each}")
-    print(f"    maxrss: this process {figures['maxrss_mb']:.0f} MB, largest child {figures['children_maxrss_mb']:.0f} MB")
+def check_same_work(runs: dict[str, list[dict]]) -> None:
+    """Every run of both sides wrote the same metrics, allocation and trace."""
+    first = runs["baseline"][0]["work"]
+    for side, measured in runs.items():
+        for run in measured:
+            differ = [name for name in SAME_WORK if run["work"][name] != first[name]]
+            if differ:
+                sys.exit(f"the {side} run wrote other {', '.join(differ)} than the baseline: not the same work")
 
 
-def measure(args: argparse.Namespace, workers: int) -> float:
-    """The CLI's figures for one worker count (fastest of ``--repeat`` runs), then its stages; the wall time."""
-    runs = [cli_run(args.scenario, workers) for _ in range(args.repeat)]
-    best, peak = min(runs, key=lambda r: r["wall"]), max(r["peak"] for r in runs)
-    mark = lambda ok: "meets" if ok else "MISSES"
-    print(f"{workers} worker{'s' * (workers > 1)}: {best['wall']:6.2f} s wall ({mark(best['wall'] < TARGET_S)} "
-          f"< {TARGET_S:.0f} s), {best['cpu']:6.2f} s CPU ({best['cpu'] / best['wall']:.2f} CPUs busy), "
-          f"peak tree memory {peak:.0f} MB ({best['how']}; {mark(peak < TARGET_MB)} < {TARGET_MB:.0f} MB)")
-    figures, _ = staged(args.scenario, workers, False, args.top)
-    print_stages(workers, figures)
-    return best["wall"]
+# ---------------------------------------------------------------------------------------------- printing
+
+def median(values: list[float]) -> float:
+    return statistics.median(values)
 
 
-def geese_row() -> None:
-    """GEESE on 12 robots and 60 tasks (``paper_tasks.xml --tasks 60``) against greedy on the same team and
-    tasks, both the whole ``abte run`` without drawings; the ratio only when both ran the same team on the
-    same tasks."""
-    common = ("--tasks", str(GEESE_TASKS), "--no-images")
-    runs = {m: cli_run(GEESE_SCENARIO, 1, (*common, "--method", m)) for m in ("greedy", "geese")}
-    teams = {m: (len(r["metrics"]["robots"]), r["metrics"]["tasks_total"]) for m, r in runs.items()}
-    if teams["greedy"] != teams["geese"] or teams["geese"] != (12, GEESE_TASKS):
-        sys.exit(f"geese and greedy ran different work: {teams}")
-    wall, base, counts = runs["geese"]["wall"], runs["greedy"]["wall"], runs["geese"]["metrics"]["geese"]
+def row(name: str, base: list[float], this: list[float]) -> str:
+    b, t = median(base), median(this)
+    ratio = f"{b / t:6.2f}x" if t > 0.005 and b > 0.005 else "      -"
+    return f"  {name:26} {b:8.2f} s {t:8.2f} s   {ratio}   (this: {min(this):.2f}-{max(this):.2f} s)"
+
+
+def print_table(runs: dict[str, list[dict]], stages: dict[str, list[dict]], commit: str) -> None:
+    print(f"  {'':26} {'baseline':>10} {'this':>10}   faster   (range of this side's {len(runs['this'])} runs)")
+    print(row("whole: wall", *([r["wall"] for r in runs[s]] for s in ("baseline", "this"))))
+    print(row("whole: CPU", *([r["cpu"] for r in runs[s]] for s in ("baseline", "this"))))
+    names = list(dict.fromkeys(k for s in stages.values() for run in s for k in run))
+    print("  stages (a fresh process each, in-process clocks):")
+    for name in names:
+        print(row(name, *([run.get(name, 0.0) for run in stages[s]] for s in ("baseline", "this"))))
+    print(row("stages: sum", *([sum(run.values()) for run in stages[s]] for s in ("baseline", "this"))))
+    wall = median([r["wall"] for r in runs["this"]])
+    print(f"main job: {wall:.2f} s whole ({'meets' if wall <= TARGET_S else 'MISSES'} <= {TARGET_S:.0f} s); "
+          f"baseline {commit}: {median([r['wall'] for r in runs['baseline']]):.2f} s")
+
+
+def geese_row(args: argparse.Namespace, env: dict[str, str]) -> None:
+    """GEESE on 12 robots and 60 tasks against greedy on the same team and tasks, this tree only."""
+    common = ("--tasks", str(GEESE_TASKS), "--no-images", "--method")
+    single = argparse.Namespace(scenario=GEESE_SCENARIO, workers=1)
+    runs = {m: whole(Path.cwd(), env, single, (*common, m)) for m in ("greedy", "geese")}
+    teams = {m: json.loads(r["work"]["metrics.json"]) for m, r in runs.items()}
+    if {(len(t["robots"]), t["tasks_total"]) for t in teams.values()} != {(12, GEESE_TASKS)}:
+        sys.exit("geese and greedy ran different work")
+    wall, base, counts = runs["geese"]["wall"], runs["greedy"]["wall"], teams["geese"]["geese"]
     print(f"geese, 12 robots, {GEESE_TASKS} tasks: {wall:6.2f} s wall ({'meets' if wall <= GEESE_TARGET_S else 'MISSES'}"
           f" <= {GEESE_TARGET_S:.0f} s), {wall / base:.2f}x greedy's {base:.2f} s on the same team and tasks; "
           f"{counts['genetic_steps']} genetic steps, {counts['exchanges']} genomes exchanged")
 
 
+def compare(args: argparse.Namespace) -> None:
+    load = os.getloadavg()[0]
+    with baseline_checkout(args.baseline) as (base, commit):
+        sides = {"baseline": base, "this": Path.cwd()}
+        envs = {side: environment(path, args.bytecode) for side, path in sides.items()}
+        for path in sides.values():
+            prepare(path, args.bytecode)
+        print(f"abte run {args.scenario} --workers {args.workers}: baseline {args.baseline} ({commit}) beside this "
+              f"tree ({git('rev-parse', '--short', 'HEAD')}{', uncommitted changes' if git('status', '--porcelain', '-uno') else ''}), "
+              f"{args.repeat} runs each, alternating; bytecode {'compiled' if args.bytecode else 'off (every start compiles)'}; "
+              f"load average {load:.2f} on {os.cpu_count()} CPUs before the runs")
+        runs: dict[str, list[dict]] = {side: [] for side in sides}
+        stages: dict[str, list[dict]] = {side: [] for side in sides}
+        for _ in range(args.repeat):
+            for side, path in sides.items():
+                runs[side].append(whole(path, envs[side], args))
+                stages[side].append(staged(path, envs[side], args)[0])
+        check_same_work(runs)
+        print_table(runs, stages, commit)
+    print(f"load average {os.getloadavg()[0]:.2f} after the runs (other work on the machine slows every figure)")
+    if args.geese:
+        geese_row(args, envs["this"])
+    if args.profile:
+        print(f"cProfile of this tree's staged run:\n{staged(Path.cwd(), envs['this'], args, True)[1]}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="scenarios/disaster_rescue.xml")
-    parser.add_argument("--workers", default="1,2", help="comma-separated worker counts; the first is the baseline")
-    parser.add_argument("--repeat", type=int, default=1, help="CLI runs per worker count; the fastest counts")
-    parser.add_argument("--no-profile", dest="profile", action="store_false", help="skip the cProfile run")
-    parser.add_argument("--top", type=int, default=15, help="profile lines to show")
-    parser.add_argument("--no-geese", dest="geese", action="store_false", help="skip the GEESE row")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--baseline", default="main", help="the git ref measured beside this tree")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each side; the medians are printed")
+    parser.add_argument("--no-bytecode", dest="bytecode", action="store_false",
+                        help="no compiled bytecode of the package: every start compiles its sources")
+    parser.add_argument("--profile", action="store_true", help="a cProfile of this tree's staged run")
+    parser.add_argument("--geese", action="store_true", help="add the GEESE row")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
-    parser.add_argument("--profile", action="store_true", dest="child_profile", help=argparse.SUPPRESS)
+    parser.add_argument("--launched", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child is not None:
-        args.profile = args.child_profile
         return child(args)
-
-    counts = [int(w) for w in args.workers.split(",")]
-    print(f"abte run {args.scenario}  (load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs before the "
-          f"runs; other work on the machine slows every figure)")
-    walls = {workers: measure(args, workers) for workers in counts}
-    base = counts[0]
-    for workers in counts[1:]:
-        print(f"{workers} workers / {base} worker{'s' * (base > 1)}: {walls[workers] / walls[base]:.2f}x the wall time")
-    if args.geese:
-        geese_row()
-    if args.profile:
-        _, text = staged(args.scenario, base, True, args.top)
-        print(f"cProfile of the staged {base}-worker run:\n{text}")
+    compare(args)
 
 
 if __name__ == "__main__":

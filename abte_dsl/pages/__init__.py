@@ -14,6 +14,8 @@ and the command line import it.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from html import escape
 from pathlib import Path
 
@@ -35,13 +37,20 @@ max-width:100%}.fit svg{max-width:100%}.swatch{display:inline-block;width:1em;he
 ul.files{columns:3;font-family:monospace;font-size:90%}svg{height:auto}"""
 
 
-def report_html(path: str | Path) -> str:
-    """The page for the run folder at ``path``."""
+def report_html(path: str | Path, also: Iterable[str] = ()) -> str:
+    """The page for the run folder at ``path``; ``also`` names files still being written into it (the
+    drawings of :func:`abte_dsl.report.write_files`), which its list of files holds as well. The trees'
+    drawings run in ``dot`` processes while the rest of the page is built."""
     folder = read_folder(path)
     tasks, colours = robot_tasks(folder), plots.robot_colours(folder.team)
     title = f"ABTE run: {folder.metrics['scenario']} ({folder.method})"
-    body = [f"<h1>{escape(title)}</h1>", header(folder), flags(folder, tasks), metrics(folder),
-            world(folder, colours), gantt(folder, colours), command(folder), robots(folder, tasks, colours)]
+    pool = ThreadPoolExecutor(1)  # dot, while this thread builds the rest
+    try:
+        drawn = tree_drawings(folder, pool)
+        body = [f"<h1>{escape(title)}</h1>", header(folder, also), flags(folder, tasks), metrics(folder),
+                world(folder, colours), gantt(folder, colours), command(folder, drawn), robots(folder, tasks, colours, drawn)]
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
             f"<style>{STYLE}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n")
 
@@ -55,7 +64,7 @@ def table(rows, head=()) -> str:
 
 # ---------------------------------------------------------------------------------------------- header
 
-def header(folder: RunFolder) -> str:
+def header(folder: RunFolder, also: Iterable[str] = ()) -> str:
     scenario = folder.scenario
     lines = [f"<p>{len(folder.team)} robots, {folder.metrics['tasks_total']} tasks, seed {folder.metrics['seed']}, "
              f"method <b>{escape(folder.method)}</b>.</p>"]
@@ -69,7 +78,8 @@ def header(folder: RunFolder) -> str:
         blocks.append("<div><h3>Time per stage</h3>" + table(
             [(escape(k), f"{v:.2f} s") for k, v in folder.timings.items()]
             + [("total", f"{sum(folder.timings.values()):.2f} s")]) + "</div>")
-    links = "".join(f'<li><a href="{escape(f)}">{escape(f)}</a></li>' for f in files(folder) if f != "report.html")
+    links = "".join(f'<li><a href="{escape(f)}">{escape(f)}</a></li>' for f in sorted({*files(folder), *also})
+                    if f != "report.html")
     return "\n".join(lines + [f"<div class='settings'>{''.join(blocks)}</div>",
                               f"<details><summary>Files of this run</summary><ul class='files'>{links}</ul></details>"])
 
@@ -146,21 +156,29 @@ def gantt(folder: RunFolder, colours: dict[str, str]) -> str:
             + "</p>" + "\n".join(charts))
 
 
-def command(folder: RunFolder) -> str:
-    docs = [d for d in folder.trees.values() if trees.has_slot(d)]
-    if not docs:
+def tree_drawings(folder: RunFolder, pool: Executor) -> Future[dict[str, str]]:
+    """The command layer's drawing (key ``""``, no robot's id) and each evolved subtree's, by robot (for a
+    baseline, the team's one tree as ``team``), to come from ``pool``."""
+    slotted = [d for d in folder.trees.values() if trees.has_slot(d)]
+    own = {rid: trees.subtree(d) for rid, d in folder.trees.items() if trees.has_slot(d)}
+    if not own and folder.trees:  # a baseline: one tree for the team
+        own = {"team": next(iter(folder.trees.values()))}
+    return trees.drawings(({"": trees.command_layer(slotted[0])} if slotted else {}) | own, pool)
+
+
+def command(folder: RunFolder, drawings: Future[dict[str, str]]) -> str:
+    if not any(trees.has_slot(d) for d in folder.trees.values()):
         return ""
-    drawn = trees.drawings({"command": trees.command_layer(docs[0])}).get("command")
-    body = f"<div class='tree fit'>{drawn}</div>" if drawn else "<p>(graphviz is not installed: no drawing)</p>"
+    drawn = drawings.result()
+    body = (f"<div class='tree fit'>{drawn['']}</div>" if "" in drawn
+            else "<p>(graphviz is not installed: no drawing)</p>")
     return ("<h2>Command layer</h2><p>Every robot runs this tree; the dashed cluster is the execution slot "
             f"(<code>ExecutionBehaviors</code>), where each robot's evolved subtree, drawn below, goes.</p>{body}")
 
 
-def robots(folder: RunFolder, tasks: dict[str, RobotTasks], colours: dict[str, str]) -> str:
-    own = {rid: trees.subtree(d) for rid, d in folder.trees.items() if trees.has_slot(d)}
-    if not own and folder.trees:  # a baseline: one tree for the team
-        own = {"team": next(iter(folder.trees.values()))}
-    drawn = trees.drawings(own)
+def robots(folder: RunFolder, tasks: dict[str, RobotTasks], colours: dict[str, str],
+           drawings: Future[dict[str, str]]) -> str:
+    drawn = {rid: svg for rid, svg in drawings.result().items() if rid}
     outcome = {r["id"]: r for r in folder.metrics["robots"]}
     cards = [robot(folder, rid, outcome[rid], tasks[rid], colours[rid], drawn.get(rid)) for rid in folder.team]
     team = ""

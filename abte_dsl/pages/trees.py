@@ -3,14 +3,16 @@ evolved subtree alone, at graphviz's own scale so a small tree stays small and a
 
 from __future__ import annotations
 
-import os
+import re
 import shutil
-from concurrent.futures import ThreadPoolExecutor
+import subprocess
+from concurrent.futures import Executor, Future
 
 from ..bt import render
 from ..bt import xml as btxml
 from ..bt.splice import SLOT, splice
 from ..bt.tree import Node
+from ..errors import AbteError
 
 
 def has_slot(doc: btxml.Document) -> bool:
@@ -27,14 +29,23 @@ def subtree(doc: btxml.Document) -> btxml.Document:
     return btxml.document(doc.tree(SLOT), SLOT)
 
 
-def drawings(docs: dict[str, btxml.Document]) -> dict[str, str]:
-    """Each document as inline SVG text (empty without graphviz); one ``dot`` process each, side by side."""
-    if shutil.which("dot") is None or not docs:
+def drawings(docs: dict[str, btxml.Document], pool: Executor) -> Future[dict[str, str]]:
+    """Each document as inline SVG text, to come from ``pool`` (none without graphviz). One ``dot`` process
+    draws them all: a process's start costs more than a small drawing."""
+    sources = {name: render.to_dot(doc, doc.palette()).source for name, doc in docs.items()}
+    return pool.submit(draw, sources if shutil.which("dot") else {})
+
+
+def draw(sources: dict[str, str]) -> dict[str, str]:
+    """The SVG of each distinct DOT source, by name; dot numbers the graphs after the first of its input
+    (``page0,1_graph0``), which each drawing gets back as its own ``graph0``."""
+    distinct = list(dict.fromkeys(sources.values()))
+    if not distinct:
         return {}
-
-    def draw(doc: btxml.Document) -> str:
-        svg = render.to_dot(doc, doc.palette()).pipe(format="svg").decode()
-        return svg[svg.index("<svg"):]
-
-    with ThreadPoolExecutor(min(len(docs), os.cpu_count() or 1)) as pool:
-        return dict(zip(docs, pool.map(draw, docs.values())))
+    out = subprocess.run(["dot", "-Tsvg"], input="".join(distinct).encode(), check=True, capture_output=True)
+    svgs = [re.sub(r'id="page\d+,\d+_graph', 'id="graph', svg[svg.index("<svg"):], count=1)
+            for svg in out.stdout.decode().split("<?xml")[1:]]
+    if len(svgs) != len(distinct):
+        raise AbteError(f"dot drew {len(svgs)} of {len(distinct)} trees", hint=out.stderr.decode().strip())
+    drawn = dict(zip(distinct, svgs))
+    return {name: drawn[source] for name, source in sources.items()}
