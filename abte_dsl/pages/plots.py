@@ -37,7 +37,7 @@ def fitness_curve(generations: list[dict], colour: str) -> str:
     invalids = [int(g["invalids"]) for g in generations]
     log = all(b > 0 for b in best)
     canvas, box = svg.Canvas(302, 187), svg.Box(60, 32, 248, 155)
-    gx = svg.Scale(*svg.padded([x[0] - 0.5, x[-1] + 0.5], margin=0.0), box.left, box.right)
+    gx = svg.Scale(x[0] - 0.5, x[-1] + 0.5, box.left, box.right)
     fy = svg.Scale(*svg.padded(best + mean, log), box.bottom, box.top, log)
     iy = svg.Scale(0.0, max(1, *invalids) * 1.05, box.bottom, box.top)
     edges = [x[0] - 0.5, *(g + 0.5 for g in x)]

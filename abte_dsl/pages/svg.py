@@ -47,12 +47,6 @@ class Canvas:
         self.parts.append(f"<{tag}{attributes(attrs)}/>" if content is None else
                           f"<{tag}{attributes(attrs)}>{content}</{tag}>")
 
-    def open(self, tag: str, **attrs) -> None:
-        self.parts.append(f"<{tag}{attributes(attrs)}>")
-
-    def close(self, tag: str) -> None:
-        self.parts.append(f"</{tag}>")
-
     def text(self, x: float, y: float, words: str, size: float = 8, anchor: str = "start", colour: str = INK,
              rotate: float | None = None, baseline: str = "middle") -> None:
         turn = f"rotate({number(rotate)} {number(x)} {number(y)})" if rotate else None
@@ -105,7 +99,7 @@ def padded(values: Iterable[float], log: bool = False, margin: float = 0.05) -> 
         return (1.0, 10.0) if log else (0.0, 1.0)
     f, back = (math.log10, lambda v: 10 ** v) if log else (float, float)
     low, high = f(min(kept)), f(max(kept))
-    pad = (high - low) * margin or (0.5 if log else abs(low) * margin or 0.5)
+    pad = (high - low) * margin if high > low else (0.5 if log else abs(low) * 0.05 or 0.5)  # one value: around it
     return back(low - pad), back(high + pad)
 
 
@@ -163,7 +157,9 @@ def x_axis(canvas: Canvas, box: Box, scale: Scale, ticks: Iterable[float], title
             canvas.line(x, box.top, x, box.bottom, grid, 0.8)
         canvas.line(x, box.bottom, x, box.bottom + 3.5)
         canvas.text(x, box.bottom + 5, label(value), size, "middle", baseline="hanging")
-    canvas.text((box.left + box.right) / 2, box.bottom + 7 + 1.6 * size, title, size + 1, "middle", baseline="hanging")
+    if title:
+        canvas.text((box.left + box.right) / 2, box.bottom + 7 + 1.6 * size, title, size + 1, "middle",
+                    baseline="hanging")
 
 
 def y_axis(canvas: Canvas, box: Box, scale: Scale, ticks: Iterable[float], title: str, size: float = 7,
@@ -176,8 +172,9 @@ def y_axis(canvas: Canvas, box: Box, scale: Scale, ticks: Iterable[float], title
         canvas.line(edge, y, edge + out * 3.5, y)
         canvas.text(edge + out * 5, y, label(value), size, "start" if right else "end")
         widest = max(widest, text_width(label(value), size))
-    x = edge + out * (9 + widest + size * 0.6)
-    canvas.text(x, (box.top + box.bottom) / 2, title, size + 1, "middle", rotate=90 if right else -90)
+    if title:
+        x = edge + out * (9 + widest + size * 0.6)
+        canvas.text(x, (box.top + box.bottom) / 2, title, size + 1, "middle", rotate=90 if right else -90)
 
 
 # ---------------------------------------------------------------------------------------------- marks
