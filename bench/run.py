@@ -49,39 +49,56 @@ GEESE_SCENARIO, GEESE_TASKS, GEESE_TARGET_S = "scenarios/paper_tasks.xml", 60, 1
 
 # ---------------------------------------------------------------------------------------------- the child
 
-def staged_run(scenario_path: str, workers: int, out: Path, launched: float) -> dict[str, float]:
-    """What ``abte run`` does, each stage timed from ``launched`` (the parent's clock when it started us)."""
-    stages = {"start": time.time() - launched}
-    begin = time.perf_counter()
-    from abte_dsl import pages, report
-    from abte_dsl.cli import load_project, main  # noqa: F401 (the command line, as `abte run` imports it)
-    from abte_dsl.pipeline import RunOptions, run
-
-    stages["imports"] = lap(begin)
-    begin = time.perf_counter()
-    scenario, project = load_project(scenario_path, None, ())
-    stages["load"] = lap(begin)
-    result = run(scenario, project, RunOptions(workers=workers))
+def staged_run(scenario_path: str, workers: int, out: Path, launched: float) -> tuple[dict, dict]:
+    """What ``abte run`` does, each stage timed from ``launched`` (the parent's clock when it started us):
+    the wall time of each stage, and the CPU time (this process's and the processes it waited for) of the
+    imports, the load, the pipeline as a whole, and the writing."""
+    stages, cpu = {"start": time.time() - launched}, {"start": process_cpu()}
+    clock = Clock(stages, cpu)
+    with clock("imports"):
+        from abte_dsl import pages, report
+        from abte_dsl.cli import load_project, main  # noqa: F401 (the command line, as `abte run` imports it)
+        from abte_dsl.pipeline import RunOptions, run
+    with clock("load"):
+        scenario, project = load_project(scenario_path, None, ())
+    with clock("pipeline"):
+        result = run(scenario, project, RunOptions(workers=workers))
+    stages.pop("pipeline")
     stages.update(result.timings)
-    page, original = [0.0], pages.report_html
+    original = pages.report_html
 
     def timed_page(*args, **kwargs):
-        start = time.perf_counter()
-        try:
+        with clock("write: page"):
             return original(*args, **kwargs)
-        finally:
-            page[0] += lap(start)
 
     pages.report_html = timed_page
-    begin = time.perf_counter()
-    report.write_files(result, out, project.command, project.palette)
-    stages["write: files, drawings"] = lap(begin) - page[0]
-    stages["write: page"] = page[0]
-    return stages
+    with clock("write: files, drawings"):
+        report.write_files(result, out, project.command, project.palette)
+    for table in (stages, cpu):
+        table["write: files, drawings"] -= table["write: page"]
+        table["write: page"] = table.pop("write: page")  # after the files, as the table reads
+    return stages, cpu
 
 
-def lap(begin: float) -> float:
-    return time.perf_counter() - begin
+class Clock:
+    """Adds each block's wall time to ``stages`` and its CPU time to ``cpu`` under the block's name."""
+
+    def __init__(self, stages: dict[str, float], cpu: dict[str, float]) -> None:
+        self.stages, self.cpu = stages, cpu
+
+    @contextmanager
+    def __call__(self, name: str):
+        wall, cpu = time.perf_counter(), process_cpu() + cpu_of_children()
+        try:
+            yield
+        finally:
+            self.stages[name] = self.stages.get(name, 0.0) + time.perf_counter() - wall
+            self.cpu[name] = self.cpu.get(name, 0.0) + process_cpu() + cpu_of_children() - cpu
+
+
+def process_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
 
 
 def child(args: argparse.Namespace) -> None:
@@ -90,11 +107,11 @@ def child(args: argparse.Namespace) -> None:
         profile = cProfile.Profile() if args.profile else None
         if profile:
             profile.enable()
-        stages = staged_run(args.scenario, args.child, Path(tmp) / "out", args.launched)
+        stages, cpu = staged_run(args.scenario, args.child, Path(tmp) / "out", args.launched)
         if profile:
             profile.disable()
             print(profile_text(profile, 30))
-    print(json.dumps(stages))
+    print(json.dumps({"wall": stages, "cpu": cpu}))
 
 
 def profile_text(profile: cProfile.Profile, top: int) -> str:
@@ -193,21 +210,22 @@ def median(values: list[float]) -> float:
 def row(name: str, base: list[float], this: list[float]) -> str:
     b, t = median(base), median(this)
     ratio = f"{b / t:6.2f}x" if t > 0.005 and b > 0.005 else "      -"
-    return f"  {name:26} {b:8.2f} s {t:8.2f} s   {ratio}   (this: {min(this):.2f}-{max(this):.2f} s)"
+    return f"{name:24} {b:8.2f} s {t:8.2f} s {ratio}   (this: {min(this):.2f}-{max(this):.2f} s)"
 
 
-def print_table(runs: dict[str, list[dict]], stages: dict[str, list[dict]], commit: str) -> None:
-    print(f"  {'':26} {'baseline':>10} {'this':>10}   faster   (range of this side's {len(runs['this'])} runs)")
-    print(row("whole: wall", *([r["wall"] for r in runs[s]] for s in ("baseline", "this"))))
-    print(row("whole: CPU", *([r["cpu"] for r in runs[s]] for s in ("baseline", "this"))))
-    names = list(dict.fromkeys(k for s in stages.values() for run in s for k in run))
-    print("  stages (a fresh process each, in-process clocks):")
-    for name in names:
-        print(row(name, *([run.get(name, 0.0) for run in stages[s]] for s in ("baseline", "this"))))
-    print(row("stages: sum", *([sum(run.values()) for run in stages[s]] for s in ("baseline", "this"))))
+def print_table(runs: dict[str, list[dict]], stages: dict[str, list[dict]], commit: str, scenario: str) -> None:
+    """Wall and CPU time, medians, the baseline's beside this tree's: whole, then by stage."""
+    sides = ("baseline", "this")
+    print(f"  {'':24} {'baseline':>10} {'this':>10}  faster")
+    for kind in ("wall", "cpu"):
+        print("  " + row(f"whole: {kind}", *([r[kind] for r in runs[s]] for s in sides)))
+    for kind, title in (("wall", "wall time"), ("cpu", "CPU time (the pipeline's stages together)")):
+        print(f"  by stage, a fresh process each: {title}")
+        for name in dict.fromkeys(k for s in sides for run in stages[s] for k in run[kind]):
+            print("    " + row(name, *([run[kind].get(name, 0.0) for run in stages[s]] for s in sides)))
     wall = median([r["wall"] for r in runs["this"]])
-    print(f"main job: {wall:.2f} s whole ({'meets' if wall <= TARGET_S else 'MISSES'} <= {TARGET_S:.0f} s); "
-          f"baseline {commit}: {median([r['wall'] for r in runs['baseline']]):.2f} s")
+    print(f"{scenario}: {wall:.2f} s whole ({'meets' if wall <= TARGET_S else 'MISSES'} the main job's target, "
+          f"<= {TARGET_S:.0f} s); baseline {commit}: {median([r['wall'] for r in runs['baseline']]):.2f} s")
 
 
 def geese_row(args: argparse.Namespace, env: dict[str, str]) -> None:
@@ -242,7 +260,7 @@ def compare(args: argparse.Namespace) -> None:
                 runs[side].append(whole(path, envs[side], args))
                 stages[side].append(staged(path, envs[side], args)[0])
         check_same_work(runs)
-        print_table(runs, stages, commit)
+        print_table(runs, stages, commit, args.scenario)
     print(f"load average {os.getloadavg()[0]:.2f} after the runs (other work on the machine slows every figure)")
     if args.geese:
         geese_row(args, envs["this"])
