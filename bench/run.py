@@ -237,8 +237,9 @@ def geese_row(args: argparse.Namespace, env: dict[str, str]) -> None:
     if {(len(t["robots"]), t["tasks_total"]) for t in teams.values()} != {(12, GEESE_TASKS)}:
         sys.exit("geese and greedy ran different work")
     wall, base, counts = runs["geese"]["wall"], runs["greedy"]["wall"], teams["geese"]["geese"]
-    print(f"geese, 12 robots, {GEESE_TASKS} tasks: {wall:6.2f} s wall ({'meets' if wall <= GEESE_TARGET_S else 'MISSES'}"
-          f" <= {GEESE_TARGET_S:.0f} s), {wall / base:.2f}x greedy's {base:.2f} s on the same team and tasks; "
+    verdict = "meets" if wall <= GEESE_TARGET_S else "MISSES"
+    print(f"geese, 12 robots, {GEESE_TASKS} tasks: {wall:6.2f} s wall ({verdict} <= {GEESE_TARGET_S:.0f} s), "
+          f"{wall / base:.2f}x greedy's {base:.2f} s on the same team and tasks; "
           f"{counts['genetic_steps']} genetic steps, {counts['exchanges']} genomes exchanged")
 
 
@@ -249,10 +250,11 @@ def compare(args: argparse.Namespace) -> None:
         envs = {side: environment(path, args.bytecode) for side, path in sides.items()}
         for path in sides.values():
             prepare(path, args.bytecode)
+        dirty = ", uncommitted changes" if git("status", "--porcelain", "-uno") else ""
+        bytecode = "compiled" if args.bytecode else "off (every start compiles)"
         print(f"abte run {args.scenario} --workers {args.workers}: baseline {args.baseline} ({commit}) beside this "
-              f"tree ({git('rev-parse', '--short', 'HEAD')}{', uncommitted changes' if git('status', '--porcelain', '-uno') else ''}), "
-              f"{args.repeat} runs each, alternating; bytecode {'compiled' if args.bytecode else 'off (every start compiles)'}; "
-              f"load average {load:.2f} on {os.cpu_count()} CPUs before the runs")
+              f"tree ({git('rev-parse', '--short', 'HEAD')}{dirty}), {args.repeat} runs each, alternating; "
+              f"bytecode {bytecode}; load average {load:.2f} on {os.cpu_count()} CPUs before the runs")
         runs: dict[str, list[dict]] = {side: [] for side in sides}
         stages: dict[str, list[dict]] = {side: [] for side in sides}
         for _ in range(args.repeat):

@@ -58,7 +58,8 @@ def generations(best, mean, invalids):
 
 def lines(chart: str) -> list[list[tuple[float, float]]]:
     root = ET.fromstring(chart)
-    return [[tuple(map(float, p.split(","))) for p in line.get("points").split()] for line in root.iter(f"{SVG}polyline")]
+    return [[tuple(map(float, p.split(","))) for p in line.get("points").split()]
+            for line in root.iter(f"{SVG}polyline")]
 
 
 def test_a_curve_has_a_point_per_generation_best_below_mean():

@@ -48,7 +48,8 @@ def report_html(path: str | Path, also: Iterable[str] = ()) -> str:
     try:
         drawn = tree_drawings(folder, pool)
         body = [f"<h1>{escape(title)}</h1>", header(folder, also), flags(folder, tasks), metrics(folder),
-                world(folder, colours), gantt(folder, colours), command(folder, drawn), robots(folder, tasks, colours, drawn)]
+                world(folder, colours), gantt(folder, colours), command(folder, drawn),
+                robots(folder, tasks, colours, drawn)]
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'

@@ -70,7 +70,8 @@ def world_map(folder: RunFolder, colours: dict[str, str]) -> str:
     world = scenario["world"]
     unit = min(400 / (world["width"] + 4), 400 / (world["height"] + 4))
     box = svg.Box(34, 10, 34 + unit * (world["width"] + 4), 10 + unit * (world["height"] + 4))
-    wx, wy = svg.Scale(-2, world["width"] + 2, box.left, box.right), svg.Scale(-2, world["height"] + 2, box.bottom, box.top)
+    wx = svg.Scale(-2, world["width"] + 2, box.left, box.right)
+    wy = svg.Scale(-2, world["height"] + 2, box.bottom, box.top)
     entries = []
     canvas = svg.Canvas(0, 0)
     for o in world["obstacles"]:

@@ -215,7 +215,8 @@ def marker(canvas: Canvas, shape: str, x: float, y: float, size: float, fill: st
     if shape == "|":
         canvas.line(x, y - r, x, y + r, fill, width)
     elif shape == "o":
-        canvas.add("circle", cx=number(x), cy=number(y), r=number(r), fill=fill, stroke=edge, stroke_width=number(width))
+        canvas.add("circle", cx=number(x), cy=number(y), r=number(r), fill=fill, stroke=edge,
+                   stroke_width=number(width))
     else:
         canvas.add("polygon", points=points((x + dx, y + dy) for dx, dy in SHAPES[shape](r)), fill=fill,
                    stroke=edge, stroke_width=number(width))

@@ -168,8 +168,7 @@ def _row(canvas: svg.Canvas, line: Timeline, rid: str, row: int, styles, scales)
             continue
         half = (0.1 if activity == "idle" else 0.3)
         top, bottom = y(row - half), y(row + half)
-        paths = "".join(f'<path d="M {svg.points([(x(s.start), top), (x(s.end), top), (x(s.end), bottom), (x(s.start), bottom)])} Z"/>'
-                        .replace(",", " ") for s in spans)
+        paths = "".join(_bar(x(s.start), x(s.end), top, bottom) for s in spans)
         gid = "-".join(filter(None, ("gantt", line.method, rid, activity, "late" if late else "", kind)))
         canvas.add("g", paths, id=gid, style=f"fill: {fill}; stroke: white; stroke-width: 0.6")
         if hatch:
@@ -177,6 +176,11 @@ def _row(canvas: svg.Canvas, line: Timeline, rid: str, row: int, styles, scales)
     stops = [m for m in line.marks[rid] if m.kind is Kind.STOP]
     for mark in line.marks[rid]:
         _mark(canvas, mark, (x(mark.time), y(row), y(row - 0.3)), final=mark is stops[-1])
+
+
+def _bar(left: float, right: float, top: float, bottom: float) -> str:
+    corners = ((left, top), (right, top), (right, bottom), (left, bottom))
+    return f'<path d="M {" L ".join(f"{svg.number(x)} {svg.number(y)}" for x, y in corners)} Z"/>'
 
 
 def _mark(canvas: svg.Canvas, mark: Mark, at: tuple[float, float, float], final: bool) -> None:
@@ -221,9 +225,13 @@ def _legend(line: Timeline, colours: dict[str, str]) -> list[svg.Entry]:
     """Every task type's colour (the same in every chart), then the bars and marks this chart has."""
     late = any(s.late for spans in line.spans.values() for s in spans)
     marks = [m for marks in line.marks.values() for m in marks]
-    patch = lambda fill, hatch="": lambda c, x, y: [c.rect(x - 7, y - 3.5, 14, 7, fill=fill, stroke="#cccccc",
-                                                           stroke_width="0.4"),
-                                                    hatch and c.rect(x - 7, y - 3.5, 14, 7, fill=f"url(#hatch-{line.method}-{hatch})")]
+    def patch(fill: str, hatch: str = ""):
+        def key(canvas: svg.Canvas, x: float, y: float) -> None:
+            canvas.rect(x - 7, y - 3.5, 14, 7, fill=fill, stroke="#cccccc", stroke_width="0.4")
+            if hatch:
+                canvas.rect(x - 7, y - 3.5, 14, 7, fill=f"url(#hatch-{line.method}-{hatch})")
+        return key
+
     entries = [svg.Entry(f"work: {t}", patch(c)) for t, c in colours.items()]
     entries += [svg.Entry("work done late (after τ)", patch("white", "late"))] * late
     entries += [svg.Entry("travel", patch(TRAVEL)), svg.Entry("detour around an obstacle", patch(TRAVEL, "detour")),
