@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 # metrics.json key -> (name, unit); the world's distances are grid steps, its times the robots' clocks
+# in simulated seconds
 METRICS = {
     "coverage_pct": ("High-priority coverage", "%"),
     "tasks_accomplished": ("Tasks accomplished in time", "tasks"),
@@ -12,7 +13,7 @@ METRICS = {
     "energy_std_pct": ("Energy used, std over robots", "%"),
     "dissipation_pct": ("Energy per task, share of E0 (ideal 5)", "%"),
     "distance": ("Distance travelled, whole team", "steps"),
-    "makespan": ("Makespan (last robot's clock)", "time"),
+    "makespan": ("Makespan (last robot's clock)", "s"),
 }
 
 
