@@ -62,7 +62,7 @@ class Compiled(Fitness):
         super().__init__(*args, **kwargs)
         self.forward = forward
 
-    def _tree(self, phenotype: str):
+    def _compile(self, phenotype: str):
         self._ready()
         node, dims = self._parse.parse(phenotype)
         tree = self._loader.load(node)

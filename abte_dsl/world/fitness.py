@@ -69,7 +69,7 @@ class WorldBound:
     """A fitness that builds its world on first use and pickles without it: the world's leaves are
     closures, so a worker process rebuilds it (and its compiled trees) on its first evaluation."""
 
-    _TRANSIENT = ("_world", "_compiled", "_loader", "_leaves", "_parse", "_fuse")
+    _TRANSIENT = ("_world", "_compiled", "_loader", "_leaves", "_parse", "_fuse", "_start")
 
     def __getstate__(self) -> dict:
         state = {k: v for k, v in self.__dict__.items() if k not in self._TRANSIENT}
@@ -115,11 +115,13 @@ class Fitness(WorldBound):
         self._loader = runtime.Loader(bound, self._palette, clock=clock_of(self._world.agents[0]))
         self._parse = PhenotypeParser(self._palette)
         self._fuse = Fuser(bound, self._palette)  # the world's leaves return only SUCCESS or FAILURE
+        self._start = self._world.agents[0].snapshot()  # the world as every run starts
 
     def __call__(self, phenotype: str) -> float:
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
-        of the palette (the grammar should never produce one). The GE's path: no record is built."""
-        tree, dims = self._tree(phenotype)
+        of the palette (the grammar should never produce one). The GE's path: no record is built, and
+        the tree is not kept (the GE asks for each phenotype once)."""
+        tree, dims = self._tree(phenotype, keep=False)
         self._run(tree)
         return self._value(dims, self._unfinished(self._finished()[1]))
 
@@ -134,27 +136,33 @@ class Fitness(WorldBound):
         tree = self._loader.load(node)
         return self._score(node_shape(node), self._run(tree))
 
-    def _tree(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
-        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size: fused
-        (:mod:`abte_dsl.runtime.fused`) when it can be, compiled node by node otherwise."""
+    def _tree(self, phenotype: str, keep: bool = True) -> tuple[runtime.Tree | Fused, Shape]:
+        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size (kept for
+        when it comes again if ``keep``)."""
         entry = self._compiled.get(phenotype)
-        if entry is None:
-            self._ready()
-            entry = self._fuse(phenotype)
-            if entry is None:
-                node, dims = self._parse.parse(phenotype)
-                entry = self._loader.load(node), dims
+        if entry is not None:
+            entry[0].reset()
+            return entry
+        entry = self._compile(phenotype)
+        if keep:
             if len(self._compiled) >= COMPILED_CACHE:
                 del self._compiled[next(iter(self._compiled))]
             self._compiled[phenotype] = entry
-        else:
-            entry[0].reset()
+        return entry
+
+    def _compile(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
+        """Fused (:mod:`abte_dsl.runtime.fused`) when it can be, compiled node by node otherwise."""
+        self._ready()
+        entry = self._fuse(phenotype)
+        if entry is None:
+            node, dims = self._parse.parse(phenotype)
+            entry = self._loader.load(node), dims
         return entry
 
     def _run(self, tree: runtime.Tree | Fused) -> int:
         """Reset the world, run the robot alone, return its root ticks."""
         self._world.reset()
-        return alone(self._world.agents[0], tree, self.simulation)[0]
+        return alone(self._world.agents[0], tree, self.simulation, self._start)[0]
 
     def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
         agent = self._world.agents[0]

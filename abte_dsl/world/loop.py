@@ -36,6 +36,8 @@ from .events import Event, Kind, TraceRecord
 from .rescue import Agent, World
 from .scenario import SimulationConfig
 
+FAILURE, RUNNING = Status.FAILURE, Status.RUNNING
+
 
 def stop_reason(agent: Agent, ticks: int, failures: int, config: SimulationConfig) -> str | None:
     """Which stopping rule, if any, holds for a robot before its next tick."""
@@ -117,7 +119,7 @@ def queued(world: World, trees: Mapping[str, Tickable], config: SimulationConfig
     return list(zip(ticks, fails, stops))
 
 
-def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, int]:
+def alone(agent: Agent, tree: Tickable, config: SimulationConfig, start: tuple | None = None) -> tuple[int, int]:
     """:func:`queued` for a robot alone in its world (nothing else acts), untraced: its root ticks and
     root failures (:func:`stop_reason` then says why it stopped). This is the GE's inner loop.
 
@@ -127,32 +129,49 @@ def alone(agent: Agent, tree: Tickable, config: SimulationConfig) -> tuple[int, 
     (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as loaded, and a tick is a function of
     the world alone: once a tick leaves the world as it found it
     (:meth:`~abte_dsl.world.rescue.Agent.snapshot`), every later tick returns what it returned and changes
-    nothing. The loop then stops counting them one by one and returns the counts the rules would stop at."""
-    stop_level = config.stop_energy * agent.e0
-    failures, max_failures, max_ticks = 0, config.max_root_failures, config.max_ticks
-    if max_failures <= 0:
+    nothing. The loop then stops counting them one by one and returns the counts the rules would stop at.
+    ``start`` is the robot's snapshot as the world stands, if the caller has it (a world just reset is
+    always the same)."""
+    if config.max_root_failures <= 0:
         return 0, 0
-    tick_once, work_done, failure, running = tree.tick_once, agent.work_done, Status.FAILURE, Status.RUNNING
-    snapshot = agent.snapshot if getattr(tree, "memoryless", False) else None
-    before = snapshot() if snapshot is not None else None  # the world before the next tick
+    if getattr(tree, "memoryless", False):
+        return _memoryless(agent, tree.tick_once, config, start or agent.snapshot())
+    stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
+    tick_once, work_done, failures = tree.tick_once, agent.work_done, 0
     for tick in range(max_ticks):
         if work_done() or agent.energy <= stop_level:
             return tick, failures
         status = tick_once()
-        failed = status is failure
+        failures += status is FAILURE
+        if failures >= max_failures:
+            return tick + 1, failures
+        if status is RUNNING:
+            wait(agent, tree)
+    return max_ticks, failures
+
+
+def _memoryless(agent: Agent, tick_once: Callable[[], Status], config: SimulationConfig, before: tuple
+                ) -> tuple[int, int]:
+    """:func:`alone` for a memoryless tree (which never waits on a timer) from the world ``before`` its
+    next tick, with the ticks that change nothing fast-forwarded."""
+    stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
+    snapshot, failures = agent.snapshot, 0
+    next_allocated = agent.next_allocated if not agent.world.claiming else None
+    work_done = agent.work_done
+    for tick in range(max_ticks):
+        if (next_allocated() < 0 if next_allocated else work_done()) or agent.energy <= stop_level:
+            return tick, failures
+        failed = tick_once() is FAILURE
         failures += failed
         if failures >= max_failures:
             return tick + 1, failures
-        if status is running:
-            wait(agent, tree)
-        if snapshot is not None:
-            after = snapshot()
-            if after == before:
-                if not failed:
-                    return max_ticks, failures
-                ticks = min(tick + 1 + max_failures - failures, max_ticks)
-                return ticks, failures + ticks - (tick + 1)
-            before = after
+        after = snapshot()
+        if after == before:
+            if not failed:
+                return max_ticks, failures
+            ticks = min(tick + 1 + max_failures - failures, max_ticks)
+            return ticks, failures + ticks - (tick + 1)
+        before = after
     return max_ticks, failures
 
 

@@ -8,9 +8,11 @@ time order. Costs are those of :mod:`abte_dsl.command.cost` (paper Eq. 1-4).
 Movement. ``MoveToTask`` walks the Manhattan route, x first then y, and stops on the last free point
 before an obstacle (then ``IsBlocked`` holds). ``AvoidObstacle`` takes the shortest obstacle-free
 4-connected path to the task. That length comes from a breadth-first search of the integer grid from
-the task, done once per task and cached: it is exact for any obstacles (overlapping, touching the
-border, enclosing a task, which makes the task unreachable), where a closed-form rectangle detour is
-exact only for one free-standing rectangle, and after the first query a detour costs one list lookup.
+the task, one per task, kept and run only as far as the queries so far needed (a detour starts near
+its task, so most of the map is never searched): it is exact for any obstacles (overlapping, touching
+the border, enclosing a task, which makes the task unreachable), where a closed-form rectangle detour is
+exact only for one free-standing rectangle, and a detour from a point already reached costs one list
+lookup.
 
 The world is built once and :meth:`World.reset` puts it back in place, so the GE's inner loop neither
 copies nor allocates a world per evaluation. Leaves report what they did as
@@ -54,7 +56,7 @@ class Terrain:
         self.columns = world.width + 1
         self.free = self._free_points(world)
         self.rects = tuple((o.x_min, o.x_max, o.y_min, o.y_max) for o in world.obstacles)
-        self._fields: dict[tuple[int, int], array] = {}
+        self._fields: dict[tuple[int, int], tuple[array, deque]] = {}  # per target: a search, run on demand
 
     def _free_points(self, world: WorldMap) -> bytearray:
         """``world.free(x, y)`` for every point, row by row: every point, less each obstacle's (clipped to
@@ -90,26 +92,38 @@ class Terrain:
 
     def path_length(self, x: int, y: int, tx: int, ty: int) -> int:
         """Shortest obstacle-free path length from (x, y) to (tx, ty); -1 when none exists."""
-        field = self._fields.get((tx, ty))
-        if field is None:
-            field = self._fields[(tx, ty)] = self._bfs(tx, ty)
-        return field[y * self.columns + x]
+        search = self._fields.get((tx, ty))
+        if search is None:
+            search = self._fields[(tx, ty)] = self._start(tx, ty)
+        dist, queue = search
+        i = y * self.columns + x
+        if dist[i] < 0 and queue:
+            self._search(dist, queue, i)
+        return dist[i]
 
-    def _bfs(self, tx: int, ty: int) -> array:
-        cols, free = self.columns, self.free
-        dist = array("i", [-1]) * len(free)
-        start = ty * cols + tx
+    def _start(self, tx: int, ty: int) -> tuple[array, deque]:
+        """A breadth-first search from (tx, ty), not yet run: distances (-1: not reached yet) and the queue."""
+        dist = array("i", [-1]) * len(self.free)
+        start = ty * self.columns + tx
         dist[start] = 0
-        queue = deque([start])
+        return dist, deque([start])
+
+    def _search(self, dist: array, queue: deque, goal: int) -> None:
+        """Run the search on until it reaches ``goal`` or runs out. A point's distance is final when it is
+        first reached, so a search stopped early and resumed for a farther point gives every point the
+        distance a full search would."""
+        cols, free = self.columns, self.free
+        size = len(free)
         while queue:
             i = queue.popleft()
             d = dist[i] + 1
             x = i % cols
             for j in (i - cols, i + cols, i - 1 if x > 0 else -1, i + 1 if x < cols - 1 else -1):
-                if 0 <= j < len(free) and free[j] and dist[j] < 0:
+                if 0 <= j < size and free[j] and dist[j] < 0:
                     dist[j] = d
                     queue.append(j)
-        return dist
+            if dist[goal] >= 0:
+                return
 
 
 class World:
