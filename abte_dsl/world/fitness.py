@@ -33,7 +33,7 @@ from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
 from ..runtime.fused import Fused, Fuser
 from .loop import alone, clock_of
-from .rescue import TaskState, World, leaves, palette_for
+from .rescue import ACCOMPLISHED, TIMED_OUT, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
 
 FORMULAS = ("eq14", "reference")
@@ -115,7 +115,7 @@ class Fitness(WorldBound):
         self._loader = runtime.Loader(bound, self._palette, clock=clock_of(self._world.agents[0]))
         self._parse = PhenotypeParser(self._palette)
         self._fuse = Fuser(bound, self._palette)  # the world's leaves return only SUCCESS or FAILURE
-        self._start = self._world.agents[0].snapshot()  # the world as every run starts
+        self._start = self._world.agents[0].mark()  # the world as every run starts
 
     def __call__(self, phenotype: str) -> float:
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
@@ -186,8 +186,8 @@ class Fitness(WorldBound):
     def _finished(self) -> tuple[int, int]:
         """Allocated tasks executed within their limit, and executed at all."""
         states = self._world.state
-        accomplished = states.count(TaskState.ACCOMPLISHED)
-        return accomplished, accomplished + states.count(TaskState.TIMED_OUT)
+        accomplished = states.count(ACCOMPLISHED)
+        return accomplished, accomplished + states.count(TIMED_OUT)
 
     def _value(self, dims: tuple[int, int, int], unfinished: int) -> float:
         agent = self._world.agents[0]

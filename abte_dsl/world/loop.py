@@ -128,14 +128,14 @@ def alone(agent: Agent, tree: Tickable, config: SimulationConfig, start: tuple |
     leaves return only SUCCESS or FAILURE, so a memoryless tree
     (:attr:`~abte_dsl.runtime.Tree.memoryless`) starts every tick as loaded, and a tick is a function of
     the world alone: once a tick leaves the world as it found it
-    (:meth:`~abte_dsl.world.rescue.Agent.snapshot`), every later tick returns what it returned and changes
-    nothing. The loop then stops counting them one by one and returns the counts the rules would stop at.
-    ``start`` is the robot's snapshot as the world stands, if the caller has it (a world just reset is
-    always the same)."""
+    (:meth:`~abte_dsl.world.rescue.Agent.snapshot`; :meth:`~abte_dsl.world.rescue.Agent.mark` tells two
+    ticks apart), every later tick returns what it returned and changes nothing. The loop then stops counting them one by one and returns the counts the rules would stop at.
+    ``start`` is the robot's :meth:`~abte_dsl.world.rescue.Agent.mark` as the world stands, if the
+    caller has it (a world just reset is always the same)."""
     if config.max_root_failures <= 0:
         return 0, 0
     if getattr(tree, "memoryless", False):
-        return _memoryless(agent, tree.tick_once, config, start or agent.snapshot())
+        return _memoryless(agent, tree.tick_once, config, start or agent.mark())
     stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
     tick_once, work_done, failures = tree.tick_once, agent.work_done, 0
     for tick in range(max_ticks):
@@ -155,7 +155,7 @@ def _memoryless(agent: Agent, tick_once: Callable[[], Status], config: Simulatio
     """:func:`alone` for a memoryless tree (which never waits on a timer) from the world ``before`` its
     next tick, with the ticks that change nothing fast-forwarded."""
     stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
-    snapshot, failures = agent.snapshot, 0
+    mark, failures = agent.mark, 0
     next_allocated = agent.next_allocated if not agent.world.claiming else None
     work_done = agent.work_done
     for tick in range(max_ticks):
@@ -165,7 +165,7 @@ def _memoryless(agent: Agent, tick_once: Callable[[], Status], config: Simulatio
         failures += failed
         if failures >= max_failures:
             return tick + 1, failures
-        after = snapshot()
+        after = mark()
         if after == before:
             if not failed:
                 return max_ticks, failures

@@ -46,6 +46,7 @@ class TaskState(IntEnum):
 
 # Plain ints for the hot paths (an enum member's attribute lookup costs more than the comparison).
 _IDLE, _EXECUTED = int(TaskState.IDLE), int(TaskState.ACCOMPLISHED)  # executed: ACCOMPLISHED or TIMED_OUT
+IDLE, CLAIMED, ACCOMPLISHED, TIMED_OUT = TaskState  # the members, as a class attribute lookup costs more still
 
 
 class Terrain:
@@ -142,9 +143,10 @@ class World:
         self.task_type = [t.type.name for t in self.tasks]
         self.type_names = tuple(dict.fromkeys([*type_names, *self.task_type]))
         self.task_limit = [t.type.time_limit if t.type.time_limit is not None else float("inf") for t in self.tasks]
-        self._initial_state, self._initial_owner = (TaskState.IDLE,) * len(self.tasks), (-1,) * len(self.tasks)
+        self._initial_state, self._initial_owner = (IDLE,) * len(self.tasks), (-1,) * len(self.tasks)
         self.state = list(self._initial_state)
         self.owner = list(self._initial_owner)
+        self.changes = 0  # how often the leaves changed a task's state or owner, or gave a task up
         self.claiming = claiming
         allocation = allocation or {}
         self.agents = tuple(Agent(self, i, r, [self.task_index[t] for t in allocation.get(r.id, ())])
@@ -155,6 +157,7 @@ class World:
         """Back to the initial state, in place (the lists stay the same objects: agents hold them)."""
         self.state[:] = self._initial_state
         self.owner[:] = self._initial_owner
+        self.changes = 0
         for agent in self.agents:
             agent.reset()
 
@@ -208,6 +211,13 @@ class Agent:
         return (self.x, self.y, self.energy, self.clock, self.distance, self.current, self.current_type, self.head,
                 self.blocked, bytes(self.dropped), tuple(w.state), tuple(w.owner))
 
+    def mark(self) -> tuple:
+        """:meth:`snapshot` for telling two moments of one run apart, cheaper: the tasks' states and owners
+        and the robot's drops by how often they changed (``World.changes``: each change is counted, none
+        is undone within a run)."""
+        return (self.x, self.y, self.energy, self.clock, self.distance, self.current, self.current_type, self.head,
+                self.blocked, self.world.changes)
+
     # -- state ---------------------------------------------------------------------------------
 
     def pending(self, t: int) -> bool:
@@ -249,8 +259,9 @@ class Agent:
 
     def _drop(self, t: int, why: str) -> Status:
         self.dropped[t] = 1
-        if self.world.owner[t] == self.index and self.world.state[t] == TaskState.CLAIMED:
-            self.world.state[t], self.world.owner[t] = TaskState.IDLE, -1
+        self.world.changes += 1
+        if self.world.owner[t] == self.index and self.world.state[t] == CLAIMED:
+            self.world.state[t], self.world.owner[t] = IDLE, -1
         self.current, self.current_type = -1, ""
         if self.notes is not None:
             self._note(Kind.GIVE_UP, t, cause=why)
@@ -294,7 +305,8 @@ class Agent:
             self._drop(t, "cannot afford it")
         self.current, self.current_type, self.blocked = t, self.world.task_type[t], False
         if self.world.claiming:
-            self.world.state[t], self.world.owner[t] = TaskState.CLAIMED, self.index
+            self.world.state[t], self.world.owner[t] = CLAIMED, self.index
+            self.world.changes += 1
         if self.notes is not None:
             self._note(Kind.SELECT, t)
         return SUCCESS
@@ -359,11 +371,12 @@ class Agent:
             return self._drop(t, "taken or unaffordable")
         self.energy -= energy
         self.clock += self.exec_time[t]
-        w.state[t] = TaskState.ACCOMPLISHED if self.clock <= w.task_limit[t] else TaskState.TIMED_OUT
+        w.state[t] = ACCOMPLISHED if self.clock <= w.task_limit[t] else TIMED_OUT
         w.owner[t] = self.index
+        w.changes += 1
         self.current, self.current_type = -1, ""
         if self.notes is not None:
-            self._note(Kind.ACCOMPLISH if w.state[t] == TaskState.ACCOMPLISHED else Kind.LATE, t)
+            self._note(Kind.ACCOMPLISH if w.state[t] == ACCOMPLISHED else Kind.LATE, t)
         return SUCCESS
 
 
