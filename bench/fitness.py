@@ -10,8 +10,13 @@ new to the fitness, as in the GE), through four paths, timed in the same run:
 * naive:     lxml, a fresh world, ``runtime.load``, ticked until a stopping rule holds;
 * compiled:  the compact parser, a ``runtime.Loader``, the world reset in place, every tick counted;
 * + forward: the same, with ticks that change nothing fast-forwarded (:func:`abte_dsl.world.loop.alone`);
-* fused:     :class:`~abte_dsl.world.fitness.Fitness` as the GE calls it: the tree fused into closures
-             (:mod:`abte_dsl.runtime.fused`), fast-forwarded.
+* fused, before: the tree fused into closures (:mod:`abte_dsl.runtime.fused`), fast-forwarded, as the
+             fitness ran before its last speed-up: every tree kept for a phenotype seen again, a detour's
+             search run over the whole map at its first query, the world copied whole (task lists
+             included) after every tick to tell whether it changed;
+* fused:     :class:`~abte_dsl.world.fitness.Fitness` as the GE calls it: fused, fast-forwarded, nothing
+             kept, each detour's search run only as far as its queries need, ticks told apart by
+             :meth:`~abte_dsl.world.rescue.Agent.mark`.
 
 Every path must give every phenotype the same fitness before a rate is printed. Target: >= 20,000
 evaluations/s for ``fused`` on the GE's own mix. Each figure is the best of several rounds (CPU time), so a
@@ -36,7 +41,7 @@ from abte_dsl.ge.evolution import evolve
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.world.fitness import Fitness
 from abte_dsl.world.loop import stop_reason
-from abte_dsl.world.rescue import TaskState, World, leaves
+from abte_dsl.world.rescue import Agent, TaskState, Terrain, World, leaves
 
 TARGET = 20_000
 ROBOT_TARGET_S = 0.3
@@ -74,6 +79,59 @@ class Unforwarded:
 
     def __init__(self, tree: runtime.Tree):
         self.tick_once = tree.tick_once
+
+
+class Before(Fitness):
+    """The fitness as it was before its last speed-up (see the module docstring); the same values."""
+
+    def __call__(self, phenotype: str) -> float:
+        tree, dims = self._tree(phenotype)  # kept
+        self._world.reset()
+        snapshot_alone(self._world.agents[0], tree, self.simulation)
+        return self._value(dims, self._unfinished(self._finished()[1]))
+
+    def _build(self) -> None:
+        super()._build()
+        self._world.terrain = WholeMap(self.scenario.world)
+
+
+class WholeMap(Terrain):
+    """Each target's search run over the whole map at its first query."""
+
+    def _start(self, tx: int, ty: int):
+        dist, queue = super()._start(tx, ty)
+        cols, free = self.columns, self.free
+        while queue:
+            i = queue.popleft()
+            d = dist[i] + 1
+            x = i % cols
+            for j in (i - cols, i + cols, i - 1 if x > 0 else -1, i + 1 if x < cols - 1 else -1):
+                if 0 <= j < len(free) and free[j] and dist[j] < 0:
+                    dist[j] = d
+                    queue.append(j)
+        return dist, queue
+
+
+def snapshot_alone(agent: Agent, tree, config) -> tuple[int, int]:
+    """The one-robot loop for a memoryless tree, comparing whole snapshots (task lists copied) after
+    every tick."""
+    stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
+    failures, before = 0, agent.snapshot()
+    for tick in range(max_ticks):
+        if agent.work_done() or agent.energy <= stop_level:
+            return tick, failures
+        failed = tree.tick_once() is runtime.Status.FAILURE
+        failures += failed
+        if failures >= max_failures:
+            return tick + 1, failures
+        after = agent.snapshot()
+        if after == before:
+            if not failed:
+                return max_ticks, failures
+            ticks = min(tick + 1 + max_failures - failures, max_ticks)
+            return ticks, failures + ticks - (tick + 1)
+        before = after
+    return max_ticks, failures
 
 
 def naive(fitness: Fitness, phenotype: str) -> float:
@@ -135,9 +193,9 @@ def mix(args, scenario, palette, grammar, plan) -> None:
             "naive": lambda: (lambda p, f=Fitness(scenario, robot, tasks, palette=palette): naive(f, p)),
             "compiled": lambda: Compiled(scenario, robot, tasks, palette=palette, forward=False),
             "+ forward": lambda: Compiled(scenario, robot, tasks, palette=palette),
+            "fused, before": lambda: Before(scenario, robot, tasks, palette=palette),
             "fused": lambda: Fitness(scenario, robot, tasks, palette=palette),
         }
-        Fitness(scenario, robot, tasks, palette=palette)._ready()  # the terrain's path fields, once
         timed = {name: replay(make, asked, 1 if name == "naive" else args.rounds) for name, make in paths.items()}
         reference = timed["naive"][1]
         for name, (_, values) in timed.items():
@@ -146,28 +204,39 @@ def mix(args, scenario, palette, grammar, plan) -> None:
         base = timed["naive"][0]
         for name, (seconds, _) in timed.items():
             rate = len(asked) / seconds
-            print(f"    {name:9}  {rate:9,.0f} evaluations/s  {1e6 / rate:7.1f} us each"
+            print(f"    {name:13}  {rate:9,.0f} evaluations/s  {1e6 / rate:7.1f} us each"
                   f"  x{base / seconds:5.1f} vs naive")
         fused = len(asked) / timed["fused"][0]
-        print(f"    fused {'meets' if fused >= TARGET else 'misses'} the target of {TARGET:,}/s")
+        print(f"    fused x{timed['fused, before'][0] / timed['fused'][0]:.2f} vs fused, before; "
+              f"{'meets' if fused >= TARGET else 'misses'} the target of {TARGET:,}/s")
 
 
 def runs(args, scenario, palette, grammar, plan) -> None:
-    print(f"Table-1 GE runs, every robot of {args.scenario} (CPU time)")
+    print(f"Table-1 GE runs, every robot of {args.scenario} (CPU time, best of {args.rounds})")
     times = []
     for robot, tasks in plan.items():
         if not tasks:
             continue
+        fitness = {name: (lambda kind=kind: kind(scenario, robot, tasks, palette=palette))
+                   for name, kind in (("fused", Fitness), ("before", Before), ("compiled", Compiled))}
+        timed = {name: best_run(grammar, scenario, make, robot, args.rounds) for name, make in fitness.items()}
+        run, seconds = timed["fused"]
+        for name, (other, _) in timed.items():
+            assert (other.best, other.evaluations) == (run.best, run.evaluations), (robot, name)
         recording = Recording(scenario, robot, tasks, palette=palette)
-        fast, fast_s = ge_run(grammar, scenario, lambda: recording, robot)
-        slow, slow_s = ge_run(grammar, scenario, lambda: Compiled(scenario, robot, tasks, palette=palette), robot)
-        assert (fast.best, fast.evaluations) == (slow.best, slow.evaluations), robot
-        engine = fast_s - replay(lambda: Fitness(scenario, robot, tasks, palette=palette), recording.asked, 1)[0]
-        times.append(fast_s)
-        print(f"  {robot}: {fast.evaluations:5} evaluations  {fast_s:6.3f} s (engine {engine:5.3f} s)"
-              f"  compiled-tree fitness {slow_s:6.3f} s  x{slow_s / fast_s:.1f}")
+        ge_run(grammar, scenario, lambda: recording, robot)
+        engine = seconds - replay(fitness["fused"], recording.asked, args.rounds)[0]
+        times.append(seconds)
+        print(f"  {robot}: {run.evaluations:5} evaluations  {seconds:6.3f} s (engine {engine:5.3f} s)"
+              f"  fitness as before {timed['before'][1]:6.3f} s  x{timed['before'][1] / seconds:.2f}"
+              f"  compiled-tree fitness {timed['compiled'][1]:6.3f} s  x{timed['compiled'][1] / seconds:.1f}")
     print(f"  median {median(times):.3f} s, slowest {max(times):.3f} s: "
           f"{'meets' if max(times) <= ROBOT_TARGET_S else 'misses'} the target of {ROBOT_TARGET_S} s a robot")
+
+
+def best_run(grammar, scenario, make, robot: str, rounds: int):
+    """The fastest of ``rounds`` identical runs, each with a fresh fitness."""
+    return min((ge_run(grammar, scenario, make, robot) for _ in range(rounds)), key=lambda r: r[1])
 
 
 def main() -> None:

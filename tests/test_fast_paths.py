@@ -373,6 +373,31 @@ def test_a_fuser_declines_what_it_cannot_fuse(text):
 
 # ------------------------------------------------------------------------------------------ world
 
+def whole_search(world: WorldMap, tx: int, ty: int) -> dict[tuple[int, int], int]:
+    """Every free point's path length to (tx, ty), by a breadth-first search of the whole map at once."""
+    dist, queue = {(tx, ty): 0}, [(tx, ty)]
+    for x, y in queue:
+        for step in ((x, y - 1), (x, y + 1), (x - 1, y), (x + 1, y)):
+            if step not in dist and 0 <= step[0] <= world.width and 0 <= step[1] <= world.height \
+                    and world.free(*step):
+                dist[step] = dist[(x, y)] + 1
+                queue.append(step)
+    return dist
+
+
+@given(st.integers(0, 12), st.integers(0, 12), st.lists(st.tuples(*[st.integers(0, 12)] * 4), max_size=4),
+       st.lists(st.tuples(*[st.integers(0, 12)] * 4), min_size=1, max_size=12))
+def test_a_detour_search_run_as_far_as_asked_gives_the_whole_searchs_lengths(width, height, corners, queries):
+    """Searches stopped at each query and resumed for the next, in any order, for several targets."""
+    obstacles = tuple(Obstacle(min(a, b), max(a, b), min(c, d), max(c, d)) for a, b, c, d in corners)
+    world = WorldMap(width, height, 5.0, (0, 0), obstacles)
+    terrain = Terrain(world)
+    for x, y, tx, ty in queries:
+        x, y, tx, ty = min(x, width), min(y, height), min(tx, width), min(ty, height)
+        if world.free(tx, ty):
+            assert terrain.path_length(x, y, tx, ty) == whole_search(world, tx, ty).get((x, y), -1)
+
+
 @given(st.integers(0, 12), st.integers(0, 12),
        st.lists(st.tuples(*[st.integers(-3, 15)] * 4), max_size=4))
 def test_terrain_free_points_are_the_maps(width, height, corners):
