@@ -1,11 +1,11 @@
 """Evaluations per second of the Eq. 14 fitness on the trees a real GE run evaluates, and the GE runs it feeds.
 
-Run from the project root: ``python bench/fitness.py [--scenario S] [--robots R1-2,R2-3] [--seconds 2]``.
+Run from the project root: ``python bench/fitness.py [--scenario S] [--robots R1-2,R2-3] [--rounds 3] [--no-runs]``.
 
 First a Table-1 GE run (the scenario's grammar and ``<evolution>``, the robot's own seed, as ``abte
 run`` evolves it) is recorded for each robot: every phenotype the engine asks the fitness for, in order
 (each is new to the run: the engine caches the rest). Then the recorded mix is replayed, cold (each tree
-new to the fitness, as in the GE), through four paths, timed in the same run:
+new to the fitness, as in the GE), through five paths, timed in the same run:
 
 * naive:     lxml, a fresh world, ``runtime.load``, ticked until a stopping rule holds;
 * compiled:  the compact parser, a ``runtime.Loader``, the world reset in place, every tick counted;
@@ -22,8 +22,9 @@ Every path must give every phenotype the same fitness before a rate is printed. 
 evaluations/s for ``fused`` on the GE's own mix. Each figure is the best of several rounds (CPU time), so a
 busy machine slows it less than one long round would.
 
-Then each robot's whole Table-1 GE run, with ``Fitness`` and with the compiled path as its fitness: the
-same run (same evaluations, same best), two times, and the engine's own share. Target: <= 0.3 s a robot.
+Then each robot's whole Table-1 GE run, with ``Fitness``, with the fitness as it ran before, and with
+the compiled path as its fitness: the same run (same evaluations, same best) each time, the times, and
+the engine's own share (the run less the replay of its trees). Target: <= 0.3 s a robot.
 """
 
 from __future__ import annotations

@@ -121,7 +121,7 @@ class Fitness(WorldBound):
         """The fitness, minimised; :class:`~abte_dsl.errors.AbteError` if ``phenotype`` is not a tree
         of the palette (the grammar should never produce one). The GE's path: no record is built, and
         the tree is not kept (the GE asks for each phenotype once)."""
-        tree, dims = self._tree(phenotype, keep=False)
+        tree, dims = self._tree(phenotype) if phenotype in self._compiled else self._compile(phenotype)
         self._run(tree)
         return self._value(dims, self._unfinished(self._finished()[1]))
 
@@ -136,18 +136,17 @@ class Fitness(WorldBound):
         tree = self._loader.load(node)
         return self._score(node_shape(node), self._run(tree))
 
-    def _tree(self, phenotype: str, keep: bool = True) -> tuple[runtime.Tree | Fused, Shape]:
-        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size (kept for
-        when it comes again if ``keep``)."""
+    def _tree(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
+        """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size, kept for
+        when it comes again."""
         entry = self._compiled.get(phenotype)
         if entry is not None:
             entry[0].reset()
             return entry
         entry = self._compile(phenotype)
-        if keep:
-            if len(self._compiled) >= COMPILED_CACHE:
-                del self._compiled[next(iter(self._compiled))]
-            self._compiled[phenotype] = entry
+        if len(self._compiled) >= COMPILED_CACHE:
+            del self._compiled[next(iter(self._compiled))]
+        self._compiled[phenotype] = entry
         return entry
 
     def _compile(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
@@ -189,9 +188,8 @@ class Fitness(WorldBound):
         accomplished = states.count(ACCOMPLISHED)
         return accomplished, accomplished + states.count(TIMED_OUT)
 
-    def _value(self, dims: tuple[int, int, int], unfinished: int) -> float:
-        agent = self._world.agents[0]
-        width, depth, size = dims
-        if self.config.formula == "eq14":
-            return eq14(self.config, agent.distance, agent.clock, width, depth, unfinished)
-        return reference(agent.distance, agent.clock, depth, size, unfinished)
+    def _value(self, dims: tuple[int, int, int], unfinished: float) -> float:
+        agent, config = self._world.agents[0], self.config
+        if config.formula == "eq14":
+            return eq14(config, agent.distance, agent.clock, dims[0], dims[1], unfinished)
+        return reference(agent.distance, agent.clock, dims[1], dims[2], unfinished)
