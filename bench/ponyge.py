@@ -19,19 +19,20 @@ depth 10. The problems (``--problem``):
   grammar (``grammars/supervised_learning/Vladislavleva4.bnf``) and training set, with the same criterion.
 
 A run's evaluations to solve are the distinct phenotypes it evaluated until its best first met the
-criterion (PonyGE2's ``unique_inds``, our ``evaluations``); wall is each engine's own clock around its
-run. Before the table is printed the script checks that every run had 100 generations of 100, that the
+criterion (PonyGE2's ``unique_inds``, our ``evaluations``), and its evaluations all told the distinct
+phenotypes of the whole run. CPU s is the processor time of the run: of our ``evolve`` call, and of
+PonyGE2's whole process (its start and imports included). Before the table is printed the script checks that every run had 100 generations of 100, that the
 two fitness implementations give the same score to every phenotype of our runs' final populations and
 PonyGE2's best ones, and that PonyGE2's mapper and ours map our final genomes to the same phenotypes.
 
 PonyGE2 is not on the package index: give a checkout of its repository (PonyGE/PonyGE2 on GitHub) and a
 Python that has its requirements, kept apart from the project's environment (PonyGE2 still writes
-``np.NaN``, so ``numpy<2``):
+``np.NaN``, so ``numpy<2``). From the project's folder, with both made beside it:
 
-    git clone https://github.com/PonyGE/PonyGE2 /tmp/PonyGE2
-    python3 -m venv /tmp/ponyge-venv
-    /tmp/ponyge-venv/bin/pip install 'numpy<2' scipy pandas scikit-learn matplotlib
-    python bench/ponyge.py --ponyge /tmp/PonyGE2 --python /tmp/ponyge-venv/bin/python \\
+    git clone https://github.com/PonyGE/PonyGE2 ../PonyGE2
+    python3 -m venv ../ponyge-venv
+    ../ponyge-venv/bin/pip install 'numpy<2' scipy scikit-learn pandas matplotlib
+    python bench/ponyge.py --ponyge ../PonyGE2 --python ../ponyge-venv/bin/python \\
         [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4]] [--seeds 1-10]
         [--engines ponyge,as-ponyge,ramp-10,defaults]
 
@@ -44,6 +45,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import random
 import shutil
 import statistics
@@ -134,19 +136,20 @@ def problem(name: str, target: str, dataset: str, folder: Path, checkout: Path) 
 
 
 def ours(problem: Problem, config: EvolutionConfig, seed: int) -> dict:
-    clock = time.perf_counter()
+    clock = time.process_time()
     try:
         run = evolve(read_grammar(problem.grammar), problem.fitness, replace(config, seed=seed), rng=random.Random(seed))
     except AbteError as error:  # a run that stops is counted, never dropped
-        return {"error": str(error), "solved": None, "seconds": time.perf_counter() - clock, "phenotypes": [],
+        return {"error": str(error), "solved": None, "seconds": time.process_time() - clock, "phenotypes": [],
                 "genomes": []}
-    seconds = time.perf_counter() - clock
+    seconds = time.process_time() - clock
     total, solved = 0, None
     for record in run.history:
         total += record.evaluations
         if solved is None and problem.solved(record.best):
             solved = total
     return {"solved": solved, "generations": len(run.history) - 1, "best": run.best.fitness, "seconds": seconds,
+            "evaluations": total,
             "phenotypes": sorted({i.phenotype for i in run.population if i.phenotype is not None}),
             "genomes": [list(i.genome) for i in run.population[:CHECKED]]}
 
@@ -159,9 +162,11 @@ def ponyge_arguments(problem: Problem, grammar: Path) -> list[str]:
 def ponyge(problem: Problem, folder: Path, python: str, seed: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         name = f"bench-{seed}-{Path(tmp).name}"
+        clock = _children_cpu()
         subprocess.run([python, "ponyge.py", *ponyge_arguments(problem, Path(tmp) / "grammar.bnf"),
                         "--random_seed", str(seed), "--experiment_name", name, "--silent"],
                        cwd=folder / "src", check=True, capture_output=True)
+        seconds = _children_cpu() - clock
     results = folder / "results" / name
     (stats,) = results.glob("*/stats.tsv")
     rows = list(csv.DictReader(stats.open(), delimiter="\t"))
@@ -169,8 +174,14 @@ def ponyge(problem: Problem, folder: Path, python: str, seed: int) -> dict:
     shutil.rmtree(results)
     solved = next((int(r["unique_inds"]) for r in rows if problem.solved(float(r["best_fitness"]))), None)
     return {"solved": solved, "generations": int(rows[-1]["gen"]), "best": float(rows[-1]["best_fitness"]),
-            "seconds": float(rows[-1]["total_time"]), "phenotypes": [best], "genomes": [],
+            "seconds": seconds, "evaluations": int(rows[-1]["unique_inds"]), "phenotypes": [best], "genomes": [],
             "individuals": int(rows[-1]["total_inds"])}
+
+
+def _children_cpu() -> float:
+    """Processor seconds of the finished child processes so far."""
+    times = os.times()
+    return times.children_user + times.children_system
 
 
 def check_budget(results: dict[str, list[dict]]) -> None:
@@ -213,7 +224,9 @@ def summary(name: str, runs: list[dict], seeds: range) -> str:
     spread = f"{statistics.median(best):.3g} ({best[0]:.3g}–{best[-1]:.3g})" if best else "-"
     stopped = [str(seed) for seed, r in zip(seeds, runs) if "error" in r]
     failed = f" (seeds {', '.join(stopped)} stopped with an error)" if stopped else ""
-    return (f"| {name} | {len(solved)}/{len(runs)}{failed} | {evaluations} | {spread} | "
+    told = [r["evaluations"] for r in runs if "error" not in r]
+    told = f"{statistics.mean(told):.0f}" if told else "-"
+    return (f"| {name} | {len(solved)}/{len(runs)}{failed} | {evaluations} | {spread} | {told} | "
             f"{statistics.mean(r['seconds'] for r in runs):.1f} |")
 
 
@@ -236,6 +249,10 @@ def main() -> None:
     parser.add_argument("--engines", default="ponyge,as-ponyge,ramp-10,defaults",
                         help="a comma-separated subset of the rows (default: all)")
     args = parser.parse_args()
+    # PonyGE2 runs from its own src folder, so the paths given relative to here are made absolute (abspath,
+    # not resolve: a virtual environment's python is a symbolic link that must stay as it is)
+    args.ponyge = Path(os.path.abspath(args.ponyge))
+    args.python = os.path.abspath(args.python) if os.sep in args.python else args.python
     low, _, high = args.seeds.partition("-")
     seeds = range(int(low), int(high or low) + 1)
     with tempfile.TemporaryDirectory() as tmp:
@@ -249,8 +266,9 @@ def main() -> None:
         check_budget(results)
         checked = check_same_fitness(task, args.ponyge, args.python, results)
     print(f"{task.title}, seeds {seeds[0]}-{seeds[-1]}, population 100, 100 generations\n{checked}\n")
-    print("| engine | solved | evaluations to solve: mean of solved (range) | final best: median (range) | wall s |")
-    print("|---|---:|---:|---:|---:|")
+    print("| engine | solved | evaluations to solve: mean of solved (range) | final best: median (range) "
+          "| evaluations: mean | CPU s: mean |")
+    print("|---|---:|---:|---:|---:|---:|")
     for name, runs in results.items():
         print(summary(name, runs, seeds))
     for name, runs in results.items():

@@ -9,13 +9,14 @@ import importlib.util
 import math
 import pickle
 import random
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from abte_dsl.ge.grammar import read_grammar
+from abte_dsl.ge.grammar import parse_grammar, read_grammar
 from abte_dsl.ge.mapping import Limits, sample
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -26,6 +27,20 @@ spec.loader.exec_module(sr)
 QUARTIC = read_grammar(ROOT / "tests" / "grammars" / "quartic.bnf")
 X = "x[:, 0]"
 TARGET = f"{X}*{X}*{X}*{X}+{X}*{X}*{X}+{X}*{X}+{X}"
+# PonyGE2's grammars/supervised_learning/Vladislavleva4.bnf, as it is written there
+VLADISLAVLEVA4 = parse_grammar("""<e>  ::=  <e>+<e>|
+          <e>-<e>|
+          <e>*<e>|
+          pdiv(<e>,<e>)|
+          psqrt(<e>)|
+          np.sin(<e>)|
+          np.tanh(<e>)|
+          np.exp(<e>)|
+          plog(<e>)|
+          x[:, 0]|x[:, 1]|x[:, 2]|x[:, 3]|x[:, 4]|
+          <c><c>.<c><c>
+<c>  ::= 0 | 1 | 2 | 3 | 4 | 5 | 6 | 7 | 8 | 9
+""")
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +52,8 @@ def fitness(tmp_path_factory):
 
 def ponyge_score(fitness, phenotype: str) -> float:
     """PonyGE2's supervised_learning.evaluate with RMSE, as it does it: eval, NaN on a runtime error."""
-    namespace = {"np": np, "x": fitness.x, **{f: getattr(sr, f) for f in ("pdiv", "rlog", "plog", "psqrt")}}
+    namespace = {"np": np, "x": fitness.x, "pdiv": sr.pdiv, "rlog": sr.rlog,  # its pdiv and rlog, as copied
+                 "psqrt": lambda x: np.sqrt(np.abs(x)), "plog": lambda x: np.log(1.0 + np.abs(x))}  # as it writes them
     try:
         with np.errstate(all="raise"):
             yhat = eval(phenotype, namespace)  # the reference only: phenotypes sampled from the grammar
@@ -64,6 +80,21 @@ def test_sampled_phenotypes_score_exactly_as_ponyge_scores_them(fitness):
         ours, theirs = fitness(phenotype), ponyge_score(fitness, phenotype)
         assert ours == theirs or (math.isinf(ours) and math.isnan(theirs)), phenotype
     assert len(set(phenotypes)) > 100 and any(math.isinf(fitness(p)) for p in phenotypes)  # errors among them
+
+
+def test_five_variables_and_constants_score_exactly_as_ponyge_scores_them(tmp_path):
+    """Vladislavleva4's form: five columns, 10 / (5 + sum (x_i - 3)^2), read from a tab-separated file."""
+    x = np.random.default_rng(4).uniform(0.05, 6.05, (50, 5))
+    rows = np.column_stack([x, 10 / (5 + np.sum((x - 3) ** 2, axis=1))])
+    (tmp_path / "train.txt").write_text("x0\tx1\tx2\tx3\tx4\tresponse\n"
+                                        + "".join("\t".join(map(repr, r)) + "\n" for r in rows.tolist()))
+    data = sr.read_dataset(tmp_path / "train.txt")
+    assert np.array_equal(data.x, x) and np.array_equal(data.y, rows[:, -1])
+    phenotypes = sample(VLADISLAVLEVA4, 150, random.Random(4), Limits(max_derivation_depth=9))
+    for phenotype in phenotypes:
+        ours, theirs = data(phenotype), ponyge_score(data, phenotype)
+        assert ours == theirs or (math.isinf(ours) and math.isnan(theirs)), phenotype
+    assert all(f"x[:, {k}]" in " ".join(phenotypes) for k in range(5)) and any(re.search(r"\d\d\.\d\d", p) for p in phenotypes)
 
 
 def test_protected_operators_and_floating_point_errors(fitness):
