@@ -1,13 +1,14 @@
-"""PonyGE2 beside our engine on two of its problems: the same grammar, budget, settings and fitness.
+"""PonyGE2 beside our engine on string match and symbolic regression: the same grammar, budget, settings, fitness.
 
 Both engines: population 100, 100 generations, tournament of 2, variable one-point crossover 0.75,
 int-flip per codon 0.01, one elite, codons below 100,000, derivation depth bound 17 (PonyGE2 counts the
 terminal leaves as a level, ours does not: our bound is 16), phenotype cache, no bound on the genome's
 length (PonyGE2's parameter files set 500; ours has none, so it is lifted). PonyGE2 starts from PI grow at
 depth 10 (our 9), as its parameter files for both problems do. Ours runs three ways: ``as PonyGE2`` (PI
-grow to that depth, repeated phenotypes kept: the same algorithm), with its defaults (ramped half-and-half
-to the derivation bound, repeated phenotypes replaced), and with its defaults but the ramp to PonyGE2's
-depth 10. The problems (``--problem``):
+grow to that depth, repeated phenotypes kept: PonyGE2's algorithm but for the details of how parents are
+drawn and over-deep children handled, which docs/evolution.md section 7 lists), with its defaults (ramped
+half-and-half to the derivation bound, repeated phenotypes replaced), and with its defaults but the ramp to
+PonyGE2's depth 10. The problems (``--problem``):
 
 - ``string_match``: PonyGE2's ``string_match`` fitness, written out the same here, on
   ``tests/grammars/string_match.bnf`` (lower-case letters); the target is ``--target``. Solved at 0.
@@ -16,14 +17,17 @@ depth 10. The problems (``--problem``):
   and ``rlog``). The fitness is PonyGE2's ``supervised_learning.regression`` with RMSE on those points,
   which ``bench/symbolic_regression.py`` computes without ``eval``. Solved when the RMSE is below 0.01.
   ``--dataset Vladislavleva4`` runs PonyGE2's default regression problem instead, from the checkout's own
-  grammar (``grammars/supervised_learning/Vladislavleva4.bnf``) and training set, with the same criterion.
+  grammar (``grammars/supervised_learning/Vladislavleva4.bnf``) and training set (1,024 points of five
+  variables), with the same budget, RMSE and criterion (its ``regression.txt`` sets 500 × 50 and MSE); no
+  run of either side meets the criterion there, so the final best is the figure to compare.
 
 A run's evaluations to solve are the distinct phenotypes it evaluated until its best first met the
 criterion (PonyGE2's ``unique_inds``, our ``evaluations``), and its evaluations all told the distinct
 phenotypes of the whole run. CPU s is the processor time of the run: of our ``evolve`` call, and of
-PonyGE2's whole process (its start and imports included). Before the table is printed the script checks that every run had 100 generations of 100, that the
-two fitness implementations give the same score to every phenotype of our runs' final populations and
-PonyGE2's best ones, and that PonyGE2's mapper and ours map our final genomes to the same phenotypes.
+PonyGE2's whole process (its start and imports included). Before the table is printed the script checks
+that every run had 100 generations of 100, that the two fitness implementations give the same score to
+every phenotype of our runs' final populations and PonyGE2's best ones, and that PonyGE2's mapper and ours
+map our final genomes to the same phenotypes.
 
 PonyGE2 is not on the package index: give a checkout of its repository (PonyGE/PonyGE2 on GitHub) and a
 Python that has its requirements, kept apart from the project's environment (PonyGE2 still writes
