@@ -129,7 +129,9 @@ class _Sequence(_Control):
 
 
 class _Fallback(_Sequence):
-    """``FallbackNode``: the mirror image of Sequence."""
+    """``FallbackNode``: the mirror image of Sequence. Its tick is Sequence's with SUCCESS and FAILURE
+    swapped, written out: one tick shared through class attributes for the two statuses measured 15-20 %
+    slower on ``bench/tick.py``."""
 
     __slots__ = ()
 
