@@ -41,7 +41,7 @@ from abte_dsl.command.layer import auction_scenario
 from abte_dsl.ge.evolution import evolve
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.world.fitness import Fitness
-from abte_dsl.world.loop import stop_reason
+from abte_dsl.world.loop import repeated, stop_reason
 from abte_dsl.world.rescue import Agent, TaskState, Terrain, World, leaves
 
 TARGET = 20_000
@@ -127,10 +127,7 @@ def snapshot_alone(agent: Agent, tree, config) -> tuple[int, int]:
             return tick + 1, failures
         after = agent.snapshot()
         if after == before:
-            if not failed:
-                return max_ticks, failures
-            ticks = min(tick + 1 + max_failures - failures, max_ticks)
-            return ticks, failures + ticks - (tick + 1)
+            return repeated(tick + 1, failed, failures, config)
         before = after
     return max_ticks, failures
 

@@ -167,12 +167,19 @@ def _memoryless(agent: Agent, tick_once: Callable[[], Status], config: Simulatio
             return tick + 1, failures
         after = mark()
         if after == before:
-            if not failed:
-                return max_ticks, failures
-            ticks = min(tick + 1 + max_failures - failures, max_ticks)
-            return ticks, failures + ticks - (tick + 1)
+            return repeated(tick + 1, failed, failures, config)
         before = after
     return max_ticks, failures
+
+
+def repeated(ticked: int, failed: bool, failures: int, config: SimulationConfig) -> tuple[int, int]:
+    """The root ticks and failures a run stops at when its ``ticked``-th tick changed nothing, so every
+    later one repeats it: a success until ``max_ticks``, a failure until ``max_root_failures`` (or
+    ``max_ticks``, whichever comes first)."""
+    if not failed:
+        return config.max_ticks, failures
+    ticks = min(ticked + config.max_root_failures - failures, config.max_ticks)
+    return ticks, failures + ticks - ticked
 
 
 def clock_of(agent: Agent) -> Callable[[], float]:
