@@ -340,22 +340,24 @@ def fusable_trees(draw, depth: int = 0) -> Node:
     return Node(tag, (), tuple(draw(st.lists(fusable_trees(depth + 1), min_size=1, max_size=most))))
 
 
-@given(fusable_trees(), st.lists(st.text("SF", min_size=1, max_size=4), min_size=3, max_size=3))
-def test_a_fused_tree_ticks_like_the_compiled_one(node, codes):
-    """With leaves that only succeed or fail: the same status every tick, the same leaf calls in order."""
+@given(fusable_trees(), st.lists(st.text("SF", min_size=1, max_size=4), min_size=3, max_size=3), st.booleans())
+def test_a_fused_tree_ticks_like_the_compiled_one(node, codes, open_leaves):
+    """With leaves that only succeed or fail: the same status every tick, the same leaf calls in order;
+    a leaf written ``<L0></L0>`` is the leaf ``<L0/>``."""
     a, b = Script(codes), Script(codes)
-    fused, shape = Fuser(a.leaves(), PALETTE)(btxml_compact(node))
+    fused, shape = Fuser(a.leaves(), PALETTE)(btxml_compact(node, open_leaves))
     assert shape == (node.width(), node.depth(), node.size())
     compiled = runtime.load(node, b.leaves(), PALETTE)
     assert [fused.tick_once() for _ in range(6)] == [compiled.tick_once() for _ in range(6)]
     assert a.log == b.log
 
 
-def btxml_compact(node: Node) -> str:
-    """The compact form the grammars write: tags back to back."""
-    if not node.children:
+def btxml_compact(node: Node, open_leaves: bool = False) -> str:
+    """The compact form the grammars write: tags back to back (leaves self-closed, or opened and closed)."""
+    if not node.children and not open_leaves:
         return f"<{node.tag}/>"
-    return f"<{node.tag}>" + "".join(btxml_compact(c) for c in node.children) + f"</{node.tag}>"
+    inner = "".join(btxml_compact(c, open_leaves) for c in node.children)
+    return f"<{node.tag}>{inner}</{node.tag}>"
 
 
 @pytest.mark.parametrize("text", [

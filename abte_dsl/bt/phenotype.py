@@ -28,14 +28,14 @@ class PhenotypeParser:
 
     def __init__(self, palette: Palette):
         self.palette = palette
-        self.tokens = compact_tokens(palette, lambda tag: Node(tag))
+        self.tokens = compact_tokens(palette, lambda tag: Node(tag), _node)
 
     def __call__(self, text: str) -> Node:
         return self.parse(text)[0]
 
     def parse(self, text: str) -> tuple[Node, Shape]:
         """The tree and its width, depth and size."""
-        folded = fold_compact(text, self.tokens, _node)
+        folded = fold_compact(text, self.tokens)
         if folded is None:
             node = parse_fragment(text, self.palette)
             return node, node_shape(node)
@@ -56,64 +56,69 @@ def node_shape(node: Node) -> Shape:
     return width, depth, size
 
 
-Tokens = dict[str, tuple[str, int, float] | str | object]
+Build = Callable[[list], object]  # a node from its children
+Tokens = dict[str, tuple[str, int, float, Build] | str | object]
 
 
-def compact_tokens(palette: Palette, leaf: Callable[[str], object],
+def compact_tokens(palette: Palette, leaf: Callable[[str], object], node: Callable[[str], Build],
                    accept: Callable[[str], bool] = lambda tag: True) -> Tokens:
-    """What each piece of a compact phenotype is: an opening tag (``(tag, least, most)`` children), a
-    closing one (the tag) or a leaf (``leaf(tag)``, built once and shared). Only for the ``accept``-ed
-    nodes that need no attribute and have no special child rule; other tags are absent, so a phenotype
-    holding one is not compact."""
+    """What each piece of a compact phenotype is: an opening tag (``(tag, least, most, build)``: the
+    children it takes, and ``node(tag)``, which builds it from them), a closing one (the tag) or a leaf
+    (``leaf(tag)``, built once and shared; a leaf written ``<Tag></Tag>`` is the same leaf). Only for
+    the ``accept``-ed nodes that need no attribute and have no special child rule; other tags are
+    absent, so a phenotype holding one is not compact."""
     tokens: Tokens = {}
     for tag, model in palette.items():
         least, most = model.children_range
         if (model.ports or model.min_children is not None or model.max_children is not None
                 or not tag.isidentifier() or not accept(tag)):
             continue
-        tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, float("inf") if most is None else most), tag
-        if least == 0:
-            tokens[f"<{tag}/"] = leaf(tag)
+        value = leaf(tag) if least == 0 else None
+        build = (lambda kids, value=value: value) if most == 0 and value is not None else node(tag)
+        tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, float("inf") if most is None else most, build), tag
+        if value is not None:
+            tokens[f"<{tag}/"] = value
     return tokens
 
 
-def fold_compact(text: str, tokens: Tokens, build: Callable[[str, list], object]) -> tuple[object, Shape] | None:
+def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
     """A compact phenotype (tags back to back, nothing between them) folded bottom-up: a leaf is its
-    token's value, a node ``build(tag, children)``; with the tree's shape. One lookup per tag; ``None``
-    for anything that is not compact or not a tree of ``tokens``."""
+    token's value, a node its ``build`` of its children; with the tree's shape. One lookup per tag;
+    ``None`` for anything that is not compact or not a tree of ``tokens``. (Nodes are counted per level
+    as their parent closes, not as each piece comes: the loop runs once per piece.)"""
     parts = text.split(">")
     if parts.pop():
         return None
     stack: list = []  # (what the open tag maps to, the children of its parent so far)
+    push, pop = stack.append, stack.pop
     kids: list = []
-    levels = [0] * (len(parts) + 1)  # nodes per level; no tree is deeper than its pieces
+    levels = [0] * (len(parts) + 1)  # nodes per level below the root; no tree is deeper than its pieces
     depth = 0
-    for part in parts:
-        entry = tokens.get(part)
-        if entry is None:
-            return None
-        kind = entry.__class__
-        if kind is str:
-            if not stack:
-                return None
-            (tag, least, most), outer = stack.pop()
-            if tag != entry or not least <= len(kids) <= most:
-                return None
-            outer.append(build(tag, kids))
-            kids = outer
-            depth -= 1
-            continue
-        levels[depth] += 1
-        if kind is tuple:
-            stack.append((entry, kids))
-            kids = []
-            depth += 1
-        else:
-            kids.append(entry)
+    try:
+        for part in parts:
+            entry = tokens[part]
+            kind = entry.__class__
+            if kind is tuple:
+                push((entry, kids))
+                kids = []
+                depth += 1
+            elif kind is str:
+                (tag, least, most, build), outer = pop()
+                if tag != entry or not least <= len(kids) <= most:
+                    return None
+                levels[depth] += len(kids)
+                outer.append(build(kids))
+                kids = outer
+                depth -= 1
+            else:
+                kids.append(entry)
+    except (KeyError, IndexError):  # a piece that is no token; a closing tag with nothing open
+        return None
     if stack or len(kids) != 1:
         return None
+    levels[0] = 1
     return kids[0], (max(levels), levels.index(0), sum(levels))
 
 
-def _node(tag: str, kids: list) -> Node:
-    return Node(tag, (), tuple(kids))
+def _node(tag: str) -> Build:
+    return lambda kids: Node(tag, (), tuple(kids))

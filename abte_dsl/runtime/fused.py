@@ -43,18 +43,22 @@ class Fuser:
 
     def __init__(self, leaves: Mapping[str, Tick], palette: Palette):
         known = {**CONSTANTS, **leaves}
-        self.tokens = compact_tokens(palette, known.get, lambda tag: tag in known or tag in CONTROLS)
+        self.tokens = compact_tokens(palette, known.get, _builder, lambda tag: tag in known or tag in CONTROLS)
 
     def __call__(self, text: str) -> tuple[Fused, Shape] | None:
-        folded = fold_compact(text, self.tokens, _fuse)
+        folded = fold_compact(text, self.tokens)
         if folded is None:
             return None
         root, shape = folded
         return Fused(root), shape
 
 
-def _fuse(tag: str, kids: list[Tick]) -> Tick:
-    return CONTROLS[tag](*kids) if len(kids) <= 4 or tag not in LISTS else LISTS[tag](kids)
+def _builder(tag: str) -> Callable[[list[Tick]], Tick]:
+    """How a control (or decorator) is fused from its children's ticks."""
+    fuse, many = CONTROLS[tag], LISTS.get(tag)
+    if many is None:
+        return lambda kids: fuse(*kids)
+    return lambda kids: fuse(*kids) if len(kids) <= 4 else many(kids)
 
 
 # -- Sequence: and ------------------------------------------------------------------------------------
