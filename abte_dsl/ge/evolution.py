@@ -153,6 +153,7 @@ class _Engine:
         self.fitness, self.config, self.rng, self.executor = fitness, config, rng, executor
         self.draws = Draws(rng)
         self.cache: dict[str, float] = {}
+        self.sizes: dict[str, int] = {}  # of the cached phenotypes, for the records
         self.evaluations = self.hits = 0
 
     def run(self, progress, seeds: Sequence[Genome]) -> Run:
@@ -290,6 +291,7 @@ class _Engine:
         phenos = [m[0] for _, m in mapped if m[0] is not None]
         new = [p for p in dict.fromkeys(phenos) if p not in self.cache]
         self.cache.update(zip(new, self.score(new)))
+        self.sizes.update((p, self._size(p)) for p in new)
         self.evaluations += len(new)
         self.hits += len(phenos) - len(new)
         cache = self.cache
@@ -335,12 +337,12 @@ class _Engine:
         valid = [i for i in population if i.phenotype is not None]
         scores = [i.fitness for i in valid if i.fitness < WORST]
         best = min(population, key=_key)
-        size = self._size
+        sizes = self.sizes
         return GenerationStats(
             generation, best.fitness, sum(scores) / len(scores) if scores else WORST,
             len(population) - len(valid), evals, hits,
             _mean(len(i.genome) for i in population), _mean(i.used for i in population),
-            _mean(size(i.phenotype) for i in valid), time.perf_counter() - clock, best.phenotype or "",
+            _mean(sizes[i.phenotype] for i in valid), time.perf_counter() - clock, best.phenotype or "",
             len({i.phenotype for i in valid}))
 
     def _size(self, phenotype: str) -> int:

@@ -109,9 +109,10 @@ class Tables:
 
 class Expansions:
     """The mapping's states ``(rule, derivation depth, XML level)``, numbered as they are first reached,
-    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, first,
-    rest)``, the terminal it begins with (or 0), the rule that follows it (or 0), which the mapper expands
-    next without pushing it, and the entries after those, right to left. The depth and level a symbol
+    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, reach,
+    first, rest)``, the text of the terminal it begins with (or "") and how deep that text's tags reach,
+    the rule that follows it (or 0), which the mapper expands next without pushing it, and the entries
+    after those, right to left. The depth and level a symbol
     sits at follow from its parent's, so they are baked in: a rule entry is a state id (from 2), a
     terminal entry ``~j`` names a (text, how deep its tags reach) pair, and a rule at the derivation bound
     is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where the mapper meets
@@ -124,7 +125,7 @@ class Expansions:
         self.ids: dict[tuple[int, int, int], int] = {}
         self.place: list[tuple[int, int, int]] = [(-1, 0, 0), (-1, 0, 0)]  # 0: no rule; TOO_DEEP
         self.counts: list[int] = [0, 0]
-        self.alts: list[list[tuple[int, int, tuple[int, ...]]] | None] = [[], []]
+        self.alts: list[list[tuple[str, int, int, tuple[int, ...]]] | None] = [[], []]
         self.terminal_ids: dict[tuple[int, int], int] = {}
         self.texts: list[str] = []
         self.reach: list[int] = []
@@ -149,19 +150,20 @@ class Expansions:
             self.reach.append(level + self.tables.peaks[code])
         return ~self.terminal_ids[key]
 
-    def build(self, s: int) -> list[tuple[int, int, tuple[int, ...]]]:
+    def build(self, s: int) -> list[tuple[str, int, int, tuple[int, ...]]]:
         t, (r, depth, level) = self.tables, self.place[s]
         self.alts[s] = [self._alternative(codes, offsets, depth, level)
                         for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
         return self.alts[s]
 
-    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[int, int, tuple[int, ...]]:
+    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[str, int, int, tuple[int, ...]]:
         rules = self.tables.rules
         entries = [self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
                    for c, off in zip(codes, offsets)]
-        lead = entries.pop(0) if entries and entries[0] < 0 else 0
+        lead = ~entries.pop(0) if entries and entries[0] < 0 else None
         first = entries.pop(0) if entries and entries[0] > 0 else 0
-        return lead, first, tuple(reversed(entries))
+        text, reach = ("", 0) if lead is None else (self.texts[lead], self.reach[lead])
+        return text, reach, first, tuple(reversed(entries))
 
 
 class Mapper:
@@ -222,11 +224,11 @@ class Mapper:
                     i += 1
                 else:  # TOO_DEEP
                     return None, i + wraps * n, top
-                lead, s, rest = (alts[s] or build(s))[k]
+                lead, far, s, rest = (alts[s] or build(s))[k]
                 if lead:
-                    emit(texts[~lead])
-                    if reach[~lead] > top:
-                        top = reach[~lead]
+                    emit(lead)
+                    if far > top:
+                        top = far
                         if top > max_tree:
                             return None, i + wraps * n, top
                 if rest:
