@@ -55,13 +55,14 @@ RETRY_NOISE = {"retransmitted", "duplicate"}
 def assert_refused(kind: str, result, expected: dict, dropped: int, racy: tuple[str, ...] = ()) -> None:
     """Exact counts on the simulated bus. On the threaded bus a loaded machine can delay a reply past the
     next try, so a robot that did answer is asked again (``retransmitted``, then a ``duplicate`` reply),
-    and the last tries may come too late to be sent: there the reasons must match, give or take that retry
-    noise and the ``racy`` ones, and at least one packet must have been lost where some was."""
+    or past its deadline (``late``: the answer to a try already answered), and the last tries may come too
+    late to be sent: there the reasons must match, give or take that noise and the ``racy`` ones, and at
+    least one packet must have been lost where some was. (The callers check the allocation itself.)"""
     stats = result.stats
     if kind == "simulated":
         assert (stats.rejected, stats.dropped) == (expected, dropped)
         return
-    allowed = set(expected) | RETRY_NOISE
+    allowed = set(expected) | RETRY_NOISE | {"late"}
     assert set(expected) - RETRY_NOISE - set(racy) <= set(stats.rejected) <= allowed, stats.rejected
     assert (stats.dropped > 0) == (dropped > 0)
 
