@@ -74,20 +74,19 @@ class Growth:
         self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
         self.fits[s] = fits
         for deep, options in ((False, fits), (True, self.deep[s])):
-            pairs = [(k, t.counts[r]) if t.counts[r] > 1 else None for k in options]
-            moves = [self._move(pushes[k]) for k in options]
-            self.steps[deep][s] = (options, len(options), len(options).bit_length(), pairs, moves)
+            moves = [self._move((k, t.counts[r]) if t.counts[r] > 1 else None, pushes[k]) for k in options]
+            self.steps[deep][s] = (options, len(options), len(options).bit_length(), moves)
 
-    def _move(self, pushes: tuple[int, ...]) -> tuple[str, int, tuple[int, ...]]:
-        """An alternative as ``(leading text or "", first rule's state or 0, the rest as pushed)``."""
+    def _move(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> tuple:
+        """An alternative as ``(the (choice, count) it records or None, leading text or "", first rule's
+        state or 0, the rest as pushed)``."""
         entries = list(pushes)
         lead = self.tables.texts[~entries.pop()] if entries and entries[-1] < 0 else ""
         first = entries.pop() if entries and entries[-1] > 0 else 0
-        return lead, first, tuple(entries)
+        return pair, lead, first, tuple(entries)
 
     def step(self, s: int, deep: bool) -> tuple:
-        """``(options, how many, their bit width, the (choice, count) each records or None, the move each
-        makes: see _move)``."""
+        """``(options, how many, their bit width, the move each makes: see _move)``."""
         if self.fits[s] is None:
             self.build(s)
         return self.steps[deep][s]
@@ -143,7 +142,7 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
             expanded += 1
             if expanded > max_nodes:
                 return None
-            options, n, width, pairs, moves = steps[s] or growth.step(s, full)
+            options, n, width, moves = steps[s] or growth.step(s, full)
             if not n:
                 return None
             if exact:  # j = index of draws.choice(options), inline
@@ -152,9 +151,9 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
                     j = getrandbits(width)
             else:
                 j = options.index(choose(options))
-            if pairs[j]:
-                note(pairs[j])
-            lead, s, rest = moves[j]
+            pair, lead, s, rest = moves[j]
+            if pair:
+                note(pair)
             if lead:
                 emit(lead)
             if rest:
