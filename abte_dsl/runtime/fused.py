@@ -43,7 +43,7 @@ class Fuser:
 
     def __init__(self, leaves: Mapping[str, Tick], palette: Palette):
         known = {**CONSTANTS, **leaves}
-        self.tokens = compact_tokens(palette, known.get, _builder, lambda tag: tag in known or tag in CONTROLS)
+        self.tokens = compact_tokens(palette, known.get, CONTROLS.get, lambda tag: tag in known or tag in CONTROLS)
 
     def __call__(self, text: str) -> tuple[Fused, Shape] | None:
         folded = fold_compact(text, self.tokens)
@@ -53,27 +53,22 @@ class Fuser:
         return Fused(root), shape
 
 
-def _builder(tag: str) -> Callable[[list[Tick]], Tick]:
-    """How a control (or decorator) is fused from its children's ticks."""
-    fuse, many = CONTROLS[tag], LISTS.get(tag)
-    if many is None:
-        return lambda kids: fuse(*kids)
-    return lambda kids: fuse(*kids) if len(kids) <= 4 else many(kids)
-
+# Each builder takes the node's children's ticks as a list (the fold's own), so a node costs one call.
 
 # -- Sequence: and ------------------------------------------------------------------------------------
 
-def _sequence(a: Tick, b: Tick | None = None, c: Tick | None = None, d: Tick | None = None) -> Tick:
-    if b is None:
-        return a
-    if c is None:
+def _sequence(kids: list[Tick]) -> Tick:
+    if len(kids) == 1:
+        return kids[0]
+    if len(kids) == 2:
+        a, b = kids
         return lambda: S if a() is S and b() is S else F
-    if d is None:
+    if len(kids) == 3:
+        a, b, c = kids
         return lambda: S if a() is S and b() is S and c() is S else F
-    return lambda: S if a() is S and b() is S and c() is S and d() is S else F
-
-
-def _sequence_list(kids: list[Tick]) -> Tick:
+    if len(kids) == 4:
+        a, b, c, d = kids
+        return lambda: S if a() is S and b() is S and c() is S and d() is S else F
     kids = tuple(kids)
 
     def tick() -> Status:
@@ -86,17 +81,18 @@ def _sequence_list(kids: list[Tick]) -> Tick:
 
 # -- Fallback: or (Sequence's mirror image: written out, as a shared helper would cost a call per tick) ---
 
-def _fallback(a: Tick, b: Tick | None = None, c: Tick | None = None, d: Tick | None = None) -> Tick:
-    if b is None:
-        return a
-    if c is None:
+def _fallback(kids: list[Tick]) -> Tick:
+    if len(kids) == 1:
+        return kids[0]
+    if len(kids) == 2:
+        a, b = kids
         return lambda: S if a() is S or b() is S else F
-    if d is None:
+    if len(kids) == 3:
+        a, b, c = kids
         return lambda: S if a() is S or b() is S or c() is S else F
-    return lambda: S if a() is S or b() is S or c() is S or d() is S else F
-
-
-def _fallback_list(kids: list[Tick]) -> Tick:
+    if len(kids) == 4:
+        a, b, c, d = kids
+        return lambda: S if a() is S or b() is S or c() is S or d() is S else F
     kids = tuple(kids)
 
     def tick() -> Status:
@@ -109,12 +105,15 @@ def _fallback_list(kids: list[Tick]) -> Tick:
 
 # -- decorators and constants -------------------------------------------------------------------------
 
-def _inverter(a: Tick) -> Tick:
+def _inverter(kids: list[Tick]) -> Tick:
+    (a,) = kids
     return lambda: F if a() is S else S
 
 
-def _force(value: Status) -> Callable[[Tick], Tick]:
-    def force(a: Tick) -> Tick:
+def _force(value: Status) -> Callable[[list[Tick]], Tick]:
+    def force(kids: list[Tick]) -> Tick:
+        (a,) = kids
+
         def tick() -> Status:
             a()
             return value
@@ -122,8 +121,7 @@ def _force(value: Status) -> Callable[[Tick], Tick]:
     return force
 
 
-CONTROLS: dict[str, Callable[..., Tick]] = {
+CONTROLS: dict[str, Callable[[list[Tick]], Tick]] = {
     "Sequence": _sequence, "Fallback": _fallback, "Inverter": _inverter,
     "ForceSuccess": _force(S), "ForceFailure": _force(F)}
-LISTS = {"Sequence": _sequence_list, "Fallback": _fallback_list}
 CONSTANTS: dict[str, Tick] = {"AlwaysSuccess": lambda: S, "AlwaysFailure": lambda: F}
