@@ -112,11 +112,10 @@ class Expansions:
     and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, reach,
     first, rest)``, the text of the terminal it begins with (or "") and how deep that text's tags reach,
     the rule that follows it (or 0), which the mapper expands next without pushing it, and the entries
-    after those, right to left. The depth and level a symbol
-    sits at follow from its parent's, so they are baked in: a rule entry is a state id (from 2), a
-    terminal entry ``~j`` names a (text, how deep its tags reach) pair, and a rule at the derivation bound
-    is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where the mapper meets
-    it, as a depth counter would."""
+    after those, right to left. The depth and level a symbol sits at follow from its parent's, so they
+    are baked in: a rule entry is a state id (from 2), a terminal entry ``~j`` names a (text, how deep
+    its tags reach) pair, and a rule at the derivation bound is the state :data:`TOO_DEEP`, whose zero
+    alternatives make the genome invalid where the mapper meets it, as a depth counter would."""
 
     TOO_DEEP = 1
 
