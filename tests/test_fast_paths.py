@@ -368,6 +368,11 @@ def btxml_compact(node: Node, open_leaves: bool = False) -> str:
     "<Sequence> <L0/></Sequence>",  # not compact
     "<Inverter><L0/><L1/></Inverter>",  # two children for one
     "<Sequence></Sequence>",
+    "</Sequence>",  # a closing tag with nothing open
+    "<Sequence><L0/></Fallback>",  # closed by another tag
+    "<L0/><L1/>",  # two roots
+    "<Sequence><L0/>",  # never closed
+    "<L0></L1>",
 ])
 def test_a_fuser_declines_what_it_cannot_fuse(text):
     assert Fuser(Script(["S", "S", "S"]).leaves(), PALETTE)(text) is None
