@@ -1,5 +1,6 @@
-"""Instructions, not seconds: the GE's fitness and robots' whole Table-1 runs counted by valgrind, this
-tree beside a baseline checkout (by default ``main``).
+"""Instructions, not seconds: the GE's fitness and robots' Table-1 runs counted by valgrind, beside a baseline.
+
+This tree is counted beside a checkout of ``--baseline`` (by default ``main``).
 
     python bench/instructions.py [--baseline main] [--robots R1-2,R2-3] [--trees 3000] [--no-runs]
 
@@ -112,7 +113,7 @@ def measure(sides: dict[str, Path], robots: list[str], mixes: dict[str, Path], t
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", default="main", help="the git ref counted beside this tree")
-    parser.add_argument("--robots", default="R1-2,R2-3")
+    parser.add_argument("--robots", default="R1-2,R2-3", help="whose recorded trees and runs are counted")
     parser.add_argument("--trees", type=int, default=3000, help="recorded trees evaluated per robot")
     parser.add_argument("--no-runs", action="store_true", help="only the evaluations, not the robots' runs")
     parser.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
