@@ -56,6 +56,9 @@ VARIANTS = {
     "default": (PAPER, {}),
     "pi-grow": (PAPER, {"init": "pi_grow"}),
     "random-init": (PAPER, {"init": "random"}),
+    "replace-10": (PAPER, {"max_replace_depth": 10}),
+    "replace-12": (PAPER, {"max_replace_depth": 12}),
+    "replace-13": (PAPER, {"max_replace_depth": 13}),
     "template": (TEMPLATE, {}),
 }
 QUICK = ("today", "default", "template")

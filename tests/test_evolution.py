@@ -16,9 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.errors import AbteError
-from abte_dsl.ge.evolution import EvolutionConfig, Individual, evolve, stats_csv, stats_json, write_stats
+from abte_dsl.ge.evolution import EvolutionConfig, Individual, _Engine, evolve, stats_csv, stats_json, write_stats
 from abte_dsl.ge.grammar import read_grammar
-from abte_dsl.ge.mapping import Mapper
+from abte_dsl.ge.mapping import Mapper, derive
 from abte_dsl.ge.recogniser import recogniser
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -185,6 +185,18 @@ def test_duplicates_replace_keeps_every_generation_distinct():
         EvolutionConfig(duplicates="drop")
 
 
+def test_repeats_are_replaced_from_the_ramp_up_to_max_replace_depth():
+    """The ramp the replacing derivations are drawn over stops at ``max_replace_depth``; the initial
+    population's still reaches ``max_init_depth``."""
+    engine = _Engine(PAPER, tree_shape, replace(SMALL, max_replace_depth=9), random.Random(1), None)
+    depth = lambda grown: max(derive(PAPER, genome).depth() for genome, _ in grown)  # noqa: E731
+    assert depth(engine.fresh(60, set(), 0, engine.config.max_replace_depth)) <= 9 < depth(engine.fresh(60, set()))
+    calls = []
+    engine.fresh = lambda count, seen, offset=0, deepest=17: calls.append(deepest) or []
+    engine.distinct([((0,), (None, 1, 0))], set())  # an invalid child, replaced
+    assert calls == [9]
+
+
 def test_replacing_repeats_grows_where_full_cannot_fit():
     """A grammar whose every recursive alternative splits in two (Koza's quartic) passes the node bound
     long before a full derivation reaches depth 17, so a repeat replaced at that depth is grown instead.
@@ -255,6 +267,8 @@ def test_the_scenario_selects_the_engine_variant(tmp_path):
     (tmp_path / "old.xml").write_text(text.replace("<evolution ", '<evolution duplicates="keep" max_init_depth="10" '))
     assert read_scenario(tmp_path / "old.xml").evolution == replace(EvolutionConfig(), max_init_depth=10,
                                                                      duplicates="keep")
+    (tmp_path / "shallow.xml").write_text(text.replace("<evolution ", '<evolution max_replace_depth="10" '))
+    assert read_scenario(tmp_path / "shallow.xml").evolution == replace(EvolutionConfig(), max_replace_depth=10)
     (tmp_path / "bad.xml").write_text(text.replace("<evolution ", '<evolution duplicates="drop" '))
     with pytest.raises(AbteError, match="unknown duplicates 'drop'") as err:
         read_scenario(tmp_path / "bad.xml")

@@ -44,7 +44,9 @@ class EvolutionConfig:
 
     ``max_tree_depth`` bounds the behavior tree (``Node.depth()`` of the phenotype), as the paper means
     it; the derivation tree has its own bound. Sensible initialisation ramps the derivation depth from the
-    start rule's minimum up to ``max_init_depth``, half grow and half full at each depth."""
+    start rule's minimum up to ``max_init_depth``, half grow and half full at each depth; the derivations
+    that replace a generation's repeats (``duplicates="replace"``) ramp up to ``max_replace_depth`` (and
+    no deeper than ``max_init_depth``)."""
 
     population: int = 100
     generations: int = 100
@@ -53,6 +55,7 @@ class EvolutionConfig:
     max_wraps: int = 0
     init: str = "sensible"
     max_init_depth: int = MAX_DERIVATION_DEPTH
+    max_replace_depth: int = MAX_DERIVATION_DEPTH
     genome_length: int = 100
     codon_size: int = CODON_SIZE
     tail: float = 0.5
@@ -189,14 +192,15 @@ class _Engine:
         out = [(g, self.mapper.map(g)) for g in genomes]
         return out + self.fresh(self.config.population - len(out), {m[0] for _, m in out})
 
-    def fresh(self, count: int, seen: set, offset: int = 0) -> list[tuple[tuple[int, ...], tuple]]:
-        """``count`` new derivations over the ramp of depths (from step ``offset``), each unlike ``seen``
-        if 50 attempts allow (``seen`` grows with them). Where no ``full`` (or PI grow) derivation fits a
+    def fresh(self, count: int, seen: set, offset: int = 0, deepest: int = MAX_DERIVATION_DEPTH
+              ) -> list[tuple[tuple[int, ...], tuple]]:
+        """``count`` new derivations over the ramp of depths (from step ``offset``, up to ``deepest``),
+        each unlike ``seen`` if 50 attempts allow (``seen`` grows with them). Where no ``full`` (or PI grow) derivation fits a
         depth — a grammar whose every branch splits passes the node bound long before depth 17 — it is
         grown instead, as the sampler does."""
         cfg = self.config
         low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
-        depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth)) + 1))
+        depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth, deepest)) + 1))
         out = []
         for i in range(offset, offset + count):
             method = "pi_grow" if cfg.init == "pi_grow" else ("grow", "full")[i % 2]
@@ -322,7 +326,8 @@ class _Engine:
             if mapping[0] is not None and mapping[0] not in seen:
                 seen.add(mapping[0])
                 kept.append((genome, mapping))
-        return kept + self.fresh(len(children) - len(kept), seen, self.rng.randrange(1 << 16))
+        return kept + self.fresh(len(children) - len(kept), seen, self.rng.randrange(1 << 16),
+                                 self.config.max_replace_depth)
 
     def steady_state(self, population: list[Individual]) -> list[Individual]:
         """pop/2 times: breed two children, which replace the two worst individuals if they are better"""

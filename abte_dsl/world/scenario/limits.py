@@ -22,6 +22,7 @@ MAX_INT = 10**9            # any other integer attribute
 MAX_SEED = 2**63 - 1
 EVOLUTION_LIMITS = {"population": 100_000, "generations": 100_000, "max_depth": TREE_DEPTH_LIMIT,
                     "max_derivation_depth": DERIVATION_DEPTH_LIMIT, "max_init_depth": DERIVATION_DEPTH_LIMIT,
+                    "max_replace_depth": DERIVATION_DEPTH_LIMIT,
                     "genome_length": 100_000, "codon_size": 2**31 - 1, "wraps": 1_000, "seed": MAX_SEED}
 LIMITS_HINT = "the limits are listed in docs/limits.md"
 
