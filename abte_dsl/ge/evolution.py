@@ -195,9 +195,9 @@ class _Engine:
     def fresh(self, count: int, seen: set, offset: int = 0, deepest: int = MAX_DERIVATION_DEPTH
               ) -> list[tuple[tuple[int, ...], tuple]]:
         """``count`` new derivations over the ramp of depths (from step ``offset``, up to ``deepest``),
-        each unlike ``seen`` if 50 attempts allow (``seen`` grows with them). Where no ``full`` (or PI grow) derivation fits a
-        depth — a grammar whose every branch splits passes the node bound long before depth 17 — it is
-        grown instead, as the sampler does."""
+        each unlike ``seen`` if 50 attempts allow (``seen`` grows with them). Where no ``full`` (or PI
+        grow) derivation fits a depth — a grammar whose every branch splits passes the node bound long
+        before depth 17 — it is grown instead, as the sampler does."""
         cfg = self.config
         low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
         depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth, deepest)) + 1))
