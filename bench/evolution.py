@@ -59,6 +59,7 @@ VARIANTS = {
     "replace-10": (PAPER, {"max_replace_depth": 10}),
     "replace-12": (PAPER, {"max_replace_depth": 12}),
     "replace-13": (PAPER, {"max_replace_depth": 13}),
+    "replace-15": (PAPER, {"max_replace_depth": 15}),
     "template": (TEMPLATE, {}),
 }
 QUICK = ("today", "default", "template")
