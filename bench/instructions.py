@@ -19,7 +19,9 @@ tasks from the auction, its own seed ``"<seed>:<robot>"``, as ``abte run`` evolv
 Each is counted twice, with the work and without it (the same set-up: the imports, the scenario, the
 fitness's world and its first tree), and the difference is printed: thousands of instructions an
 evaluation, millions a run. Both sides must give the same fitnesses and the same runs (best fitness,
-evaluations, cache hits) before a ratio is printed. Needs valgrind (Debian's ``valgrind``); a process
+evaluations, cache hits) before a ratio is printed. The children run with ``PYTHONHASHSEED=0`` (string
+hashes otherwise vary the count from run to run); a checkout of the very same code still counts about
+0.2 % apart (measured: its other folder), so a smaller change is noise. Needs valgrind (Debian's ``valgrind``); a process
 runs some 50 times slower under it, so the default takes several minutes (two counts at a time).
 """
 
@@ -89,7 +91,8 @@ def count(checkout: Path, kind: str, robot: str, mix: Path, work: int) -> tuple[
     """Instructions of one child process under callgrind, and what it printed."""
     command = ["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
                str(Path(__file__).resolve()), "--child", kind, robot, str(mix), str(work)]
-    done = subprocess.run(command, cwd=checkout, env=environment(checkout, True), capture_output=True, text=True)
+    env = environment(checkout, True) | {"PYTHONHASHSEED": "0"}  # string hashes vary the count otherwise
+    done = subprocess.run(command, cwd=checkout, env=env, capture_output=True, text=True)
     found = re.search(r"Collected : (\d+)", done.stderr)
     if done.returncode or not found:
         raise SystemExit(f"{checkout}: the {kind} count for {robot} failed:\n{done.stderr[-2000:]}")
@@ -97,17 +100,16 @@ def count(checkout: Path, kind: str, robot: str, mix: Path, work: int) -> tuple[
 
 
 def measure(sides: dict[str, Path], robots: list[str], mixes: dict[str, Path], trees: int, kinds) -> dict:
-    """``{(side, robot, kind): (instructions of the work, what it gave)}``, two counts at a time."""
-    jobs = [(side, robot, kind, work) for side in sides for robot in robots for kind in kinds
-            for work in (0, trees if kind == "evaluation" else 1)]
+    """``{(side, robot, kind): (instructions of the work, what it gave)}``, two counts at a time; the
+    set-up (the same process for every kind) is counted once per side and robot."""
+    jobs = [(side, robot, kind, trees if kind == "evaluation" else 1) for side in sides for robot in robots
+            for kind in (KINDS[0], *kinds)]
+    jobs += [(side, robot, KINDS[0], 0) for side in sides for robot in robots]
+    jobs = list(dict.fromkeys(jobs))
     with ThreadPoolExecutor(2) as pool:
         counted = dict(zip(jobs, pool.map(lambda j: count(sides[j[0]], j[2], j[1], mixes[j[1]], j[3]), jobs)))
-    out = {}
-    for side, robot, kind, work in jobs:
-        if work:
-            (total, gave), (setup, _) = counted[side, robot, kind, work], counted[side, robot, kind, 0]
-            out[side, robot, kind] = total - setup, gave
-    return out
+    return {(side, robot, kind): (total - counted[side, robot, KINDS[0], 0][0], gave)
+            for (side, robot, kind, work), (total, gave) in counted.items() if work and kind in kinds}
 
 
 def main() -> None:
