@@ -7,8 +7,9 @@ half-written file. Metrics depend only on the cell and the project's files, so t
 metric columns whichever executor ran them; only ``wall_s`` differs.
 
 A rerun may only resume rows made from the same files and settings: ``settings.json`` beside the results
-records a digest of every input (scenario, grammar, trees, palettes, auction order, energy), and a sweep
-with other inputs refuses the folder instead of mixing rows from two configurations in one figure.
+records a digest of every input (scenario, grammar, trees, palettes, the settings as read with this
+version's defaults, auction order, energy), and a sweep with other inputs refuses the folder instead of
+mixing rows from two configurations in one figure.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ LABELS = {"energy_mean_pct": "energy consumed, mean over robots (%)",
 TASK_COUNTS = tuple(range(12, 121, 4))
 BOUND_METHODS = ("bound", "ssi", "insertion")  # abte_dsl.bound.METHODS, named here so this module stays light
 GROUP_COUNTS = tuple(range(1, 16))
+CONFIGS = ("auction", "evolution", "fitness", "simulation", "geese")  # the scenario's settings a cell depends on
 
 
 @dataclass(frozen=True, order=True)
@@ -378,19 +380,22 @@ class CellJob:
 
     def settings(self) -> dict:
         """What the metrics depend on besides the cell: a digest of each input file's content (so moving
-        the project keeps a folder resumable) and the overrides."""
+        the project keeps a folder resumable), of each configuration as read (the file's settings with
+        this version's defaults for the rest, so a changed default is a changed input) and the overrides."""
         from .world.scenario import read_scenario
 
         scenario = self._grammar(read_scenario(self.scenario))
         files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,
                  "greedy": self.greedy, **{f"palette{i}": p for i, p in enumerate(self.palettes, 1)}}
-        return {**{k: digest(p) for k, p in files.items()}, "order": self.order or scenario.auction.order,
-                "energy": self.energy}
+        configs = {name: getattr(scenario, name) for name in CONFIGS}
+        return {**{k: digest(Path(p).read_bytes()) if p else None for k, p in files.items()},
+                **{k: digest(repr(c).encode()) for k, c in configs.items()},
+                "order": self.order or scenario.auction.order, "energy": self.energy}
 
 
     def _grammar(self, scenario):
         return scenario if self.grammar is None else replace(scenario, grammar=Path(self.grammar))
 
 
-def digest(path: str | None) -> str | None:
-    return None if path is None else hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+def digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]

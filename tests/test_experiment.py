@@ -23,6 +23,7 @@ from click.testing import CliRunner
 from abte_dsl import experiment
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
+from abte_dsl.ge.evolution import EvolutionConfig
 from abte_dsl.experiment import EXPERIMENTS, METRICS, SUITES, Cell, parse_range, read_results, run_sweep, series
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -159,6 +160,28 @@ def test_cli_refuses_to_resume_from_other_inputs(tmp_path, monkeypatch):
     assert result.exit_code == 2
     assert result.output.strip() == (f"{tmp_path / 'settings.json'}:1:1: the results here were made with other "
                                      "inputs (order changed) (choose another --out folder, or delete this one)")
+
+
+def test_a_setting_left_to_its_default_is_an_input(tmp_path, monkeypatch):
+    """settings.json digests each setting as read, defaults included: a file that spells out a default
+    is the same evolution as one that leaves it out, another value is another one, and a folder whose
+    evolution digest differs (made before a default changed) is refused."""
+    monkeypatch.chdir(ROOT)
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace('grammar="../', f'grammar="{ROOT}/')
+    settings = {}
+    for name, value in (("default", None), ("spelled", EvolutionConfig().max_replace_depth), ("other", 12)):
+        path = tmp_path / f"{name}.xml"
+        path.write_text(text if value is None else text.replace("<evolution ", f'<evolution max_replace_depth="{value}" '))
+        settings[name] = experiment.CellJob(str(path), ("trees/nodes.xml",), "trees/command.xml").settings()
+    assert settings["default"]["evolution"] == settings["spelled"]["evolution"] != settings["other"]["evolution"]
+    assert settings["default"]["scenario"] != settings["spelled"]["scenario"]
+    assert settings["default"]["fitness"] == settings["other"]["fitness"]
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--out", str(tmp_path / "out")]
+    experiment_cli(*args)
+    recorded = json.loads((tmp_path / "out" / "settings.json").read_text())
+    (tmp_path / "out" / "settings.json").write_text(json.dumps({**recorded, "evolution": "0" * 16}))
+    result = CliRunner().invoke(main, ["experiment", *args])
+    assert result.exit_code == 2 and "(evolution changed)" in result.output
 
 
 def test_another_grammar_is_another_input(tmp_path, monkeypatch):
