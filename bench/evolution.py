@@ -59,7 +59,7 @@ VARIANTS = {
     "replace-10": (PAPER, {"max_replace_depth": 10}),
     "replace-12": (PAPER, {"max_replace_depth": 12}),
     "replace-13": (PAPER, {"max_replace_depth": 13}),
-    "replace-15": (PAPER, {"max_replace_depth": 15}),
+    "replace-17": (PAPER, {"max_replace_depth": 17}),  # the default before 15 was measured to match it
     "template": (TEMPLATE, {}),
 }
 QUICK = ("today", "default", "template")

@@ -36,6 +36,7 @@ CROSSOVERS = ("variable_onepoint", "fixed_onepoint")
 MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
 REPLACEMENTS = ("generational", "steady_state")
 DUPLICATES = ("keep", "replace")
+MAX_REPLACE_DEPTH = 15  # against 17, the bound: every robot's tree works, the sweeps' cells unchanged, x1.16 (docs/evolution.md §5)
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,7 @@ class EvolutionConfig:
     max_wraps: int = 0
     init: str = "sensible"
     max_init_depth: int = MAX_DERIVATION_DEPTH
-    max_replace_depth: int = MAX_DERIVATION_DEPTH
+    max_replace_depth: int = MAX_REPLACE_DEPTH
     genome_length: int = 100
     codon_size: int = CODON_SIZE
     tail: float = 0.5
