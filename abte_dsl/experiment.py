@@ -387,9 +387,8 @@ class CellJob:
         scenario = self._grammar(read_scenario(self.scenario))
         files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,
                  "greedy": self.greedy, **{f"palette{i}": p for i, p in enumerate(self.palettes, 1)}}
-        configs = {name: getattr(scenario, name) for name in CONFIGS}
         return {**{k: digest(Path(p).read_bytes()) if p else None for k, p in files.items()},
-                **{k: digest(repr(c).encode()) for k, c in configs.items()},
+                **{k: digest(repr(getattr(scenario, k)).encode()) for k in CONFIGS},
                 "order": self.order or scenario.auction.order, "energy": self.energy}
 
 

@@ -171,12 +171,14 @@ def test_a_setting_left_to_its_default_is_an_input(tmp_path, monkeypatch):
     settings = {}
     for name, value in (("default", None), ("spelled", EvolutionConfig().max_replace_depth), ("other", 12)):
         path = tmp_path / f"{name}.xml"
-        path.write_text(text if value is None else text.replace("<evolution ", f'<evolution max_replace_depth="{value}" '))
+        spelled = f'<evolution max_replace_depth="{value}" '
+        path.write_text(text if value is None else text.replace("<evolution ", spelled))
         settings[name] = experiment.CellJob(str(path), ("trees/nodes.xml",), "trees/command.xml").settings()
     assert settings["default"]["evolution"] == settings["spelled"]["evolution"] != settings["other"]["evolution"]
     assert settings["default"]["scenario"] != settings["spelled"]["scenario"]
     assert settings["default"]["fitness"] == settings["other"]["fitness"]
-    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--out", str(tmp_path / "out")]
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2",
+            "--out", str(tmp_path / "out")]
     experiment_cli(*args)
     recorded = json.loads((tmp_path / "out" / "settings.json").read_text())
     (tmp_path / "out" / "settings.json").write_text(json.dumps({**recorded, "evolution": "0" * 16}))

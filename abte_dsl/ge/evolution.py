@@ -36,7 +36,7 @@ CROSSOVERS = ("variable_onepoint", "fixed_onepoint")
 MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
 REPLACEMENTS = ("generational", "steady_state")
 DUPLICATES = ("keep", "replace")
-MAX_REPLACE_DEPTH = 15  # against 17, the bound: every robot's tree works, the sweeps' cells unchanged, x1.16 (docs/evolution.md §5)
+MAX_REPLACE_DEPTH = 15  # against 17: every robot works, the sweeps' cells unchanged, x1.16 (docs/evolution.md §5)
 
 
 @dataclass(frozen=True)
