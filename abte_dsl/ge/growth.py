@@ -66,16 +66,18 @@ class Growth:
     def build(self, s: int) -> None:
         t, r, (depth_left, tree_left) = self.tables, self.rule[s], self.room[s]
         fits = [k for k in self.order[r] if t.alt_depth[r][k] <= depth_left and t.alt_peak[r][k] <= tree_left]
-        pushes: list[tuple[int, ...] | None] = [None] * t.counts[r]
+        count = t.counts[r]
+        pushes: list[tuple[int, ...] | None] = [None] * count
+        moves: list[tuple | None] = [None] * count
         for k in fits:
             pushes[k] = tuple(self.state(c, depth_left - 1, tree_left - off) if c < t.rules else ~c
                               for c, off in zip(reversed(t.alt_symbols[r][k]), reversed(t.offsets[r][k])))
+            moves[k] = self._move((k, count) if count > 1 else None, pushes[k])
         self.pushes[s] = pushes
         self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
         self.fits[s] = fits
         for deep, options in ((False, fits), (True, self.deep[s])):
-            moves = [self._move((k, t.counts[r]) if t.counts[r] > 1 else None, pushes[k]) for k in options]
-            self.steps[deep][s] = (options, len(options), len(options).bit_length(), moves)
+            self.steps[deep][s] = (options, len(options), len(options).bit_length(), [moves[k] for k in options])
 
     def _move(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> tuple:
         """An alternative as ``(the (choice, count) it records or None, leading text or "", first rule's
