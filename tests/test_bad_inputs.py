@@ -188,8 +188,8 @@ def test_grammar_analysis_is_linear_in_the_rules():
         assert g.cyclic == frozenset()
 
 
-@pytest.mark.parametrize("name", ["grammar_repeated_alternative.bnf", "grammar_empty_phenotype.bnf"])
-def test_grammar_check_refuses_what_run_cannot_use(name):
+def test_grammar_check_refuses_what_run_cannot_use():
+    name = "grammar_empty_phenotype.bnf"
     result = CliRunner().invoke(main, ["grammar", "check", str(BAD / name), "--samples", "3"])
     assert result.exit_code == 2 and f"{BAD / name}:{expected(BAD / name)}" in result.stderr
     assert result.exception is None or isinstance(result.exception, SystemExit)

@@ -93,6 +93,20 @@ def test_unreachable_rules_are_a_warning_not_an_error(palette):
     assert check_grammar(g, palette) == ["w.bnf:2:1: warning: rule <lost> is never used (unreachable from <a>)"]
 
 
+def test_a_repeated_alternative_is_a_weight_and_a_warning(palette, tmp_path: Path):
+    g = parse_grammar('<a> ::= "<GetTasks/>" | "<GetTasks/>" | "<CheckState/>" | "<GetTasks/>"', "r.bnf")
+    assert [Mapper(g).phenotype([k]) for k in range(4)] == ["<GetTasks/>", "<GetTasks/>", "<CheckState/>", "<GetTasks/>"]
+    assert recogniser(g).genome("<CheckState/>") == [2] and recogniser(g).genome("<GetTasks/>") == [0]
+    assert check_grammar(g, palette) == [
+        "r.bnf:1:26: warning: rule <a> has the alternative '<GetTasks/>' 3 times, so it is chosen 3 times as "
+        "often as one written once (remove the copies unless that weight is meant)"]
+    path = tmp_path / "r.bnf"
+    path.write_text('<root> ::= "<AlwaysSuccess/>" | "<AlwaysSuccess/>"\n')  # a Lark traceback once
+    result = CliRunner().invoke(main, ["grammar", "check", str(path), "--samples", "3"])
+    assert result.exit_code == 0 and "3 samples parse back" in result.stdout, result.output
+    assert f"{path}:1:34: warning: rule <root> has the alternative '<AlwaysSuccess/>' 2 times" in result.stderr
+
+
 def test_unknown_nodes_are_checked_only_against_a_palette():
     g = parse_grammar('<a> ::= "<Sequence><Moveto/></Sequence>"', "n.bnf")
     check_grammar(g)

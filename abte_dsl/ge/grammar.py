@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 import re
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib.resources import files
@@ -268,7 +268,7 @@ def parse_grammar(text: str, path: str = "<string>") -> Grammar:
         raise AbteError("grammar has no rules", Position(path, 1, 1), 'write one as <start> ::= "text" | <other>')
     if sum(len(r.alternatives) for r in rules) > MAX_ALTERNATIVES:
         raise AbteError(f"grammar has more than {MAX_ALTERNATIVES} alternatives", Position(path, 1, 1))
-    raise_all([*_duplicates(rules), *_repeated_alternatives(rules)])
+    raise_all(_duplicates(rules))
     grammar = Grammar(tuple(rules), path)
     raise_all(_undefined(grammar))
     raise_all(_infinite(grammar))
@@ -378,18 +378,6 @@ def _duplicates(rules: list[Rule]) -> Iterator[AbteError]:
         first.setdefault(rule.name, rule)
 
 
-def _repeated_alternatives(rules: list[Rule]) -> Iterator[AbteError]:
-    """An alternative written twice in one rule doubles its chance of being chosen, silently: say so."""
-    for rule in rules:
-        seen: set[tuple] = set()
-        for alt in rule.alternatives:
-            key = tuple((s.text, s.rule) for s in alt)
-            if key in seen:
-                yield AbteError(f"rule <{rule.name}> has the alternative {' '.join(map(str, alt))} twice",
-                                alt[0].pos if alt else rule.pos, "remove one; GE already chooses among distinct ones")
-            seen.add(key)
-
-
 def _undefined(grammar: Grammar) -> Iterator[AbteError]:
     for rule in grammar.rules:
         for alt in rule.alternatives:
@@ -421,8 +409,8 @@ def check_grammar(grammar: Grammar, palette: Palette | None = None,
                   max_derivation_depth: int = MAX_DERIVATION_DEPTH, max_tree_depth: int = MAX_TREE_DEPTH) -> list[str]:
     """Check ``grammar`` against the depth limits of a run and, for a tree grammar, against ``palette``.
 
-    Returns the warnings (unreachable rules) as ``path:line:col: warning: …`` lines; raises
-    :class:`AbteError` with every error found."""
+    Returns the warnings (unreachable rules, alternatives written more than once) as
+    ``path:line:col: warning: …`` lines; raises :class:`AbteError` with every error found."""
     errors = list(_depth_errors(grammar, max_derivation_depth, max_tree_depth))
     if grammar.is_tree:
         errors += _tag_errors(grammar, palette)
@@ -432,8 +420,23 @@ def check_grammar(grammar: Grammar, palette: Palette | None = None,
                                 "a phenotype is the text of the terminals derived; give it a non-empty one"))
     raise_all(errors)
     used = grammar.reachable()
-    return [f"{r.pos}: warning: rule <{r.name}> is never used (unreachable from <{grammar.start}>)"
-            for r in grammar.rules if r.name not in used]
+    return [*(f"{r.pos}: warning: rule <{r.name}> is never used (unreachable from <{grammar.start}>)"
+              for r in grammar.rules if r.name not in used), *_repeated_alternatives(grammar)]
+
+
+def _repeated_alternatives(grammar: Grammar) -> Iterator[str]:
+    """An alternative written k times in one rule is chosen k times as often as one written once. PonyGE2's
+    grammars weight alternatives so (``Keijzer6.bnf``: ``x[:, 0]`` four times), and the mapping does the
+    same, but in a grammar of distinct alternatives a copy is more likely a slip: say so."""
+    for rule in grammar.rules:
+        keys = [tuple((s.text, s.rule) for s in alt) for alt in rule.alternatives]
+        times, seen = Counter(keys), Counter()
+        for alt, key in zip(rule.alternatives, keys):
+            seen[key] += 1
+            if seen[key] == 2:  # at the first copy
+                yield (f"{alt[0].pos}: warning: rule <{rule.name}> has the alternative {' '.join(map(str, alt))} "
+                       f"{times[key]} times, so it is chosen {times[key]} times as often as one written once "
+                       "(remove the copies unless that weight is meant)")
 
 
 def check_file(path: str | Path, palette: Palette | None = None) -> list[str]:

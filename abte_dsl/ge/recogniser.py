@@ -70,15 +70,17 @@ class Recogniser:
 
 
 def recogniser(grammar: Grammar) -> Recogniser:
-    """Translate every rule to a Lark rule ``r<i>`` whose alternatives are aliased ``a<i>_<k>``."""
+    """Translate every rule to a Lark rule ``r<i>`` whose alternatives are aliased ``a<i>_<k>``. An
+    alternative written again in its rule (a weight, as PonyGE2's grammars use) is left out: its first
+    copy parses the same text, and a genome choosing that copy maps to it."""
     lines = [f"start: r{grammar.rules.index(grammar.rule(grammar.start))}"]
     number = {r.name: i for i, r in enumerate(grammar.rules)}
     for i, rule in enumerate(grammar.rules):
-        alts = []
+        alts: dict[str, str] = {}
         for k, alt in enumerate(rule.alternatives):
-            parts = [f"r{number[s.text]}" if s.rule else json.dumps(s.text) for s in alt if s.rule or s.text]
-            alts.append(" ".join(parts) + f" -> a{i}_{k}")
-        lines.append(f"r{i}: " + "\n    | ".join(alts))
+            parts = " ".join(f"r{number[s.text]}" if s.rule else json.dumps(s.text) for s in alt if s.rule or s.text)
+            alts.setdefault(parts, f"{parts} -> a{i}_{k}")
+        lines.append(f"r{i}: " + "\n    | ".join(alts.values()))
     text = "\n".join(lines)
     try:
         lalr = Lark(text, parser="lalr", lexer="contextual")
