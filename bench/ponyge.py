@@ -20,6 +20,8 @@ PonyGE2's depth 10. The problems (``--problem``):
   grammar (``grammars/supervised_learning/Vladislavleva4.bnf``) and training set (1,024 points of five
   variables), with the same budget, RMSE and criterion (its ``regression.txt`` sets 500 × 50 and MSE); no
   run of either side meets the criterion there, so the final best is the figure to compare.
+  ``--dataset Keijzer6`` likewise (the harmonic sum of 1..x on x = 1..50; its grammar weights the
+  variable and the constants by writing each alternative four times, which both readers count).
 
 A run's evaluations to solve are the distinct phenotypes it evaluated until its best first met the
 criterion (PonyGE2's ``unique_inds``, our ``evaluations``), and its evaluations all told the distinct
@@ -37,7 +39,7 @@ Python that has its requirements, kept apart from the project's environment (Pon
     python3 -m venv ../ponyge-venv
     ../ponyge-venv/bin/pip install 'numpy<2' scipy scikit-learn pandas matplotlib
     python bench/ponyge.py --ponyge ../PonyGE2 --python ../ponyge-venv/bin/python \\
-        [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4]] [--seeds 1-10]
+        [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4|Keijzer6]] [--seeds 1-10]
         [--engines ponyge,as-ponyge,ramp-10,defaults]
 
 Each run's figures go to stderr as it ends; the table and the checks' summary to stdout.
@@ -71,6 +73,7 @@ from symbolic_regression import quartic, read_dataset  # noqa: E402  (bench/symb
 
 ROOT = Path(__file__).resolve().parent.parent
 GRAMMARS = ROOT / "tests" / "grammars"
+PONYGE_DATASETS = ("Vladislavleva4", "Keijzer6")  # PonyGE2's own regression problems: its grammar and data
 # PonyGE2 counts a derivation's terminal leaves as one more level than ours: its depth 17 is our 16.
 BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2, max_derivation_depth=16)
 AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=9, duplicates="keep")
@@ -126,11 +129,11 @@ def problem(name: str, target: str, dataset: str, folder: Path, checkout: Path) 
                        lambda best: best == 0, ("--parameters", "string_match.txt", "--target", target))
     regression = ("--parameters", "regression.txt", "--fitness_function", "supervised_learning.regression",
                   "--error_metric", "rmse")
-    if dataset == "Vladislavleva4":
-        data = ("--dataset_train", "Vladislavleva4/Train.txt", "--dataset_test", "Vladislavleva4/Test.txt")
-        return Problem("symbolic regression, PonyGE2's Vladislavleva4 (its grammar, training set)",
-                       checkout / "grammars" / "supervised_learning" / "Vladislavleva4.bnf",
-                       read_dataset(checkout / "datasets" / "Vladislavleva4" / "Train.txt"), lambda best: best < 0.01,
+    if dataset in PONYGE_DATASETS:
+        data = ("--dataset_train", f"{dataset}/Train.txt", "--dataset_test", f"{dataset}/Test.txt")
+        return Problem(f"symbolic regression, PonyGE2's {dataset} (its grammar, training set)",
+                       checkout / "grammars" / "supervised_learning" / f"{dataset}.bnf",
+                       read_dataset(checkout / "datasets" / dataset / "Train.txt"), lambda best: best < 0.01,
                        regression + data)
     points = folder / "quartic.txt"
     points.write_text(quartic())
@@ -246,7 +249,7 @@ def main() -> None:
     parser.add_argument("--ponyge", type=Path, required=True, help="a PonyGE2 checkout")
     parser.add_argument("--python", default="python3", help="a Python with PonyGE2's requirements")
     parser.add_argument("--problem", choices=("string_match", "symbolic_regression"), default="string_match")
-    parser.add_argument("--dataset", choices=("quartic", "Vladislavleva4"), default="quartic",
+    parser.add_argument("--dataset", choices=("quartic", *PONYGE_DATASETS), default="quartic",
                         help="symbolic regression's problem")
     parser.add_argument("--seeds", default="1-10")
     parser.add_argument("--target", default="hello", help="string match's target")
