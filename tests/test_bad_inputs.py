@@ -204,6 +204,17 @@ def test_y_without_x_is_an_error(tmp_path):
     assert status == 2 and "robot 'R4-1' has y but no x (give both coordinates" in err
 
 
+def test_a_scenario_shows_its_grammars_warnings(tmp_path):
+    grammar = (ROOT / "grammars" / "abte_template.bnf").read_text() + '<spare> ::= "<GetTasks/>"\n'
+    (tmp_path / "g.bnf").write_text(grammar)
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/abte_template.bnf", "g.bnf")
+    (tmp_path / "s.xml").write_text(text)
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    status, err = check(tmp_path / "s.xml")
+    line = grammar.count("\n")
+    assert status == 0 and f"g.bnf:{line}:1: warning: rule <spare> is never used" in err, err
+
+
 def test_a_walled_in_task_is_a_warning(tmp_path):
     text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
     walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'

@@ -70,9 +70,10 @@ def check_file(path: str | Path, palette=None) -> list[str]:
     """``abte check`` for a scenario: its warnings; raises :class:`AbteError` with every error found.
     With a palette, a task type whose ``Is<Type>``/``Execute<Type>`` leaves it lacks is a warning:
     trees checked against that palette could never execute such tasks. The scenario's grammar is checked
-    too, against the palette and the evolution's depth bounds, so that what passes here also runs."""
+    too, against the palette and the evolution's depth bounds, so that what passes here also runs; its
+    warnings follow the scenario's."""
     scenario, warnings = _Reader(read_xml(path)).scenario(None, None, None)
-    _check_grammar(scenario, palette)
+    warnings += _check_grammar(scenario, palette)
     if palette is not None:
         for t in scenario.task_types:
             missing = [n for n in (f"Is{t.name}", f"Execute{t.name}") if n not in palette]
@@ -82,14 +83,14 @@ def check_file(path: str | Path, palette=None) -> list[str]:
     return warnings
 
 
-def _check_grammar(scenario: Scenario, palette) -> None:
+def _check_grammar(scenario: Scenario, palette) -> list[str]:
     from ...ge.grammar import check_grammar, read_grammar
 
     grammar = read_grammar(scenario.grammar)
     if not grammar.is_tree:
         raise AbteError("the grammar derives no behavior tree (none of its terminals holds an XML tag)",
                         Position(str(scenario.grammar)), 'an execution grammar writes "<Sequence>" … "</Sequence>"')
-    check_grammar(grammar, palette, scenario.evolution.max_derivation_depth, scenario.evolution.max_tree_depth)
+    return check_grammar(grammar, palette, scenario.evolution.max_derivation_depth, scenario.evolution.max_tree_depth)
 
 
 class _Skip(Exception):
