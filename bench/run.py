@@ -2,7 +2,7 @@
 beside a baseline checkout (by default ``main``) measured in the same run.
 
     python bench/run.py [--baseline main] [--repeat 3] [--scenario scenarios/disaster_rescue.xml] [--workers 2]
-                        [--no-bytecode] [--profile] [--geese]
+                        [--no-bytecode] [--profile] [--geese] [--instructions]
 
 Run from the project root. The baseline is a temporary ``git worktree`` of ``--baseline`` (removed
 afterwards), run from its own folder with its own package first on the path; this tree is the other
@@ -20,8 +20,11 @@ work: the same ``metrics.json``, ``allocation.json`` and ``trace.csv``. By defau
 their bytecode compiled first and the runs may write it, as on a user's machine after the first run;
 ``--no-bytecode`` runs with ``PYTHONDONTWRITEBYTECODE=1`` and no compiled bytecode of the package, so every
 start compiles its sources. ``--profile`` adds a cProfile of this tree's staged run; ``--geese`` the GEESE
-row (``paper_tasks.xml --tasks 60 --method geese`` beside greedy, target 10 s). Target for the main job:
-5 s whole. The machine may be shared: the load average is printed before and after.
+row (``paper_tasks.xml --tasks 60 --method geese`` beside greedy, target 10 s). ``--instructions``, instead
+of the times, runs the main job once under ``valgrind --tool=callgrind --trace-children=yes``, this tree
+only, and sums the instructions of every process it started by kind (the parent, the workers, ``dot``):
+counts that do not vary with the machine's load as times do. Target for the main job: 5 s whole. The
+machine may be shared: the load average is printed before and after.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import io
 import json
 import os
 import pstats
+import re
 import resource
 import shutil
 import statistics
@@ -243,6 +247,41 @@ def geese_row(args: argparse.Namespace, env: dict[str, str]) -> None:
           f"{counts['genetic_steps']} genetic steps, {counts['exchanges']} genomes exchanged")
 
 
+def work_split(args: argparse.Namespace, env: dict[str, str]) -> None:
+    """This tree's main job under callgrind, every process counted: the instructions by kind of process."""
+    if shutil.which("valgrind") is None:
+        sys.exit("--instructions needs valgrind (apt-get install valgrind)")
+    with tempfile.TemporaryDirectory() as tmp:
+        command = ["valgrind", "--tool=callgrind", "--trace-children=yes", f"--callgrind-out-file={tmp}/cg.%p",
+                   sys.executable, "-m", "abte_dsl", "run", args.scenario, "--out", f"{tmp}/out",
+                   "--workers", str(args.workers)]
+        done = subprocess.run(command, env=env | {"PYTHONHASHSEED": "0"}, capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"abte run under valgrind failed ({done.returncode}):\n{done.stderr[-2000:]}")
+        outputs = sorted(Path(tmp).glob("cg.*"), key=lambda path: int(path.suffix[1:]))
+        counted = [callgrind_count(path) for path in outputs]
+    kinds: dict[str, list[int]] = {}
+    for i, (cmd, total) in enumerate(counted):  # the first process is the parent; forks share its command
+        kind = "parent" if i == 0 else "dot" if Path(cmd.split()[0]).name == "dot" else "workers"
+        kinds.setdefault(kind, []).append(total)
+    whole = sum(total for _, total in counted)
+    print(f"instructions (valgrind callgrind, every process), abte run {args.scenario} --workers {args.workers}:")
+    for kind, totals in kinds.items():
+        each = ", ".join(f"{t / 1e6:,.0f}" for t in totals) if len(totals) <= 4 else f"{len(totals)} processes"
+        print(f"  {kind:8} {sum(totals) / 1e6:>10,.0f} M  {100 * sum(totals) / whole:5.1f} %   ({each})")
+    print(f"  {'all':8} {whole / 1e6:>10,.0f} M")
+
+
+def callgrind_count(path: Path) -> tuple[str, int]:
+    """A callgrind output file's command and its total instructions."""
+    text = path.read_text(errors="replace")
+    cmd = re.search(r"^cmd: (.*)$", text, re.M)
+    total = re.search(r"^(?:summary|totals): (\d+)", text, re.M)
+    if cmd is None or total is None:
+        sys.exit(f"{path}: not a finished callgrind output")
+    return cmd.group(1).strip(), int(total.group(1))
+
+
 def compare(args: argparse.Namespace) -> None:
     load = os.getloadavg()[0]
     with baseline_checkout(args.baseline) as (base, commit):
@@ -280,11 +319,16 @@ def main() -> None:
                         help="no compiled bytecode of the package: every start compiles its sources")
     parser.add_argument("--profile", action="store_true", help="a cProfile of this tree's staged run")
     parser.add_argument("--geese", action="store_true", help="add the GEESE row")
+    parser.add_argument("--instructions", action="store_true",
+                        help="instead: the main job's instructions by process, counted by valgrind (about 10 minutes)")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--launched", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child is not None:
         return child(args)
+    if args.instructions:
+        prepare(Path.cwd(), args.bytecode)
+        return work_split(args, environment(Path.cwd(), args.bytecode))
     compare(args)
 
 
