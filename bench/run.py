@@ -255,21 +255,29 @@ def work_split(args: argparse.Namespace, env: dict[str, str]) -> None:
         command = ["valgrind", "--tool=callgrind", "--trace-children=yes", f"--callgrind-out-file={tmp}/cg.%p",
                    sys.executable, "-m", "abte_dsl", "run", args.scenario, "--out", f"{tmp}/out",
                    "--workers", str(args.workers)]
-        done = subprocess.run(command, env=env | {"PYTHONHASHSEED": "0"}, capture_output=True, text=True)
-        if done.returncode != 0:
-            sys.exit(f"abte run under valgrind failed ({done.returncode}):\n{done.stderr[-2000:]}")
-        outputs = sorted(Path(tmp).glob("cg.*"), key=lambda path: int(path.suffix[1:]))
-        counted = [callgrind_count(path) for path in outputs]
-    kinds: dict[str, list[int]] = {}
-    for i, (cmd, total) in enumerate(counted):  # the first process is the parent; forks share its command
-        kind = "parent" if i == 0 else "dot" if Path(cmd.split()[0]).name == "dot" else "workers"
-        kinds.setdefault(kind, []).append(total)
-    whole = sum(total for _, total in counted)
+        process = subprocess.Popen(command, env=env | {"PYTHONHASHSEED": "0"}, stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.PIPE, text=True)
+        _, err = process.communicate()
+        if process.returncode != 0:
+            sys.exit(f"abte run under valgrind failed ({process.returncode}):\n{err[-2000:]}")
+        kinds: dict[str, list[int]] = {"parent": [], "workers": [], "dot": []}
+        for path in sorted(Path(tmp).glob("cg.*"), key=lambda path: int(path.suffix[1:])):
+            cmd, total = callgrind_count(path)
+            kinds[process_kind(path, cmd, process.pid)].append(total)
+    whole = sum(map(sum, kinds.values()))
     print(f"instructions (valgrind callgrind, every process), abte run {args.scenario} --workers {args.workers}:")
     for kind, totals in kinds.items():
         each = ", ".join(f"{t / 1e6:,.0f}" for t in totals) if len(totals) <= 4 else f"{len(totals)} processes"
         print(f"  {kind:8} {sum(totals) / 1e6:>10,.0f} M  {100 * sum(totals) / whole:5.1f} %   ({each})")
     print(f"  {'all':8} {whole / 1e6:>10,.0f} M")
+
+
+def process_kind(path: Path, cmd: str, parent: int) -> str:
+    """Whose callgrind output ``path`` is: the parent's (valgrind runs it in its own process), a ``dot``
+    process's, or a worker's (a fork of the parent, under the parent's command)."""
+    if path.suffix[1:] == str(parent):
+        return "parent"
+    return "dot" if Path(cmd.split()[0]).name == "dot" else "workers"
 
 
 def callgrind_count(path: Path) -> tuple[str, int]:
