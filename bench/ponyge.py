@@ -8,7 +8,9 @@ depth 10 (our 9), as its parameter files for both problems do. Ours runs three w
 grow to that depth, repeated phenotypes kept: PonyGE2's algorithm but for the details of how parents are
 drawn and over-deep children handled, which docs/evolution.md section 7 lists), with its defaults (ramped
 half-and-half to the derivation bound, repeated phenotypes replaced), and with its defaults but the ramp to
-PonyGE2's depth 10. The problems (``--problem``):
+PonyGE2's depth 10; two more rows on request, the defaults with every repeat (``neighbours``) or every
+second one (``neighbours-half``) replaced by a neighbour first (``EvolutionConfig.neighbours``). The
+problems (``--problem``):
 
 - ``string_match``: PonyGE2's ``string_match`` fitness, written out the same here, on
   ``tests/grammars/string_match.bnf`` (lower-case letters); the target is ``--target``. Solved at 0.
@@ -40,7 +42,7 @@ Python that has its requirements, kept apart from the project's environment (Pon
     ../ponyge-venv/bin/pip install 'numpy<2' scipy scikit-learn pandas matplotlib
     python bench/ponyge.py --ponyge ../PonyGE2 --python ../ponyge-venv/bin/python \\
         [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4|Keijzer6]] [--seeds 1-10]
-        [--engines ponyge,as-ponyge,ramp-10,defaults]
+        [--engines ponyge,as-ponyge,ramp-10,defaults[,neighbours,neighbours-half]]
 
 Each run's figures go to stderr as it ends; the table and the checks' summary to stdout.
 """
@@ -78,6 +80,10 @@ PONYGE_DATASETS = ("Vladislavleva4", "Keijzer6")  # PonyGE2's own regression pro
 BUDGET = EvolutionConfig(population=100, generations=100, elite=1, tournament_size=2, max_derivation_depth=16)
 AS_PONYGE = replace(BUDGET, init="pi_grow", max_init_depth=9, duplicates="keep")
 RAMP_10 = replace(BUDGET, max_init_depth=9)
+NEIGHBOURS = replace(BUDGET, neighbours=1)
+NEIGHBOURS_HALF = replace(BUDGET, neighbours=0.5)
+SUBTREE = replace(BUDGET, crossover="subtree")
+ENGINES = ("ponyge", "as-ponyge", "ramp-10", "defaults", "neighbours", "neighbours-half", "subtree")
 SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
             "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
             "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
@@ -256,6 +262,9 @@ def main() -> None:
     parser.add_argument("--engines", default="ponyge,as-ponyge,ramp-10,defaults",
                         help="a comma-separated subset of the rows (default: all)")
     args = parser.parse_args()
+    unknown = set(args.engines.split(",")) - set(ENGINES)
+    if unknown:
+        parser.error(f"unknown engine {', '.join(sorted(unknown))}: choose from {', '.join(ENGINES)}")
     # PonyGE2 runs from its own src folder, so the paths given relative to here are made absolute (abspath,
     # not resolve: a virtual environment's python is a symbolic link that must stay as it is)
     args.ponyge = Path(os.path.abspath(args.ponyge))
@@ -267,7 +276,12 @@ def main() -> None:
         engines = {"ponyge": ("PonyGE2", lambda s: ponyge(task, args.ponyge, args.python, s)),
                    "as-ponyge": ("ours as PonyGE2 (PI grow to depth 10, repeats kept)", lambda s: ours(task, AS_PONYGE, s)),
                    "ramp-10": ("ours, defaults but the ramp to depth 10", lambda s: ours(task, RAMP_10, s)),
-                   "defaults": ("ours, defaults", lambda s: ours(task, BUDGET, s))}
+                   "defaults": ("ours, defaults", lambda s: ours(task, BUDGET, s)),
+                   "neighbours": ("ours, defaults but repeats replaced by neighbours",
+                                  lambda s: ours(task, NEIGHBOURS, s)),
+                   "neighbours-half": ("ours, defaults but half the repeats replaced by neighbours",
+                                       lambda s: ours(task, NEIGHBOURS_HALF, s)),
+                   "subtree": ("ours, defaults but subtree crossover", lambda s: ours(task, SUBTREE, s))}
         results = {name: [logged(name, s, run(s)) for s in seeds]
                    for key, (name, run) in engines.items() if key in args.engines.split(",")}
         check_budget(results)

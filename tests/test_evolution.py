@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import itertools
 import json
 import math
 import random
@@ -187,6 +188,71 @@ def test_duplicates_replace_keeps_every_generation_distinct():
         EvolutionConfig(duplicates="drop")
 
 
+def test_a_neighbour_is_the_repeat_with_one_used_codon_drawn_anew():
+    engine = _Engine(PAPER, tree_shape, replace(SMALL, neighbours=1), random.Random(1), None)
+    (genome, mapping), = engine.fresh(1, set(), 0, 12)
+    seen = {mapping[0]}
+    mutant, mapped = engine.neighbour(genome, mapping, seen)
+    changed = [i for i, (a, b) in enumerate(zip(genome, mutant)) if a != b]
+    assert len(mutant) == len(genome) and len(changed) == 1 and changed[0] < mapping[1]
+    assert mapped == engine.mapper.map(mutant) and mapped[0] is not None and mapped[0] not in seen
+
+    class Everything(set):
+        def __contains__(self, item):
+            return True
+
+    assert engine.neighbour(genome, mapping, Everything()) == (genome, mapping)  # none new: the repeat itself
+
+
+@pytest.mark.parametrize("share, replaced", [(1, [1, 2, 3, 4]), (0.5, [1, 3]), (0.25, [1]), (0, [])])
+def test_neighbours_replace_their_share_of_the_repeats_spread_evenly(share, replaced):
+    engine = _Engine(PAPER, tree_shape, replace(SMALL, neighbours=share), random.Random(1), None)
+    grown = engine.fresh(1, set(), 0, 12)
+    calls = []
+    engine.neighbour = lambda genome, mapping, seen: calls.append(len(calls) + 1) or (genome, mapping)
+    kept = engine.distinct(grown * 5, set())  # the first is new, the four after it repeats
+    assert len(calls) == len(replaced) and len(kept) == 5 and len({m[0] for _, m in kept}) == 5
+    assert SMALL.neighbours == 0  # the default replaces every repeat by a new derivation
+
+
+def test_neighbours_keep_every_generation_distinct_and_find_what_new_derivations_miss():
+    """String match, Table 1 at 50 generations, seeds 1-6: with every repeat replaced by a neighbour the
+    runs reach 'hello' on 4 seeds and end 2 letters off in all; with new derivations alone on 1 seed,
+    6 letters off (docs/evolution.md §7 has the same over 50 seeds with the full budget)."""
+    runs = {share: [evolve(STRING, distance_to_hello, EvolutionConfig(generations=50, neighbours=share, seed=s))
+                    for s in range(1, 7)] for share in (0, 1)}
+    assert all(s.unique == 100 for s in runs[1][0].history[1:])
+    solved = {share: sum(r.best.fitness == 0 for r in rs) for share, rs in runs.items()}
+    off = {share: sum(r.best.fitness for r in rs) for share, rs in runs.items()}
+    assert solved[1] >= 3 and solved[0] <= 1 and off[1] < off[0]
+
+
+def test_neighbours_must_be_a_share_and_need_repeats_replaced():
+    with pytest.raises(AbteError, match="neighbours must be between 0 and 1, got 1.5"):
+        EvolutionConfig(neighbours=1.5)
+    with pytest.raises(AbteError, match="neighbours needs duplicates 'replace'") as err:
+        EvolutionConfig(neighbours=0.5, duplicates="keep")
+    assert "no repeat is replaced" in err.value.hint
+
+
+def test_subtree_crossover_swaps_one_expansion_of_a_rule_between_the_parents():
+    engine = _Engine(PAPER, tree_shape, replace(SMALL, crossover="subtree"), random.Random(2), None)
+    parents = [Individual(g, m[0], m[1]) for g, m in engine.fresh(20, set(), 0, 12)]
+    swapped = 0
+    for a, b in itertools.pairwise(parents):
+        (c, bound_c, _), (d, _, _) = engine._swap_subtrees(a, b)
+        sa, sb = engine.mapper.subtrees(a.genome), engine.mapper.subtrees(b.genome)
+        swaps = [(x, y) for x in sa for y in sb if x[0] == y[0]
+                 and c == a.genome[:x[1]] + b.genome[y[1]:y[2]] + a.genome[x[2]:]
+                 and d == b.genome[:y[1]] + a.genome[x[1]:x[2]] + b.genome[y[2]:]]
+        assert swaps, "each child is one parent with one of its subtrees replaced by the other's"
+        (rule, a0, _), (_, b0, b1) = swaps[0]
+        if engine.mapper.map(c)[0] is not None:  # the swapped codons are read as that rule's subtree
+            assert (rule, a0, a0 + b1 - b0) in engine.mapper.subtrees(c) and engine.mapper.map(c)[1] == bound_c
+        swapped += c != a.genome
+    assert swapped >= 15
+
+
 def test_repeats_are_replaced_from_the_ramp_up_to_max_replace_depth():
     """The ramp the replacing derivations are drawn over stops at ``max_replace_depth``; the initial
     population's still reaches ``max_init_depth``."""
@@ -271,6 +337,14 @@ def test_the_scenario_selects_the_engine_variant(tmp_path):
                                                                      duplicates="keep")
     (tmp_path / "shallow.xml").write_text(text.replace("<evolution ", '<evolution max_replace_depth="10" '))
     assert read_scenario(tmp_path / "shallow.xml").evolution == replace(EvolutionConfig(), max_replace_depth=10)
+    (tmp_path / "subtree.xml").write_text(text.replace('crossover="variable_onepoint"', 'crossover="subtree"'))
+    assert read_scenario(tmp_path / "subtree.xml").evolution == replace(EvolutionConfig(), crossover="subtree")
+    (tmp_path / "near.xml").write_text(text.replace("<evolution ", '<evolution neighbours="0.5" '))
+    assert read_scenario(tmp_path / "near.xml").evolution == replace(EvolutionConfig(), neighbours=0.5)
+    (tmp_path / "far.xml").write_text(text.replace("<evolution ", '<evolution neighbours="2" '))
+    with pytest.raises(AbteError, match="neighbours") as err:
+        read_scenario(tmp_path / "far.xml")
+    assert err.value.pos.line > 1
     (tmp_path / "bad.xml").write_text(text.replace("<evolution ", '<evolution duplicates="drop" '))
     with pytest.raises(AbteError, match="unknown duplicates 'drop'") as err:
         read_scenario(tmp_path / "bad.xml")
@@ -292,6 +366,12 @@ PINNED = [
      "3a71e665df56dbd5", [(2.0, 21.521739, 23, 23), (2.0, 20.607143, 22, 27), (2.0, 11.482759, 15, 22),
                           (2.0, 15.428571, 12, 20), (2.0, 18.166667, 13, 22), (2.0, 17.466667, 11, 20),
                           (2.0, 14.4, 12, 21)]),
+    ({"neighbours": 1}, "188d6022c6b317ff",  # repeats replaced by neighbours (docs/evolution.md §5)
+     [(3.0, 39.866667, 30, 30), (2.0, 24.3, 18, 30), (2.0, 21.666667, 20, 30), (2.0, 19.333333, 18, 30),
+      (2.0, 17.433333, 18, 30), (2.0, 17.4, 16, 30), (2.0, 18.9, 14, 30)]),
+    ({"crossover": "subtree"}, "28dd5226831defd0",  # subtree crossover (docs/evolution.md §5)
+     [(3.0, 39.866667, 30, 30), (2.0, 20.066667, 19, 30), (2.0, 15.233333, 18, 30), (2.0, 19.633333, 18, 30),
+      (2.0, 19.866667, 14, 30), (2.0, 22.3, 14, 30), (2.0, 14.4, 13, 30)]),
     ({"replacement": "steady_state"}, "e71ad8c06f7b9f14",
      [(3.0, 39.866667, 30, 30), (2.0, 13.733333, 12, 17), (2.0, 5.866667, 14, 17), (2.0, 2.966667, 7, 8),
       (2.0, 2.166667, 4, 3), (2.0, 2.0, 0, 1), (2.0, 2.0, 0, 1)]),

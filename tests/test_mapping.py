@@ -57,6 +57,31 @@ def test_mapping_is_deterministic_and_agrees_with_the_plain_derivation(case, wra
     assert first[0] == (plain.phenotype() if plain else None)
 
 
+def expansions(tree, start: int, names: dict) -> list[tuple[int, int, int]]:
+    """The plain derivation's expansions that read codons, as ``(rule number, first codon, end)``."""
+    out, i = [], start + (tree.choice is not None)
+    for child in tree.children:
+        if not isinstance(child, str):
+            out += expansions(child, i, names)
+            i += child.codons()
+    return out + ([(names[tree.rule], start, start + tree.codons())] if tree.codons() else [])
+
+
+@settings(max_examples=100)
+@given(grammar_and_genome([PAPER, TEMPLATE, SYMBOLIC]))
+def test_subtrees_are_the_derivations_expansions_each_one_run_of_codons(case):
+    """Subtree crossover swaps ``genome[first:end]`` of two expansions of a rule: that run of codons
+    must be exactly what the plain derivation reads for that subtree."""
+    grammar, genome = case
+    mapper = MAPPERS[id(grammar)]
+    plain = derive(grammar, genome)
+    found = mapper.subtrees(genome)
+    if plain is None:
+        return
+    names = {name: i for i, name in enumerate(mapper.tables.names)}
+    assert found is not None and sorted(found) == sorted(expansions(plain, 0, names))
+
+
 @settings(max_examples=80)
 @given(case=st.sampled_from(TREES).flatmap(lambda g: st.tuples(st.just(g), phenotypes(g))))
 def test_phenotypes_strategy_only_yields_sentences(case, palette):

@@ -32,10 +32,11 @@ Fitness = Callable[[str], float]
 WORST = math.inf
 
 INITIALISERS = ("sensible", "pi_grow", "random")
-CROSSOVERS = ("variable_onepoint", "fixed_onepoint")
+CROSSOVERS = ("variable_onepoint", "fixed_onepoint", "subtree")
 MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
 REPLACEMENTS = ("generational", "steady_state")
 DUPLICATES = ("keep", "replace")
+NEIGHBOUR_TRIES = 10  # one-codon mutants tried for a repeat (``neighbours``) before a new derivation
 MAX_REPLACE_DEPTH = 15  # against 17: every robot works, the sweeps' cells unchanged, x1.16 (docs/evolution.md §5)
 
 
@@ -47,7 +48,9 @@ class EvolutionConfig:
     it; the derivation tree has its own bound. Sensible initialisation ramps the derivation depth from the
     start rule's minimum up to ``max_init_depth``, half grow and half full at each depth; the derivations
     that replace a generation's repeats (``duplicates="replace"``) ramp up to ``max_replace_depth`` (and
-    no deeper than ``max_init_depth``)."""
+    no deeper than ``max_init_depth``), except the share ``neighbours`` of them (every second one at 0.5),
+    which are first replaced by a new neighbour, a copy with one used codon drawn anew (docs/evolution.md
+    §5: better on expression grammars, no better on the paper's)."""
 
     population: int = 100
     generations: int = 100
@@ -70,6 +73,7 @@ class EvolutionConfig:
     elite: int = 1
     replacement: str = "generational"
     duplicates: str = "replace"
+    neighbours: float = 0.0
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -80,6 +84,11 @@ class EvolutionConfig:
                 raise AbteError(f"unknown {name} '{getattr(self, name)}'", hint="use one of " + ", ".join(allowed))
         if self.population < 2 or self.generations < 0 or not 0 <= self.elite < self.population:
             raise AbteError("population must be at least 2, generations at least 0, elite below the population")
+        if not 0 <= self.neighbours <= 1:
+            raise AbteError(f"neighbours must be between 0 and 1, got {self.neighbours}",
+                            hint="the share of the replaced repeats that a neighbour replaces")
+        if self.neighbours and self.duplicates == "keep":
+            raise AbteError("neighbours needs duplicates 'replace'", hint="with duplicates 'keep' no repeat is replaced")
         if self.tournament_size < 1 or self.codon_size < 2:
             raise AbteError("tournament_size must be at least 1 and codon_size at least 2")
 
@@ -159,6 +168,7 @@ class _Engine:
         self.cache: dict[str, float] = {}
         self.sizes: dict[str, int] = {}  # of the cached phenotypes, for the records
         self.evaluations = self.hits = 0
+        self.subtrees: dict[tuple[int, ...], list | None] = {}  # of the population's parents (subtree crossover)
 
     def run(self, progress, seeds: Sequence[Genome]) -> Run:
         """population ← initialise; for each generation: population ← replace(population, breed(population))"""
@@ -170,6 +180,8 @@ class _Engine:
         step = self.generational if self.config.replacement == "generational" else self.steady_state
         for generation in range(1, self.config.generations + 1):
             clock = time.perf_counter()
+            if self.subtrees:  # keep the population's, drop the rest
+                self.subtrees = {i.genome: self.subtrees[i.genome] for i in population if i.genome in self.subtrees}
             population = step(population)
             history.append(self.record(generation, population, clock))
             if progress:
@@ -259,6 +271,8 @@ class _Engine:
         cfg, draws = self.config, self.draws
         if draws.random() >= cfg.crossover_probability:
             return [(a.genome, self._bound(a), a), (b.genome, self._bound(b), b)]
+        if cfg.crossover == "subtree":
+            return self._swap_subtrees(a, b)
         ba, bb = self._bound(a), self._bound(b)
         if cfg.crossover == "fixed_onepoint":
             ca = cb = draws.between(1, max(1, min(ba, bb)))
@@ -266,6 +280,28 @@ class _Engine:
             ca, cb = draws.between(1, max(1, ba)), draws.between(1, max(1, bb))
         return [(a.genome[:ca] + b.genome[cb:], ca + max(0, bb - cb), None),
                 (b.genome[:cb] + a.genome[ca:], cb + max(0, ba - ca), None)]
+
+    def _swap_subtrees(self, a: Individual, b: Individual):
+        """Subtree crossover (PonyGE2's ``subtree``) on the genomes: a rule both parents expand, drawn
+        among those, then one expansion of it in each; the children swap those expansions' codons. Parents
+        with no rule in common (one invalid, or wrapped) are copied."""
+        sa, sb = self._subtrees(a), self._subtrees(b)
+        common = sorted({r for r, _, _ in sa} & {r for r, _, _ in sb}) if sa and sb else []
+        if not common:
+            return [(a.genome, self._bound(a), a), (b.genome, self._bound(b), b)]
+        rule = self.draws.choice(common)
+        _, a0, a1 = self.draws.choice([t for t in sa if t[0] == rule])
+        _, b0, b1 = self.draws.choice([t for t in sb if t[0] == rule])
+        ga, gb = a.genome, b.genome
+        return [(ga[:a0] + gb[b0:b1] + ga[a1:], a.used - (a1 - a0) + (b1 - b0), None),
+                (gb[:b0] + ga[a0:a1] + gb[b1:], b.used - (b1 - b0) + (a1 - a0), None)]
+
+    def _subtrees(self, ind: Individual) -> list[tuple[int, int, int]] | None:
+        if ind.invalid:
+            return None
+        if ind.genome not in self.subtrees:
+            self.subtrees[ind.genome] = self.mapper.subtrees(ind.genome)
+        return self.subtrees[ind.genome]
 
     def _bound(self, ind: Individual) -> int:
         return min(ind.used, len(ind.genome)) if self.config.within_used else len(ind.genome)
@@ -319,16 +355,33 @@ class _Engine:
 
     def distinct(self, children, seen: set) -> list[tuple[tuple[int, ...], tuple]]:
         """The children with each phenotype once (``seen``'s not again), invalids and repeats replaced by
-        new random derivations: a population that has converged keeps searching instead of re-scoring
-        copies of its best."""
-        kept = []
+        new random derivations, or the share ``neighbours`` of them by a new neighbour where one is found:
+        a population that has converged keeps searching instead of re-scoring copies of its best."""
+        kept, share, repeats = [], self.config.neighbours, 0
         for genome, mapping in children:
             mapping = mapping if mapping is not None else self.mapper.map(genome)
+            if share and (mapping[0] is None or mapping[0] in seen):
+                repeats += 1  # the share's repeats are spread evenly: the first, then every 1/share-th
+                if math.ceil(repeats * share) > math.ceil((repeats - 1) * share):
+                    genome, mapping = self.neighbour(genome, mapping, seen)
             if mapping[0] is not None and mapping[0] not in seen:
                 seen.add(mapping[0])
                 kept.append((genome, mapping))
         return kept + self.fresh(len(children) - len(kept), seen, self.rng.randrange(1 << 16),
                                  self.config.max_replace_depth)
+
+    def neighbour(self, genome: tuple[int, ...], mapping: tuple, seen: set) -> tuple[tuple[int, ...], tuple]:
+        """The first of ``NEIGHBOUR_TRIES`` mutants of ``genome``, each with one used codon drawn anew,
+        that maps to a valid phenotype not in ``seen``; the genome itself if none does."""
+        cfg, draws = self.config, self.draws
+        bound = max(1, min(mapping[1], len(genome)))
+        for _ in range(NEIGHBOUR_TRIES):
+            i = draws.below(bound)
+            mutant = genome[:i] + (draws.below(cfg.codon_size),) + genome[i + 1:]
+            mapped = self.mapper.map(mutant)
+            if mapped[0] is not None and mapped[0] not in seen:
+                return mutant, mapped
+        return genome, mapping
 
     def steady_state(self, population: list[Individual]) -> list[Individual]:
         """pop/2 times: breed two children, which replace the two worst individuals if they are better"""

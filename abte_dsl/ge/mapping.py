@@ -173,6 +173,8 @@ class Mapper:
         self.limits = limits
         self.tables = Tables(grammar)
         self.expansions = Expansions(self.tables, limits)
+        self.children: dict[int, tuple[int, ...]] = {}  # for subtrees, by state · wide + alternative
+        self.wide = max(self.tables.counts, default=0) + 1
 
     def phenotype(self, genome: Genome) -> str | None:
         return self.map(genome)[0]
@@ -233,6 +235,45 @@ class Mapper:
                 if rest:
                     push(rest)
         return "".join(out), i + wraps * n, top
+
+    def subtrees(self, genome: Genome) -> list[tuple[int, int, int]] | None:
+        """Each rule expansion that reads codons as ``(rule, first codon, end)``: its subtree's codons are
+        ``genome[first:end]``, as depth-first leftmost mapping reads a subtree's codons in one run.
+        ``None`` if the derivation does not complete within the genome and the derivation bound (a
+        wrapped genome's subtrees are not one run of codons). In the order their subtrees end: the
+        mapping's loop over rules alone, each expansion closed by a mark ``~(first · rules + rule)``
+        pushed below its children."""
+        x, rules, children, wide = self.expansions, self.tables.rules, self.children, self.wide
+        counts, place = x.counts, x.place
+        stack, out, n, i = [x.root], [], len(genome), 0
+        pop, push, extend, get = stack.pop, stack.append, stack.extend, children.get
+        while stack:
+            s = pop()
+            if s < 0:
+                first, rule = divmod(~s, rules)
+                if i > first:
+                    out.append((rule, first, i))
+                continue
+            k = counts[s]
+            if k > 1:
+                if i == n:
+                    return None
+                push(~(i * rules + place[s][0]))
+                k, i = genome[i] % k, i + 1
+            elif k:
+                push(~(i * rules + place[s][0]))
+                k = 0
+            else:
+                return None
+            kids = get(s * wide + k)
+            extend(kids if kids is not None else self._children(s, k))
+        return out
+
+    def _children(self, s: int, k: int) -> tuple[int, ...]:
+        """The rule states alternative ``k`` of state ``s`` expands into, to be pushed (leftmost last)."""
+        _, _, first, rest = (self.expansions.alts[s] or self.expansions.build(s))[k]
+        kids = self.children[s * self.wide + k] = tuple(e for e in rest if e > 0) + ((first,) if first else ())
+        return kids
 
 
 def map_genome(grammar: Grammar, genome: Genome, limits: Limits = Limits()) -> str | None:

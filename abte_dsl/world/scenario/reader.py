@@ -385,7 +385,7 @@ class _Reader:
         values = {EVOLUTION_NAMES.get(k, k): self.number(elem, k, getattr(d, EVOLUTION_NAMES.get(k, k)), kind=int,
                                                          rule=r, what="evolution ", high=EVOLUTION_LIMITS.get(k))
                   for k, r in ints.items()}
-        for k in ("crossover_probability", "mutation_probability"):
+        for k in ("crossover_probability", "mutation_probability", "neighbours"):
             values[k] = self.number(elem, k, getattr(d, k), rule="fraction", what="evolution ")
         for k in ("initialisation", "crossover", "mutation", "replacement", "duplicates"):
             name = EVOLUTION_NAMES.get(k, k)
