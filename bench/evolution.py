@@ -59,10 +59,11 @@ VARIANTS = {
     "replace-10": (PAPER, {"max_replace_depth": 10}),
     "replace-12": (PAPER, {"max_replace_depth": 12}),
     "replace-13": (PAPER, {"max_replace_depth": 13}),
-    "replace-17": (PAPER, {"max_replace_depth": 17}),
+    "replace-17": (PAPER, {"max_replace_depth": 17}),  # the default before 15 was measured to match it
     "neighbours": (PAPER, {"neighbours": 1}),
     "neighbours-half": (PAPER, {"neighbours": 0.5}),
-    "subtree": (PAPER, {"crossover": "subtree"}),  # the default before 15 was measured to match it
+    "subtree": (PAPER, {"crossover": "subtree"}),
+    "subtree-neighbours": (PAPER, {"crossover": "subtree", "neighbours": 1}),
     "template": (TEMPLATE, {}),
 }
 QUICK = ("today", "default", "template")

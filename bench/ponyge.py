@@ -83,7 +83,9 @@ RAMP_10 = replace(BUDGET, max_init_depth=9)
 NEIGHBOURS = replace(BUDGET, neighbours=1)
 NEIGHBOURS_HALF = replace(BUDGET, neighbours=0.5)
 SUBTREE = replace(BUDGET, crossover="subtree")
-ENGINES = ("ponyge", "as-ponyge", "ramp-10", "defaults", "neighbours", "neighbours-half", "subtree")
+SUBTREE_NEIGHBOURS = replace(SUBTREE, neighbours=1)
+ENGINES = ("ponyge", "as-ponyge", "ramp-10", "defaults", "neighbours", "neighbours-half", "subtree",
+           "subtree-neighbours")
 SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
             "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
             "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
@@ -281,7 +283,9 @@ def main() -> None:
                                   lambda s: ours(task, NEIGHBOURS, s)),
                    "neighbours-half": ("ours, defaults but half the repeats replaced by neighbours",
                                        lambda s: ours(task, NEIGHBOURS_HALF, s)),
-                   "subtree": ("ours, defaults but subtree crossover", lambda s: ours(task, SUBTREE, s))}
+                   "subtree": ("ours, defaults but subtree crossover", lambda s: ours(task, SUBTREE, s)),
+                   "subtree-neighbours": ("ours, defaults but subtree crossover and repeats replaced by neighbours",
+                                          lambda s: ours(task, SUBTREE_NEIGHBOURS, s))}
         results = {name: [logged(name, s, run(s)) for s in seeds]
                    for key, (name, run) in engines.items() if key in args.engines.split(",")}
         check_budget(results)
