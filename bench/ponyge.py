@@ -8,9 +8,9 @@ depth 10 (our 9), as its parameter files for both problems do. Ours runs three w
 grow to that depth, repeated phenotypes kept: PonyGE2's algorithm but for the details of how parents are
 drawn and over-deep children handled, which docs/evolution.md section 7 lists), with its defaults (ramped
 half-and-half to the derivation bound, repeated phenotypes replaced), and with its defaults but the ramp to
-PonyGE2's depth 10; two more rows on request, the defaults with every repeat (``neighbours``) or every
-second one (``neighbours-half``) replaced by a neighbour first (``EvolutionConfig.neighbours``). The
-problems (``--problem``):
+PonyGE2's depth 10; four more rows on request: the defaults with every repeat (``neighbours``) or every
+second one (``neighbours-half``) replaced by a neighbour first (``EvolutionConfig.neighbours``), with
+subtree crossover (``subtree``), and with both (``subtree-neighbours``). The problems (``--problem``):
 
 - ``string_match``: PonyGE2's ``string_match`` fitness, written out the same here, on
   ``tests/grammars/string_match.bnf`` (lower-case letters); the target is ``--target``. Solved at 0.
@@ -42,7 +42,7 @@ Python that has its requirements, kept apart from the project's environment (Pon
     ../ponyge-venv/bin/pip install 'numpy<2' scipy scikit-learn pandas matplotlib
     python bench/ponyge.py --ponyge ../PonyGE2 --python ../ponyge-venv/bin/python \\
         [--problem string_match|symbolic_regression [--dataset quartic|Vladislavleva4|Keijzer6]] [--seeds 1-10]
-        [--engines ponyge,as-ponyge,ramp-10,defaults[,neighbours,neighbours-half]]
+        [--engines ponyge,as-ponyge,ramp-10,defaults[,neighbours,neighbours-half,subtree,subtree-neighbours]]
 
 Each run's figures go to stderr as it ends; the table and the checks' summary to stdout.
 """
@@ -84,8 +84,6 @@ NEIGHBOURS = replace(BUDGET, neighbours=1)
 NEIGHBOURS_HALF = replace(BUDGET, neighbours=0.5)
 SUBTREE = replace(BUDGET, crossover="subtree")
 SUBTREE_NEIGHBOURS = replace(SUBTREE, neighbours=1)
-ENGINES = ("ponyge", "as-ponyge", "ramp-10", "defaults", "neighbours", "neighbours-half", "subtree",
-           "subtree-neighbours")
 SETTINGS = ["--population_size", "100", "--generations", "100", "--max_init_tree_depth", "10",
             "--max_tree_depth", "17", "--elite_size", "1", "--tournament_size", "2",
             "--crossover_probability", "0.75", "--mutation_probability", "0.01", "--codon_size", "100000",
@@ -264,9 +262,6 @@ def main() -> None:
     parser.add_argument("--engines", default="ponyge,as-ponyge,ramp-10,defaults",
                         help="a comma-separated subset of the rows (default: all)")
     args = parser.parse_args()
-    unknown = set(args.engines.split(",")) - set(ENGINES)
-    if unknown:
-        parser.error(f"unknown engine {', '.join(sorted(unknown))}: choose from {', '.join(ENGINES)}")
     # PonyGE2 runs from its own src folder, so the paths given relative to here are made absolute (abspath,
     # not resolve: a virtual environment's python is a symbolic link that must stay as it is)
     args.ponyge = Path(os.path.abspath(args.ponyge))
@@ -286,6 +281,9 @@ def main() -> None:
                    "subtree": ("ours, defaults but subtree crossover", lambda s: ours(task, SUBTREE, s)),
                    "subtree-neighbours": ("ours, defaults but subtree crossover and repeats replaced by neighbours",
                                           lambda s: ours(task, SUBTREE_NEIGHBOURS, s))}
+        unknown = set(args.engines.split(",")) - engines.keys()
+        if unknown:
+            parser.error(f"unknown engine {', '.join(sorted(unknown))}: choose from {', '.join(engines)}")
         results = {name: [logged(name, s, run(s)) for s in seeds]
                    for key, (name, run) in engines.items() if key in args.engines.split(",")}
         check_budget(results)

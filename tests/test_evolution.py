@@ -212,7 +212,6 @@ def test_neighbours_replace_their_share_of_the_repeats_spread_evenly(share, repl
     engine.neighbour = lambda genome, mapping, seen: calls.append(len(calls) + 1) or (genome, mapping)
     kept = engine.distinct(grown * 5, set())  # the first is new, the four after it repeats
     assert len(calls) == len(replaced) and len(kept) == 5 and len({m[0] for _, m in kept}) == 5
-    assert SMALL.neighbours == 0  # the default replaces every repeat by a new derivation
 
 
 def test_neighbours_keep_every_generation_distinct_and_find_what_new_derivations_miss():
@@ -228,6 +227,7 @@ def test_neighbours_keep_every_generation_distinct_and_find_what_new_derivations
 
 
 def test_neighbours_must_be_a_share_and_need_repeats_replaced():
+    assert EvolutionConfig().neighbours == 0  # the default replaces every repeat by a new derivation
     with pytest.raises(AbteError, match="neighbours must be between 0 and 1, got 1.5"):
         EvolutionConfig(neighbours=1.5)
     with pytest.raises(AbteError, match="neighbours needs duplicates 'replace'") as err:

@@ -50,7 +50,7 @@ class EvolutionConfig:
     that replace a generation's repeats (``duplicates="replace"``) ramp up to ``max_replace_depth`` (and
     no deeper than ``max_init_depth``), except the share ``neighbours`` of them (every second one at 0.5),
     which are first replaced by a new neighbour, a copy with one used codon drawn anew (docs/evolution.md
-    §5: better on expression grammars, no better on the paper's)."""
+    §5, §7: with ``crossover="subtree"``, the better setting on expression grammars)."""
 
     population: int = 100
     generations: int = 100

@@ -255,16 +255,13 @@ class Mapper:
                     out.append((rule, first, i))
                 continue
             k = counts[s]
-            if k > 1:
-                if i == n:
-                    return None
-                push(~(i * rules + place[s][0]))
-                k, i = genome[i] % k, i + 1
-            elif k:
-                push(~(i * rules + place[s][0]))
-                k = 0
-            else:
+            if not k or (k > 1 and i == n):
                 return None
+            push(~(i * rules + place[s][0]))
+            if k > 1:
+                k, i = genome[i] % k, i + 1
+            else:
+                k = 0
             kids = get(s * wide + k)
             extend(kids if kids is not None else self._children(s, k))
         return out
