@@ -31,7 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from . import atomic, pages
+from . import atomic, compiled, pages
 from .bt import render
 from .bt import xml as btxml
 from .bt.nodes import Palette
@@ -162,11 +162,13 @@ def _relative(path: Path) -> str:
 
 
 def versions() -> dict[str, str]:
-    """This package's, Python's, and the libraries' and programs' that shape the outputs."""
+    """This package's (and how much of its compiled core is), Python's, and the libraries' and programs'
+    that shape the outputs."""
     import platform
     from importlib import metadata
 
-    found = {"abte_dsl": metadata.version("abte_dsl"), "python": platform.python_version()}
+    found = {"abte_dsl": metadata.version("abte_dsl"), "python": platform.python_version(),
+             "compiled core": f"{len(compiled.compiled())} of {len(compiled.MODULES)} modules compiled"}
     for name in ("lxml", "lark", "matplotlib", "graphviz", "behaviortreepy"):
         try:
             found[name] = metadata.version(name)

@@ -5,8 +5,9 @@ beside a baseline checkout (by default ``main``) measured in the same run.
                         [--no-bytecode] [--profile] [--geese] [--instructions]
 
 Run from the project root. The baseline is a temporary ``git worktree`` of ``--baseline`` (removed
-afterwards), run from its own folder with its own package first on the path; this tree is the other
-side. The two run alternately, ``--repeat`` times each, so a change in the machine's load falls on both:
+afterwards), its compiled core built as an install builds it (if it has one: abte_dsl/compiled.py), run
+from its own folder with its own package first on the path; this tree, as installed, is the other side.
+The two run alternately, ``--repeat`` times each, so a change in the machine's load falls on both:
 
 - **whole**: the real command, ``python -m abte_dsl run SCENARIO --workers N --out TMP``, in a subprocess:
   its wall time and its CPU time (user + system of it and everything it waited for: the worker
@@ -43,6 +44,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -137,10 +139,24 @@ def baseline_checkout(ref: str):
     where = Path(tempfile.mkdtemp(prefix="abte-baseline-")) / "tree"
     git("worktree", "add", "--detach", "--quiet", str(where), ref)
     try:
+        build(where)
         yield where, commit
     finally:
         git("worktree", "remove", "--force", str(where))
         shutil.rmtree(where.parent, ignore_errors=True)
+
+
+def build(checkout: Path) -> None:
+    """Compile the checkout's compiled core, if it has one (``setup.py``), as an install does: a wheel built
+    from it, its compiled modules put beside their sources. So both sides run as a user's install would."""
+    if not (checkout / "setup.py").exists():
+        return
+    with tempfile.TemporaryDirectory() as wheels:
+        subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", wheels, str(checkout)],
+                       check=True, capture_output=True)
+        (wheel,) = Path(wheels).glob("*.whl")
+        with zipfile.ZipFile(wheel) as archive:
+            archive.extractall(checkout, [n for n in archive.namelist() if n.endswith(".so")])
 
 
 def git(*args: str) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from abte_dsl import compiled
 from abte_dsl.bt.nodes import read_palette
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -20,6 +21,9 @@ PROGRAMS = {"dot": "graphviz", "chromium": "chromium"}
 
 
 def pytest_configure(config):
+    if edited := compiled.stale():
+        raise pytest.UsageError(f"{edited[0]} was edited after it was compiled, so the tests would run the old "
+                                "code (rebuild: pip install -e .)")
     config.addinivalue_line("markers", "requires(program): skip unless the program is on PATH (e.g. 'dot')")
 
 

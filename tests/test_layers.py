@@ -13,7 +13,7 @@ PACKAGE = Path(abte_dsl.__file__).parent
 
 # The method's data flow, bottom to top; a module may import its own stage and the ones below.
 STAGES = [
-    ("errors", "atomic"),
+    ("errors", "atomic", "compiled"),
     ("bt",),
     ("runtime",),
     ("behaviortree",),
