@@ -1,11 +1,13 @@
 """The compiled core: the modules on the evolution's hot path, which the build compiles with Cython
 where a C compiler is present (``setup.py``), and which stay plain Python where one is not.
 
-A compiled module is the same source run without the interpreter's loop, so a seeded run gives the same
-individuals, fitnesses and files either way; only its speed differs (docs/evolution.md §8). This module
-names them, tells which ones a process runs compiled, and finds a build older than its source (an edited
-module runs as it was built until ``pip install -e .`` compiles it again). It imports nothing from the
-package, so that ``setup.py`` can read :data:`MODULES` before anything is built.
+A compiled module is the same source run without the interpreter's loop (a ``.pxd`` file beside one
+types its hottest loop's small ints and lists for the compiler; plain Python never reads it), so a
+seeded run gives the same individuals, fitnesses and files either way; only its speed differs
+(docs/evolution.md §8). This module names them, tells which ones a process runs compiled, and finds a
+build older than its source (an edited module, or its ``.pxd``, runs as it was built until ``pip install
+-e .`` compiles it again). It imports nothing from the package, so that ``setup.py`` can read
+:data:`MODULES` before anything is built.
 """
 
 from __future__ import annotations
@@ -55,9 +57,11 @@ def compiled() -> list[str]:
 
 
 def stale() -> list[Path]:
-    """Sources edited since they were compiled: the process would run the old code."""
-    return [source(m) for m in MODULES
-            if (path := built(m)) is not None and source(m).stat().st_mtime > path.stat().st_mtime]
+    """Sources (a module or its ``.pxd``) edited since they were compiled: the process would run the old
+    code."""
+    return [file for m in MODULES if (path := built(m)) is not None
+            for file in (source(m), source(m).with_suffix(".pxd"))
+            if file.exists() and file.stat().st_mtime > path.stat().st_mtime]
 
 
 def plain() -> None:

@@ -67,3 +67,7 @@ def test_an_edited_source_is_stale(tmp_path, monkeypatch):
     assert compiled.stale() == [source]
     os.utime(built, None)
     assert compiled.stale() == []
+    os.utime(built, (1, 1))
+    os.utime(source, (0, 0))
+    source.with_suffix(".pxd").write_text("")
+    assert compiled.stale() == [source.with_suffix(".pxd")]

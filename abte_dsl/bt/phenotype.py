@@ -90,23 +90,23 @@ def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
     if parts.pop():
         return None
     stack: list = []  # (what the open tag maps to, the children of its parent so far)
-    push, pop = stack.append, stack.pop
     kids: list = []
     levels = [0] * (len(parts) + 1)  # nodes per level below the root; no tree is deeper than its pieces
     depth = 0
     try:
         for part in parts:
             entry = tokens[part]
-            kind = entry.__class__
+            kind = type(entry)
             if kind is tuple:
-                push((entry, kids))
+                stack.append((entry, kids))
                 kids = []
                 depth += 1
             elif kind is str:
-                (tag, least, most, build), outer = pop()
-                if tag != entry or not least <= len(kids) <= most:
+                (tag, least, most, build), outer = stack.pop()
+                count = len(kids)
+                if tag != entry or not least <= count <= most:
                     return None
-                levels[depth] += len(kids)
+                levels[depth] += count
                 outer.append(build(kids))
                 kids = outer
                 depth -= 1

@@ -133,12 +133,11 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
     getrandbits = draws.getrandbits if exact else None
     choose = pick or (draws and draws.choice)
     stack, choices, out = [root], [], []
-    pop, push, emit, note = stack.pop, stack.extend, out.append, choices.append
     expanded = 0
     while stack:
-        s = pop()
+        s = stack.pop()
         if s < 0:
-            emit(texts[~s])
+            out.append(texts[~s])
             continue
         while s:  # a rule first in its alternative is expanded at once, not pushed and popped
             expanded += 1
@@ -155,11 +154,11 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
                 j = options.index(choose(options))
             pair, lead, s, rest = moves[j]
             if pair:
-                note(pair)
+                choices.append(pair)
             if lead:
-                emit(lead)
+                out.append(lead)
             if rest:
-                push(rest)
+                stack.extend(rest)
     return choices, "".join(out)
 
 

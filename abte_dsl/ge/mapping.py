@@ -194,47 +194,7 @@ class Mapper:
         (Depths and levels are in the states, see :class:`Expansions`; a rule that comes first in an
         alternative is expanded at once, not pushed and popped.)
         """
-        x = self.expansions
-        alts, counts, texts, reach, build = x.alts, x.counts, x.texts, x.reach, x.build
-        max_tree, wraps_left = self.limits.max_tree_depth, self.limits.max_wraps
-        stack = [x.root]
-        pop, push = stack.pop, stack.extend
-        out: list[str] = []
-        emit = out.append
-        top = i = wraps = 0
-        n = len(genome)
-        while stack:
-            s = pop()
-            if s < 0:
-                emit(texts[~s])
-                if reach[~s] > top:
-                    top = reach[~s]
-                    if top > max_tree:
-                        return None, i + wraps * n, top
-                continue
-            while s:
-                k = counts[s]
-                if k == 1:
-                    k = 0
-                elif k:
-                    if i == n:
-                        if wraps == wraps_left or not n:
-                            return None, i + wraps * n, top
-                        wraps, i = wraps + 1, 0
-                    k = genome[i] % k
-                    i += 1
-                else:  # TOO_DEEP
-                    return None, i + wraps * n, top
-                lead, far, s, rest = (alts[s] or build(s))[k]
-                if lead:
-                    emit(lead)
-                    if far > top:
-                        top = far
-                        if top > max_tree:
-                            return None, i + wraps * n, top
-                if rest:
-                    push(rest)
-        return "".join(out), i + wraps * n, top
+        return _map(self.expansions, genome, self.limits.max_tree_depth, self.limits.max_wraps)
 
     def subtrees(self, genome: Genome) -> list[tuple[int, int, int]] | None:
         """Each rule expansion that reads codons as ``(rule, first codon, end)``: its subtree's codons are
@@ -271,6 +231,51 @@ class Mapper:
         _, _, first, rest = (self.expansions.alts[s] or self.expansions.build(s))[k]
         kids = self.children[s * self.wide + k] = tuple(e for e in rest if e > 0) + ((first,) if first else ())
         return kids
+
+
+def _map(x: Expansions, genome: Genome, max_tree: int, wraps_left: int) -> tuple[str | None, int, int]:
+    """:meth:`Mapper.map`'s loop (a function of its own, which the compiled core types)."""
+    alts, counts, texts, reach = x.alts, x.counts, x.texts, x.reach
+    stack = [x.root]
+    out: list[str] = []
+    top = i = wraps = 0
+    n = len(genome)
+    while stack:
+        s = stack.pop()
+        if s < 0:
+            out.append(texts[~s])
+            if reach[~s] > top:
+                top = reach[~s]
+                if top > max_tree:
+                    return None, i + wraps * n, top
+            continue
+        while s:
+            k = counts[s]
+            if k == 1:
+                k = 0
+            elif k:
+                if i == n:
+                    if wraps == wraps_left or not n:
+                        return None, i + wraps * n, top
+                    wraps, i = wraps + 1, 0
+                codon = genome[i]
+                k = codon % k
+                i += 1
+            else:  # TOO_DEEP
+                return None, i + wraps * n, top
+            moves = alts[s]
+            if moves is None:
+                moves = x.build(s)
+            lead, far, s, rest = moves[k]
+            if lead:
+                out.append(lead)
+                if far > top:
+                    top = far
+                    if top > max_tree:
+                        return None, i + wraps * n, top
+            if rest:
+                stack.extend(rest)
+    return "".join(out), i + wraps * n, top
 
 
 def map_genome(grammar: Grammar, genome: Genome, limits: Limits = Limits()) -> str | None:
