@@ -57,8 +57,11 @@ def compiled() -> list[str]:
 
 
 def stale() -> list[Path]:
-    """Sources (a module or its ``.pxd``) edited since they were compiled: the process would run the old
-    code."""
+    """In a source checkout (an editable install), the sources (a module or its ``.pxd``) edited since
+    they were compiled: the process would run the old code. (An installed wheel writes its sources and
+    compiled modules at once, in no set order, so there is nothing to tell.)"""
+    if not (ROOT / "setup.py").exists():
+        return []
     return [file for m in MODULES if (path := built(m)) is not None
             for file in (source(m), source(m).with_suffix(".pxd"))
             if file.exists() and file.stat().st_mtime > path.stat().st_mtime]

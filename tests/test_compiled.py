@@ -58,6 +58,7 @@ def test_the_build_compiled_the_hot_path():
 
 def test_an_edited_source_is_stale(tmp_path, monkeypatch):
     monkeypatch.setattr(compiled, "ROOT", tmp_path)
+    (tmp_path / "setup.py").write_text("")
     source = compiled.source(compiled.MODULES[0])
     source.parent.mkdir(parents=True)
     source.write_text("")
@@ -71,3 +72,5 @@ def test_an_edited_source_is_stale(tmp_path, monkeypatch):
     os.utime(source, (0, 0))
     source.with_suffix(".pxd").write_text("")
     assert compiled.stale() == [source.with_suffix(".pxd")]
+    (tmp_path / "setup.py").unlink()  # an installed package: sources and builds are written together
+    assert compiled.stale() == []
