@@ -37,8 +37,7 @@ print(json.dumps({"compiled": compiled.compiled(), "phenotype": evolved.phenotyp
 
 
 def run(mode: str, root) -> dict:
-    done = subprocess.run([sys.executable, "-c", RUN, mode], cwd=root, capture_output=True, text=True,
-                          check=True, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    done = subprocess.run([sys.executable, "-c", RUN, mode], cwd=root, capture_output=True, text=True, check=True)
     return json.loads(done.stdout)
 
 
