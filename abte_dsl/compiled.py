@@ -2,11 +2,12 @@
 where a C compiler is present (``setup.py``), and which stay plain Python where one is not.
 
 A compiled module is the same source run without the interpreter's loop (a ``.pxd`` file beside one
-types its hottest loop's small ints and lists for the compiler; plain Python never reads it), so a
-seeded run gives the same individuals, fitnesses and files either way; only its speed differs
-(docs/evolution.md §8). This module names them, tells which ones a process runs compiled, and finds a
-build older than its source (an edited module, or its ``.pxd``, runs as it was built until ``pip install
--e .`` compiles it again). It imports nothing from the package, so that ``setup.py`` can read
+declares for the compiler its hottest loops' small ints and lists, and the classes whose fields its
+neighbours read, the world's robots and the engine's draws, as C structs; plain Python never reads
+it), so a seeded run gives the same individuals, fitnesses and files either way; only its speed
+differs (docs/evolution.md §8). This module names them, tells which ones a process runs compiled, and
+finds a build older than its source (an edited module, or a ``.pxd``, runs as it was built until ``pip
+install -e .`` compiles it again). It imports nothing from the package, so that ``setup.py`` can read
 :data:`MODULES` before anything is built.
 """
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 import importlib.abc
 import importlib.machinery
 import importlib.util
+import re
 import sys
 from pathlib import Path
 
@@ -57,14 +59,24 @@ def compiled() -> list[str]:
 
 
 def stale() -> list[Path]:
-    """In a source checkout (an editable install), the sources (a module or its ``.pxd``) edited since
-    they were compiled: the process would run the old code. (An installed wheel writes its sources and
-    compiled modules at once, in no set order, so there is nothing to tell.)"""
+    """In a source checkout (an editable install), the sources edited since they were compiled: the
+    process would run the old code. A module is built from its source, its ``.pxd`` and the ``.pxd``
+    files that one cimports. (An installed wheel writes its sources and compiled modules at once, in
+    no set order, so there is nothing to tell.)"""
     if not (ROOT / "setup.py").exists():
         return []
-    return [file for m in MODULES if (path := built(m)) is not None
-            for file in (source(m), source(m).with_suffix(".pxd"))
-            if file.exists() and file.stat().st_mtime > path.stat().st_mtime]
+    return list(dict.fromkeys(file for m in MODULES if (path := built(m)) is not None
+                              for file in (source(m), *declarations(m))
+                              if file.stat().st_mtime > path.stat().st_mtime))
+
+
+def declarations(module: str) -> list[Path]:
+    """The ``.pxd`` files a module is compiled with: its own, and those it cimports, in turn."""
+    own = source(module).with_suffix(".pxd")
+    if not own.exists():
+        return []
+    cimported = re.findall(r"^from (\S+) cimport", own.read_text(), re.MULTILINE)
+    return [own, *(d for m in cimported if m in MODULES for d in declarations(m))]
 
 
 def plain() -> None:

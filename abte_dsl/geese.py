@@ -48,6 +48,7 @@ from .bt.nodes import BUILTINS, Palette
 from .bt.phenotype import PhenotypeParser
 from .bt.tree import Node
 from .errors import AbteError
+from .ge.draws import Draws
 from .ge.grammar import Grammar
 from .ge.mapping import Limits, Mapper, encode, grow
 from .world.events import Event, Kind
@@ -144,15 +145,16 @@ class Breeder:
     def random(self, rng: random.Random, count: int) -> list[Member]:
         """``count`` valid individuals: random derivations up to the init depth (uniform trees), encoded."""
         out, tables, cfg = [], self.mapper.tables, self.config
-        for _ in range(count * 50):
-            if len(out) == count:
-                break
-            choices = grow(tables, rng, cfg.max_init_depth, self.limits)
-            if choices is not None and len(choices) <= cfg.max_genome_length:
-                genome = encode(choices, rng, cfg.codon_size, tail=0.0)
-                member = self.member(genome)
-                if member.valid:
-                    out.append(member)
+        with Draws(rng) as draws:
+            for _ in range(count * 50):
+                if len(out) == count:
+                    break
+                choices = grow(tables, draws, cfg.max_init_depth, self.limits)
+                if choices is not None and len(choices) <= cfg.max_genome_length:
+                    genome = encode(choices, draws, cfg.codon_size, tail=0.0)
+                    member = self.member(genome)
+                    if member.valid:
+                        out.append(member)
         if len(out) < count:
             raise AbteError("the grammar gives no tree within GEESE's genome length and depths",
                             hint="check the grammar with 'abte grammar check'")

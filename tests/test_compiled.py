@@ -71,5 +71,12 @@ def test_an_edited_source_is_stale(tmp_path, monkeypatch):
     os.utime(source, (0, 0))
     source.with_suffix(".pxd").write_text("")
     assert compiled.stale() == [source.with_suffix(".pxd")]
+    other = compiled.source(compiled.MODULES[-1]).with_suffix(".pxd")  # declarations the first cimports
+    other.parent.mkdir(parents=True, exist_ok=True)
+    other.write_text("")
+    assert compiled.stale() == [source.with_suffix(".pxd")]
+    source.with_suffix(".pxd").write_text(f"from {compiled.MODULES[-1]} cimport Thing\n")
+    os.utime(source.with_suffix(".pxd"), (0, 0))
+    assert compiled.stale() == [other]
     (tmp_path / "setup.py").unlink()  # an installed package: sources and builds are written together
     assert compiled.stale() == []

@@ -1,4 +1,5 @@
-"""The engine's inline draws are the very numbers ``random.Random``'s own methods give, in the same order."""
+"""The engine's inline draws are the very numbers ``random.Random``'s own methods give, in the same order,
+whether the draws ask the generator each time or (compiled) hold it and run its Mersenne Twister."""
 
 from __future__ import annotations
 
@@ -6,24 +7,63 @@ import random
 
 import pytest
 
-from abte_dsl.ge.draws import Draws
+from abte_dsl.ge.draws import COMPILED, Draws
 
-SIZES = [1, 2, 3, 5, 6, 8, 64, 100, 12_500, 16_666, 100_000, 2**32 - 1, 2**32, 2**32 + 1, 10**30]
+SIZES = [1, 2, 3, 5, 6, 8, 64, 100, 12_500, 16_666, 100_000, 2**31 - 1, 2**32 - 1, 2**32, 2**32 + 1,
+         2**40 + 3, 2**62, 2**62 + 1, 2**63 - 1, 2**64 + 7, 10**30]
 
 
 class Subclass(random.Random):
     """A generator that is not exactly ``random.Random``: asked through its own methods."""
 
 
+def _stream(draws, seq, rounds=20):
+    out = []
+    for n in SIZES * rounds:
+        out += [draws.below(n), draws.between(1, n), draws.choice(seq[: 1 + n % 7]), draws.pick(seq), draws.random()]
+    return out
+
+
+def _own(rng, seq, rounds=20):
+    out = []
+    for n in SIZES * rounds:
+        out += [rng.randrange(n), rng.randint(1, n), rng.choice(seq[: 1 + n % 7]), rng.choices(seq)[0], rng.random()]
+    return out
+
+
 @pytest.mark.parametrize("make", [random.Random, Subclass])
-def test_each_draw_is_the_generators_own(make):
-    draws, own = Draws(make(11)), make(11)
-    seq = list(range(7))
-    for n in SIZES * 20:
-        assert draws.below(n) == own.randrange(n)
-        assert draws.between(1, n) == own.randint(1, n)
-        assert draws.choice(seq[: 1 + n % 7]) == own.choice(seq[: 1 + n % 7])
-        assert draws.pick(seq) == own.choices(seq)[0]
-        assert draws.random() == own.random()
-    assert draws.rng.getstate() == own.getstate()
+@pytest.mark.parametrize("held", [False, True])
+def test_each_draw_is_the_generators_own(make, held):
+    """Enough rounds to run the twister through its 624 words several times."""
+    rng, own, seq = make(11), make(11), list(range(7))
+    draws = Draws(rng)
+    if held:
+        with draws:
+            assert draws.held == (COMPILED and make is random.Random)
+            values = _stream(draws, seq)
+    else:
+        values = _stream(draws, seq)
+    assert values == _own(own, seq)
+    assert not draws.held and rng.getstate() == own.getstate()
+    assert rng.random() == own.random()
     assert draws.exact == (make is random.Random)
+
+
+def test_nested_blocks_hand_the_state_back_once_and_on_errors():
+    rng, own = random.Random(5), random.Random(5)
+    draws = Draws(rng)
+    with pytest.raises(ZeroDivisionError):
+        with draws:
+            with Draws.over(draws) as inner:
+                assert inner is draws
+                inner.below(10)
+            assert draws.held == COMPILED  # the outer block still holds it
+            draws.below(10)
+            1 / 0
+    own.randrange(10), own.randrange(10)
+    assert not draws.held and rng.getstate() == own.getstate()
+    rng.gauss(0, 1), own.gauss(0, 1)
+    with draws:  # gauss's spare value goes back with the state
+        draws.random()
+    own.random()
+    assert rng.getstate() == own.getstate()

@@ -13,6 +13,7 @@ May import: ``errors``, ``atomic`` and ``bt`` itself.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 from .nodes import Palette
@@ -57,7 +58,7 @@ def node_shape(node: Node) -> Shape:
 
 
 Build = Callable[[list], object]  # a node from its children
-Tokens = dict[str, tuple[str, int, float, Build] | str | object]
+Tokens = dict[str, tuple[str, int, int, Build] | str | object]
 
 
 def compact_tokens(palette: Palette, leaf: Callable[[str], object], node: Callable[[str], Build],
@@ -75,7 +76,7 @@ def compact_tokens(palette: Palette, leaf: Callable[[str], object], node: Callab
             continue
         value = leaf(tag) if least == 0 else None
         build = (lambda kids, value=value: value) if most == 0 and value is not None else node(tag)
-        tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, float("inf") if most is None else most, build), tag
+        tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, sys.maxsize if most is None else most, build), tag
         if value is not None:
             tokens[f"<{tag}/"] = value
     return tokens
@@ -85,14 +86,16 @@ def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
     """A compact phenotype (tags back to back, nothing between them) folded bottom-up: a leaf is its
     token's value, a node its ``build`` of its children; with the tree's shape. One lookup per tag;
     ``None`` for anything that is not compact or not a tree of ``tokens``. (Nodes are counted per level
-    as their parent closes, not as each piece comes: the loop runs once per piece.)"""
+    as their parent closes, not as each piece comes: the loop runs once per piece; a tree's levels have
+    no gap, so its depth is one more than the deepest level any node closed into.)"""
     parts = text.split(">")
     if parts.pop():
         return None
     stack: list = []  # (what the open tag maps to, the children of its parent so far)
     kids: list = []
     levels = [0] * (len(parts) + 1)  # nodes per level below the root; no tree is deeper than its pieces
-    depth = 0
+    depth = deepest = 0
+    width = size = 1  # the root
     try:
         for part in parts:
             entry = tokens[part]
@@ -106,7 +109,10 @@ def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
                 count = len(kids)
                 if tag != entry or not least <= count <= most:
                     return None
-                levels[depth] += count
+                if count:
+                    size += count
+                    here = levels[depth] = levels[depth] + count
+                    width, deepest = max(width, here), max(deepest, depth)
                 outer.append(build(kids))
                 kids = outer
                 depth -= 1
@@ -116,8 +122,7 @@ def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
         return None
     if stack or len(kids) != 1:
         return None
-    levels[0] = 1
-    return kids[0], (max(levels), levels.index(0), sum(levels))
+    return kids[0], (width, deepest + 1, size)
 
 
 def _node(tag: str) -> Build:

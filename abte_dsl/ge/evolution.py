@@ -26,7 +26,7 @@ from pathlib import Path
 from ..errors import AbteError
 from .draws import Draws
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar
-from .mapping import CODON_SIZE, Genome, Limits, Mapper, encode, grow_derivation
+from .mapping import CODON_SIZE, CODON_SIZE_LIMIT, Genome, Limits, Mapper, encode, grow_derivation
 
 Fitness = Callable[[str], float]
 WORST = math.inf
@@ -89,8 +89,8 @@ class EvolutionConfig:
                             hint="the share of the replaced repeats that a neighbour replaces")
         if self.neighbours and self.duplicates == "keep":
             raise AbteError("neighbours needs duplicates 'replace'", hint="with duplicates 'keep' no repeat is replaced")
-        if self.tournament_size < 1 or self.codon_size < 2:
-            raise AbteError("tournament_size must be at least 1 and codon_size at least 2")
+        if self.tournament_size < 1 or not 2 <= self.codon_size <= CODON_SIZE_LIMIT:
+            raise AbteError(f"tournament_size must be at least 1 and codon_size between 2 and {CODON_SIZE_LIMIT}")
 
     @property
     def limits(self) -> Limits:
@@ -155,7 +155,8 @@ def evolve(grammar: Grammar, fitness: Fitness, config: EvolutionConfig = Evoluti
     each generation's unique phenotypes in parallel; ``progress`` receives every generation's record;
     ``seeds`` are genomes placed in the initial population (e.g. a hand-written tree's)."""
     engine = _Engine(grammar, fitness, config, rng or random.Random(config.seed), executor)
-    return engine.run(progress, seeds)
+    with engine.draws:  # every draw of the run goes through it
+        return engine.run(progress, seeds)
 
 
 class _Engine:
@@ -230,10 +231,10 @@ class _Engine:
         ``None`` if none did."""
         cfg, found = self.config, None
         for _ in range(50):
-            grown = grow_derivation(self.mapper.tables, self.rng, target, cfg.limits, method)
+            grown = grow_derivation(self.mapper.tables, self.draws, target, cfg.limits, method)
             if grown is None:
                 continue
-            genome = tuple(encode(grown[0], self.rng, cfg.codon_size, cfg.tail))
+            genome = tuple(encode(grown[0], self.draws, cfg.codon_size, cfg.tail))
             found = genome, (grown[1], len(grown[0]), 0)  # what the mapper gives the genome (tests hold them to it)
             if found[1][0] not in seen:
                 break
@@ -367,7 +368,7 @@ class _Engine:
             if mapping[0] is not None and mapping[0] not in seen:
                 seen.add(mapping[0])
                 kept.append((genome, mapping))
-        return kept + self.fresh(len(children) - len(kept), seen, self.rng.randrange(1 << 16),
+        return kept + self.fresh(len(children) - len(kept), seen, self.draws.below(1 << 16),
                                  self.config.max_replace_depth)
 
     def neighbour(self, genome: tuple[int, ...], mapping: tuple, seen: set) -> tuple[tuple[int, ...], tuple]:

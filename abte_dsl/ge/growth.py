@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import random
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -23,8 +24,10 @@ if TYPE_CHECKING:
     from .mapping import Limits, Tables
 
 CODON_SIZE = 100_000
+CODON_SIZE_LIMIT = 2**31 - 1  # the largest codon size a user may set: codons are drawn as machine ints
 MAX_GROWN = 5_000  # rule expansions in one grown derivation
 Grown = tuple[list[tuple[int, int]], str]  # the choices and the phenotype
+Source = random.Random | Draws  # what the growers draw from: a generator, or Draws holding one
 
 
 class Growth:
@@ -77,7 +80,7 @@ class Growth:
         self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
         self.fits[s] = fits
         for deep, options in ((False, fits), (True, self.deep[s])):
-            self.steps[deep][s] = (options, len(options), len(options).bit_length(), [moves[k] for k in options])
+            self.steps[deep][s] = (options, len(options), [moves[k] for k in options])
 
     def _move(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> tuple:
         """An alternative as ``(the (choice, count) it records or None, leading text or "", first rule's
@@ -88,7 +91,7 @@ class Growth:
         return pair, lead, first, tuple(entries)
 
     def step(self, s: int, deep: bool) -> tuple:
-        """``(options, how many, their bit width, the move each makes: see _move)``."""
+        """``(options, how many, the move each makes: see _move)``."""
         if self.fits[s] is None:
             self.build(s)
         return self.steps[deep][s]
@@ -99,7 +102,7 @@ class Growth:
         return self.deep[s] if deep else self.fits[s]
 
 
-def grow(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
+def grow(tables: Tables, rng: Source | None, target: int, limits: Limits, method: str = "grow",
          pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> list[tuple[int, int]] | None:
     """A random derivation no deeper than ``target`` (and within ``limits``) as its choices (see
     :func:`grow_derivation`)."""
@@ -107,7 +110,7 @@ def grow(tables: Tables, rng: random.Random | None, target: int, limits: Limits,
     return None if grown is None else grown[0]
 
 
-def grow_derivation(tables: Tables, rng: random.Random | None, target: int, limits: Limits, method: str = "grow",
+def grow_derivation(tables: Tables, rng: Source | None, target: int, limits: Limits, method: str = "grow",
                     pick: Callable[[list[int]], int] | None = None, max_nodes: int = MAX_GROWN) -> Grown | None:
     """A random derivation no deeper than ``target`` (and within ``limits``): its ``(choice, count)`` for
     every codon-taking expansion in mapping order, and its phenotype; ``None`` if no derivation fits, or if
@@ -117,21 +120,19 @@ def grow_derivation(tables: Tables, rng: random.Random | None, target: int, limi
     branch reaches ``target``; ``pi_grow`` expands the frontier in random order (position independent) and
     takes recursive alternatives everywhere until one branch reaches ``target`` (PonyGE2's PI grow).
     ``pick`` chooses among the fitting alternatives instead of ``rng`` (property tests draw them, so that
-    failures shrink)."""
+    failures shrink); ``rng`` may be a :class:`~.draws.Draws` (a caller growing many holds one)."""
     growth = tables.growth
-    draws = Draws(rng) if rng is not None else None
     root = growth.root(target, limits)
-    if method == "pi_grow":
-        return _position_independent(growth, draws, pick, root, target, max_nodes)
-    return _depth_first(growth, draws, pick, root, method == "full", max_nodes)
+    with Draws.over(rng) if rng is not None else nullcontext() as draws:
+        if method == "pi_grow":
+            return _position_independent(growth, draws, pick, root, target, max_nodes)
+        return _depth_first(growth, draws, pick, root, method == "full", max_nodes)
 
 
 def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: bool, max_nodes: int) -> Grown | None:
     """Expand the leftmost open rule each time, writing its terminals as they come."""
     texts, steps = growth.tables.texts, growth.steps[full]  # steps is filled in place by growth.step
     exact = pick is None and draws is not None and draws.exact
-    getrandbits = draws.getrandbits if exact else None
-    choose = pick or (draws and draws.choice)
     stack, choices, out = [root], [], []
     expanded = 0
     while stack:
@@ -143,15 +144,13 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
             expanded += 1
             if expanded > max_nodes:
                 return None
-            options, n, width, moves = steps[s] or growth.step(s, full)
+            options, n, moves = steps[s] or growth.step(s, full)
             if not n:
                 return None
-            if exact:  # j = index of draws.choice(options), inline
-                j = getrandbits(width)
-                while j >= n:
-                    j = getrandbits(width)
+            if exact:  # j = index of draws.choice(options)
+                j = draws.below(n)
             else:
-                j = options.index(choose(options))
+                j = options.index(pick(options) if pick is not None else draws.choice(options))
             pair, lead, s, rest = moves[j]
             if pair:
                 choices.append(pair)
@@ -211,28 +210,10 @@ def _read(growth: Growth, tree: _Grown) -> Grown:
     return choices, "".join(out)
 
 
-def encode(choices: list[tuple[int, int]], rng: random.Random, codon_size: int = CODON_SIZE,
+def encode(choices: list[tuple[int, int]], rng: Source, codon_size: int = CODON_SIZE,
            tail: float = 0.5) -> list[int]:
     """A genome that maps to the given choices: each codon is ``choice + count·m`` for a random m, so codons
     are spread over ``[0, codon_size)`` as random ones are, then a random tail of ``tail`` × used codons."""
-    draws = Draws(rng)
-    if not draws.exact:
-        genome = [c + n * rng.randrange(max(1, codon_size // n)) for c, n in choices]
-        return genome + [rng.randrange(codon_size) for _ in range(int(len(genome) * tail))]
-    getrandbits, genome, spans = rng.getrandbits, [], {}
-    append = genome.append
-    for c, n in choices:  # c + n * rng.randrange(max(1, codon_size // n)), inline
-        if n not in spans:
-            spans[n] = (codon_size // n or 1, (codon_size // n or 1).bit_length())
-        m, width = spans[n]
-        r = getrandbits(width)
-        while r >= m:
-            r = getrandbits(width)
-        append(c + n * r)
-    width = codon_size.bit_length()
-    for _ in range(int(len(genome) * tail)):
-        r = getrandbits(width)
-        while r >= codon_size:
-            r = getrandbits(width)
-        append(r)
-    return genome
+    with Draws.over(rng) as draws:
+        genome = [c + n * draws.below(max(1, codon_size // n)) for c, n in choices]
+        return genome + [draws.below(codon_size) for _ in range(int(len(genome) * tail))]

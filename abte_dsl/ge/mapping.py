@@ -17,14 +17,16 @@ expansions on the longest root-to-leaf path (a rule of terminals alone has depth
 
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from .draws import Draws
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar, Symbol, alternative_levels, terminal_levels
-from .growth import CODON_SIZE, MAX_GROWN, Growth, encode, grow, grow_derivation
+from .growth import CODON_SIZE, CODON_SIZE_LIMIT, MAX_GROWN, Growth, encode, grow, grow_derivation
 
-__all__ = ["CODON_SIZE", "MAX_GROWN", "Derivation", "Limits", "Mapper", "Tables", "derive", "encode", "grow",
+__all__ = ["CODON_SIZE", "CODON_SIZE_LIMIT", "MAX_GROWN", "Derivation", "Limits", "Mapper", "Tables", "derive", "encode", "grow",
            "grow_derivation", "map_genome", "merged", "sample", "sample_genomes"]
 
 Genome = Sequence[int]
@@ -175,6 +177,7 @@ class Mapper:
         self.expansions = Expansions(self.tables, limits)
         self.children: dict[int, tuple[int, ...]] = {}  # for subtrees, by state · wide + alternative
         self.wide = max(self.tables.counts, default=0) + 1
+        self.period = math.lcm(*self.tables.counts)  # every choice is the same for codon c and c % period
 
     def phenotype(self, genome: Genome) -> str | None:
         return self.map(genome)[0]
@@ -194,7 +197,11 @@ class Mapper:
         (Depths and levels are in the states, see :class:`Expansions`; a rule that comes first in an
         alternative is expanded at once, not pushed and popped.)
         """
-        return _map(self.expansions, genome, self.limits.max_tree_depth, self.limits.max_wraps)
+        try:
+            return _map(self.expansions, genome, self.limits.max_tree_depth, self.limits.max_wraps)
+        except OverflowError:  # compiled, a codon beyond a machine int: the same choices, from small codons
+            return _map(self.expansions, [c % self.period for c in genome], self.limits.max_tree_depth,
+                        self.limits.max_wraps)
 
     def subtrees(self, genome: Genome) -> list[tuple[int, int, int]] | None:
         """Each rule expansion that reads codons as ``(rule, first codon, end)``: its subtree's codons are
@@ -353,12 +360,13 @@ def sample_genomes(grammar: Grammar, count: int, rng: random.Random, limits: Lim
     low = int(grammar.min_depth[grammar.start])
     ramp = list(range(low, max(low, limits.max_derivation_depth) + 1))
     out = []
-    for i in range(count):
-        target = ramp[(i // 3) % len(ramp)]
-        for attempt in range(20):
-            method = ("grow", "full", "pi_grow")[i % 3] if attempt < 10 else "grow"
-            choices = grow(tables, rng, target, limits, method, max_nodes=max_nodes)
-            if choices is not None:
-                out.append([alt for alt, _ in choices])
-                break
+    with Draws(rng) as draws:
+        for i in range(count):
+            target = ramp[(i // 3) % len(ramp)]
+            for attempt in range(20):
+                method = ("grow", "full", "pi_grow")[i % 3] if attempt < 10 else "grow"
+                choices = grow(tables, draws, target, limits, method, max_nodes=max_nodes)
+                if choices is not None:
+                    out.append([alt for alt, _ in choices])
+                    break
     return out

@@ -33,7 +33,7 @@ from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
 from ..runtime.fused import Fused, Fuser
 from .loop import alone, clock_of
-from .rescue import ACCOMPLISHED, TIMED_OUT, World, leaves, palette_for
+from .rescue import ACCOMPLISHED, TIMED_OUT, Agent, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
 
 FORMULAS = ("eq14", "reference")
@@ -123,7 +123,8 @@ class Fitness(WorldBound):
         the tree is not kept (the GE asks for each phenotype once)."""
         tree, dims = self._tree(phenotype) if phenotype in self._compiled else self._compile(phenotype)
         self._run(tree)
-        return self._value(dims, self._unfinished(self._finished()[1]))
+        world = self._world
+        return value(self.config, world.agents[0], dims, unfinished(world, finished(world.state)[1]))
 
     def evaluate_phenotype(self, phenotype: str) -> FitnessResult:
         """Parse and compile ``phenotype`` once (kept for when it comes again), reset, run, score."""
@@ -165,31 +166,43 @@ class Fitness(WorldBound):
 
     def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
         agent = self._world.agents[0]
-        accomplished, finished = self._finished()
+        accomplished, done = finished(self._world.state)
         width, depth, size = dims
-        return FitnessResult(self._value(dims, self._unfinished(finished)), agent.distance, agent.clock, width,
-                             depth, size, finished, accomplished, len(self._world.state) - finished, ticks)
+        return FitnessResult(self._value(dims, self._unfinished(done)), agent.distance, agent.clock, width,
+                             depth, size, done, accomplished, len(self._world.state) - done, ticks)
 
-    def _unfinished(self, finished: int) -> float:
-        """Unfinished tasks, less the progress made on the one in hand: a third of a task for having
-        selected it, two thirds for standing at it. Without this credit every tree that finishes nothing
-        scores alike but for its size, and the GE collapses onto the smallest of them before it finds one
-        that works; with it, GetTasks, then MoveToTask, then Execute<Type> are each a step downhill."""
-        agent = self._world.agents[0]
-        credit = 0.0
-        if agent.current >= 0 and agent.pending(agent.current):
-            here = agent.x == self._world.task_x[agent.current] and agent.y == self._world.task_y[agent.current]
-            credit = 2 / 3 if here else 1 / 3
-        return len(self._world.state) - finished - credit
+    def _unfinished(self, done: int) -> float:
+        return unfinished(self._world, done)
 
     def _finished(self) -> tuple[int, int]:
-        """Allocated tasks executed within their limit, and executed at all."""
-        states = self._world.state
-        accomplished = states.count(ACCOMPLISHED)
-        return accomplished, accomplished + states.count(TIMED_OUT)
+        return finished(self._world.state)
 
-    def _value(self, dims: tuple[int, int, int], unfinished: float) -> float:
-        agent, config = self._world.agents[0], self.config
-        if config.formula == "eq14":
-            return eq14(config, agent.distance, agent.clock, dims[0], dims[1], unfinished)
-        return reference(agent.distance, agent.clock, dims[1], dims[2], unfinished)
+    def _value(self, dims: tuple[int, int, int], left: float) -> float:
+        return value(self.config, self._world.agents[0], dims, left)
+
+
+def finished(states: list) -> tuple[int, int]:
+    """Allocated tasks executed within their limit, and executed at all."""
+    accomplished = states.count(ACCOMPLISHED)
+    return accomplished, accomplished + states.count(TIMED_OUT)
+
+
+def unfinished(world: World, done: int) -> float:
+    """The robot's unfinished tasks (it is alone in ``world``; ``done`` of them are executed), less the
+    progress made on the one in hand: a third of a task for having selected it, two thirds for standing
+    at it. Without this credit every tree that finishes nothing scores alike but for its size, and the
+    GE collapses onto the smallest of them before it finds one that works; with it, GetTasks, then
+    MoveToTask, then Execute<Type> are each a step downhill."""
+    agent = world.agents[0]
+    credit = 0.0
+    if agent.current >= 0 and agent.pending(agent.current):
+        here = agent.x == world.task_x[agent.current] and agent.y == world.task_y[agent.current]
+        credit = 2 / 3 if here else 1 / 3
+    return len(world.state) - done - credit
+
+
+def value(config: FitnessConfig, agent: Agent, dims: tuple[int, int, int], left: float) -> float:
+    """The fitness of a run that left ``agent`` as it stands, with ``left`` tasks unfinished."""
+    if config.formula == "eq14":
+        return eq14(config, agent.distance, agent.clock, dims[0], dims[1], left)
+    return reference(agent.distance, agent.clock, dims[1], dims[2], left)

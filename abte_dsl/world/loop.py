@@ -155,17 +155,15 @@ def _memoryless(agent: Agent, tick_once: Callable[[], Status], config: Simulatio
     """:func:`alone` for a memoryless tree (which never waits on a timer) from the world ``before`` its
     next tick, with the ticks that change nothing fast-forwarded."""
     stop_level, max_failures, max_ticks = config.stop_energy * agent.e0, config.max_root_failures, config.max_ticks
-    mark, failures = agent.mark, 0
-    next_allocated = agent.next_allocated if not agent.world.claiming else None
-    work_done = agent.work_done
+    claiming, failures = agent.world.claiming, 0
     for tick in range(max_ticks):
-        if (next_allocated() < 0 if next_allocated else work_done()) or agent.energy <= stop_level:
+        if (agent.work_done() if claiming else agent.next_allocated() < 0) or agent.energy <= stop_level:
             return tick, failures
         failed = tick_once() is FAILURE
         failures += failed
         if failures >= max_failures:
             return tick + 1, failures
-        after = mark()
+        after = agent.mark()
         if after == before:
             return repeated(tick + 1, failed, failures, config)
         before = after

@@ -10,6 +10,7 @@ import math
 
 from ...errors import AbteError, Position
 from ...ge.grammar import DERIVATION_DEPTH_LIMIT, TREE_DEPTH_LIMIT
+from ...ge.growth import CODON_SIZE_LIMIT
 
 MAX_SIDE = 10_000          # world width and height
 MAX_POINTS = 1_000_000     # grid points, (width + 1) * (height + 1)
@@ -23,7 +24,7 @@ MAX_SEED = 2**63 - 1
 EVOLUTION_LIMITS = {"population": 100_000, "generations": 100_000, "max_depth": TREE_DEPTH_LIMIT,
                     "max_derivation_depth": DERIVATION_DEPTH_LIMIT, "max_init_depth": DERIVATION_DEPTH_LIMIT,
                     "max_replace_depth": DERIVATION_DEPTH_LIMIT,
-                    "genome_length": 100_000, "codon_size": 2**31 - 1, "wraps": 1_000, "seed": MAX_SEED}
+                    "genome_length": 100_000, "codon_size": CODON_SIZE_LIMIT, "wraps": 1_000, "seed": MAX_SEED}
 LIMITS_HINT = "the limits are listed in docs/limits.md"
 
 

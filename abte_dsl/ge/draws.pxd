@@ -1,0 +1,25 @@
+cimport cython
+
+cdef Py_ssize_t N, M
+cdef unsigned int MATRIX_A, UPPER, LOWER, TEMPER_B, TEMPER_C
+
+cdef class Draws:
+    cdef public object rng
+    cdef public bint exact, held
+    cdef unsigned int mt[624]
+    cdef Py_ssize_t index, depth
+    cdef tuple state
+
+    @cython.locals(y=cython.uint)
+    cdef unsigned int word(self)
+    @cython.locals(y=cython.uint, k=Py_ssize_t)
+    cdef void _twist(self)
+    @cython.locals(low=cython.ulonglong, high=cython.ulonglong)
+    cdef unsigned long long bits(self, Py_ssize_t k)
+    @cython.locals(small=Py_ssize_t, k=Py_ssize_t, r=cython.ulonglong)
+    cpdef object below(self, object n)
+    @cython.locals(a=cython.uint, b=cython.uint)
+    cpdef double random(self) except? -1.0
+    cpdef object between(self, object a, object b)
+    cpdef object choice(self, object seq)
+    cpdef object pick(self, object seq)
