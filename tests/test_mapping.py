@@ -57,6 +57,16 @@ def test_mapping_is_deterministic_and_agrees_with_the_plain_derivation(case, wra
     assert first[0] == (plain.phenotype() if plain else None)
 
 
+@settings(max_examples=50)
+@given(grammar_and_genome([PAPER, SYMBOLIC]), st.integers(-2**70, 2**70))
+def test_codons_of_any_size_or_sign_choose_as_python_does(case, shift):
+    """Compiled, the mapper reads codons as machine ints; one beyond them maps through its residue."""
+    grammar, genome = case
+    huge = [c + shift for c in genome]
+    plain = derive(grammar, huge)
+    assert Mapper(grammar).map(huge)[0] == (plain.phenotype() if plain else None)
+
+
 def expansions(tree, start: int, names: dict) -> list[tuple[int, int, int]]:
     """The plain derivation's expansions that read codons, as ``(rule number, first codon, end)``."""
     out, i = [], start + (tree.choice is not None)
