@@ -10,7 +10,7 @@ import pytest
 from abte_dsl.ge.draws import COMPILED, Draws
 
 SIZES = [1, 2, 3, 5, 6, 8, 64, 100, 12_500, 16_666, 100_000, 2**31 - 1, 2**32 - 1, 2**32, 2**32 + 1,
-         2**40 + 3, 2**62, 2**62 + 1, 2**63 - 1, 2**64 + 7, 10**30]
+         2**40 + 3, 2**62, 2**62 + 1, 2**63 - 2]  # below(n) and between(1, n) take n below 2**63
 
 
 class Subclass(random.Random):

@@ -9,7 +9,7 @@ import json
 import math
 import random
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
+from dataclasses import FrozenInstanceError, replace
 from pathlib import Path
 
 import pytest
@@ -17,7 +17,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.errors import AbteError
-from abte_dsl.ge.evolution import EvolutionConfig, Individual, _Engine, evolve, stats_csv, stats_json, write_stats
+from abte_dsl.ge.evolution import (EvolutionConfig, Individual, _Engine, _individual, evolve, stats_csv, stats_json,
+                                   write_stats)
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import Mapper, derive
 from abte_dsl.ge.recogniser import recogniser
@@ -176,6 +177,13 @@ def test_table_1_defaults():
             c.mutation, c.mutation_probability, c.max_derivation_depth, c.init) == \
         (100, 100, 7, "variable_onepoint", 0.75, "int_flip_per_codon", 0.01, 17, "sensible")
     assert Individual((1,), None, 1).invalid
+
+
+def test_the_engines_individuals_are_the_dataclasss():
+    built = _individual((1, 2), "<A/>", 2, 3.5)
+    assert built == Individual((1, 2), "<A/>", 2, 3.5) and hash(built) == hash(Individual((1, 2), "<A/>", 2, 3.5))
+    with pytest.raises(FrozenInstanceError):
+        built.fitness = 1.0
 
 
 def test_duplicates_replace_keeps_every_generation_distinct():

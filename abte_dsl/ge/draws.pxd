@@ -16,10 +16,10 @@ cdef class Draws:
     cdef void _twist(self)
     @cython.locals(low=cython.ulonglong, high=cython.ulonglong)
     cdef unsigned long long bits(self, Py_ssize_t k)
-    @cython.locals(small=Py_ssize_t, k=Py_ssize_t, r=cython.ulonglong)
-    cpdef object below(self, object n)
+    @cython.locals(k=Py_ssize_t, r=cython.ulonglong)
+    cpdef Py_ssize_t below(self, Py_ssize_t n) except? -1
     @cython.locals(a=cython.uint, b=cython.uint)
     cpdef double random(self) except? -1.0
-    cpdef object between(self, object a, object b)
+    cpdef Py_ssize_t between(self, Py_ssize_t a, Py_ssize_t b) except? -1
     cpdef object choice(self, object seq)
     cpdef object pick(self, object seq)

@@ -25,7 +25,6 @@ from collections.abc import Sequence
 N, M = 624, 397
 MATRIX_A, UPPER, LOWER = 0x9908B0DF, 0x80000000, 0x7FFFFFFF
 TEMPER_B, TEMPER_C = 0x9D2C5680, 0xEFC60000
-WIDE = 2**62  # a bound above it is drawn word by word
 
 
 def _probe() -> None:
@@ -99,30 +98,21 @@ class Draws:
         high = self.word() >> (64 - k)
         return low | high << 32
 
-    def _wide_bits(self, k: int) -> int:
-        """``rng.getrandbits(k)``, held, for any ``k``: words least significant first, the last cut to size."""
-        value, shift = 0, 0
-        while k > 0:
-            word = self.word()
-            value |= (word >> (32 - k) if k < 32 else word) << shift
-            k, shift = k - 32, shift + 32
-        return value
-
     def below(self, n: int) -> int:
-        """A uniform integer in ``[0, n)``, ``n > 0``: ``rng.randrange(n)``."""
+        """A uniform integer in ``[0, n)``, ``0 < n < 2**63``: ``rng.randrange(n)``."""
         if not self.exact:
             return self.rng.randrange(n)
-        if not self.held or n > WIDE:
-            bits, k = (self.rng.getrandbits if not self.held else self._wide_bits), n.bit_length()
-            value = bits(k)
-            while value >= n:
-                value = bits(k)
-            return value
-        small, k = n, 0
-        while small >> k:
+        if not self.held:
+            getrandbits, k = self.rng.getrandbits, n.bit_length()
+            r = getrandbits(k)
+            while r >= n:
+                r = getrandbits(k)
+            return r
+        k = 0
+        while n >> k:
             k += 1
         r = self.bits(k)
-        while r >= small:
+        while r >= n:
             r = self.bits(k)
         return r
 

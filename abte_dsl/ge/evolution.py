@@ -111,6 +111,22 @@ class Individual:
         return self.phenotype is None
 
 
+_SET_FIELDS = tuple(getattr(Individual, f.name).__set__ for f in fields(Individual))  # the slots' own setters
+
+
+def _individual(genome: tuple[int, ...], phenotype: str | None, used: int, fitness: float) -> Individual:
+    """``Individual(genome, phenotype, used, fitness)``, built as the engine builds one per child, some
+    10,000 a run: a frozen dataclass's ``__init__`` is Python code that sets each field through
+    ``object.__setattr__``, ten times what setting the slots directly costs."""
+    ind = object.__new__(Individual)
+    set_genome, set_phenotype, set_used, set_fitness = _SET_FIELDS
+    set_genome(ind, genome)
+    set_phenotype(ind, phenotype)
+    set_used(ind, used)
+    set_fitness(ind, fitness)
+    return ind
+
+
 @dataclass(frozen=True)
 class GenerationStats:
     """One generation's record. ``mean`` is over valid individuals; ``size`` is the mean number of tree
@@ -337,7 +353,7 @@ class _Engine:
         self.evaluations += len(new)
         self.hits += len(phenos) - len(new)
         cache = self.cache
-        return [Individual(g, p, used, cache[p] if p is not None else WORST) for g, (p, used, _) in mapped]
+        return [_individual(g, p, used, cache[p] if p is not None else WORST) for g, (p, used, _) in mapped]
 
     def score(self, phenotypes: list[str]) -> list[float]:
         if self.executor is None or len(phenotypes) < 2:
