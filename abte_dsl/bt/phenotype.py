@@ -112,7 +112,10 @@ def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
                 if count:
                     size += count
                     here = levels[depth] = levels[depth] + count
-                    width, deepest = max(width, here), max(deepest, depth)
+                    if here > width:
+                        width = here
+                    if depth > deepest:
+                        deepest = depth
                 outer.append(build(kids))
                 kids = outer
                 depth -= 1

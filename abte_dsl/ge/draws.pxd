@@ -4,7 +4,7 @@ cdef Py_ssize_t N, M
 cdef unsigned int MATRIX_A, UPPER, LOWER, TEMPER_B, TEMPER_C
 
 cdef class Draws:
-    cdef public object rng
+    cdef public object rng, getrandbits
     cdef public bint exact, held
     cdef unsigned int mt[624]
     cdef Py_ssize_t index, depth

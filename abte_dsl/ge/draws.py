@@ -41,6 +41,7 @@ class Draws:
     def __init__(self, rng: random.Random):
         self.rng = rng
         self.exact = type(rng) is random.Random
+        self.getrandbits = rng.getrandbits
         self.held = False  # compiled only: then the state is ``mt`` (N words, a C array) at ``index``
         self.index = N
         self.state = ()
@@ -100,20 +101,20 @@ class Draws:
 
     def below(self, n: int) -> int:
         """A uniform integer in ``[0, n)``, ``0 < n < 2**63``: ``rng.randrange(n)``."""
+        if self.held:
+            k = 0
+            while n >> k:
+                k += 1
+            r = self.bits(k)
+            while r >= n:
+                r = self.bits(k)
+            return r
         if not self.exact:
             return self.rng.randrange(n)
-        if not self.held:
-            getrandbits, k = self.rng.getrandbits, n.bit_length()
-            r = getrandbits(k)
-            while r >= n:
-                r = getrandbits(k)
-            return r
-        k = 0
-        while n >> k:
-            k += 1
-        r = self.bits(k)
+        getrandbits, k = self.getrandbits, n.bit_length()
+        r = getrandbits(k)
         while r >= n:
-            r = self.bits(k)
+            r = getrandbits(k)
         return r
 
     def random(self) -> float:

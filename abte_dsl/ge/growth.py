@@ -215,5 +215,5 @@ def encode(choices: list[tuple[int, int]], rng: Source, codon_size: int = CODON_
     """A genome that maps to the given choices: each codon is ``choice + count·m`` for a random m, so codons
     are spread over ``[0, codon_size)`` as random ones are, then a random tail of ``tail`` × used codons."""
     with Draws.over(rng) as draws:
-        genome = [c + n * draws.below(max(1, codon_size // n)) for c, n in choices]
+        genome = [c + n * draws.below(codon_size // n or 1) for c, n in choices]
         return genome + [draws.below(codon_size) for _ in range(int(len(genome) * tail))]
