@@ -40,7 +40,7 @@ from abte_dsl.cli.project import load_project
 from abte_dsl.command.layer import auction_scenario
 from abte_dsl.ge.evolution import evolve
 from abte_dsl.ge.grammar import read_grammar
-from abte_dsl.world.fitness import Fitness
+from abte_dsl.world.fitness import Fitness, score
 from abte_dsl.world.loop import repeated, stop_reason
 from abte_dsl.world.rescue import Agent, TaskState, Terrain, World, leaves
 
@@ -89,7 +89,7 @@ class Before(Fitness):
         tree, dims = self._tree(phenotype)  # kept
         self._world.reset()
         snapshot_alone(self._world.agents[0], tree, self.simulation)
-        return self._value(dims, self._unfinished(self._finished()[1]))
+        return score(self.config, self._world, dims)
 
     def _build(self) -> None:
         super()._build()

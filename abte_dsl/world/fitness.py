@@ -123,8 +123,7 @@ class Fitness(WorldBound):
         the tree is not kept (the GE asks for each phenotype once)."""
         tree, dims = self._tree(phenotype) if phenotype in self._compiled else self._compile(phenotype)
         self._run(tree)
-        world = self._world
-        return value(self.config, world.agents[0], dims, unfinished(world, finished(world.state)[1]))
+        return score(self.config, self._world, dims)
 
     def evaluate_phenotype(self, phenotype: str) -> FitnessResult:
         """Parse and compile ``phenotype`` once (kept for when it comes again), reset, run, score."""
@@ -165,20 +164,17 @@ class Fitness(WorldBound):
         return alone(self._world.agents[0], tree, self.simulation, self._start)[0]
 
     def _score(self, dims: tuple[int, int, int], ticks: int) -> FitnessResult:
-        agent = self._world.agents[0]
-        accomplished, done = finished(self._world.state)
+        world = self._world
+        agent, (accomplished, done) = world.agents[0], finished(world.state)
         width, depth, size = dims
-        return FitnessResult(self._value(dims, self._unfinished(done)), agent.distance, agent.clock, width,
-                             depth, size, done, accomplished, len(self._world.state) - done, ticks)
+        return FitnessResult(value(self.config, agent, dims, unfinished(world, done)), agent.distance, agent.clock,
+                             width, depth, size, done, accomplished, len(world.state) - done, ticks)
 
-    def _unfinished(self, done: int) -> float:
-        return unfinished(self._world, done)
 
-    def _finished(self) -> tuple[int, int]:
-        return finished(self._world.state)
-
-    def _value(self, dims: tuple[int, int, int], left: float) -> float:
-        return value(self.config, self._world.agents[0], dims, left)
+def score(config: FitnessConfig, world: World, dims: tuple[int, int, int]) -> float:
+    """The fitness of the run that left ``world`` (one robot alone in it) as it stands, for a tree of
+    width, depth and size ``dims``."""
+    return value(config, world.agents[0], dims, unfinished(world, finished(world.state)[1]))
 
 
 def finished(states: list) -> tuple[int, int]:
