@@ -10,10 +10,10 @@ new to the fitness, as in the GE), through five paths, timed in the same run:
 * naive:     lxml, a fresh world, ``runtime.load``, ticked until a stopping rule holds;
 * compiled:  the compact parser, a ``runtime.Loader``, the world reset in place, every tick counted;
 * + forward: the same, with ticks that change nothing fast-forwarded (:func:`abte_dsl.world.loop.alone`);
-* fused, before: the tree fused into closures (:mod:`abte_dsl.runtime.fused`), fast-forwarded, as the
-             fitness ran before its last speed-up: every tree kept for a phenotype seen again, a detour's
-             search run over the whole map at its first query, the world copied whole (task lists
-             included) after every tick to tell whether it changed;
+* fused, before: the tree fused (:mod:`abte_dsl.runtime.fused`) and fast-forwarded, with the rest as
+             the fitness ran before: every tree kept for a phenotype seen again, a detour's search run
+             over the whole map at its first query, the world copied whole (task lists included) after
+             every tick to tell whether it changed;
 * fused:     :class:`~abte_dsl.world.fitness.Fitness` as the GE calls it: fused, fast-forwarded, nothing
              kept, each detour's search run only as far as its queries need, ticks told apart by
              :meth:`~abte_dsl.world.rescue.Agent.mark`.
@@ -83,7 +83,8 @@ class Unforwarded:
 
 
 class Before(Fitness):
-    """The fitness as it was before its last speed-up (see the module docstring); the same values."""
+    """The fitness as it was before its world and loop were made cheaper (see the module docstring);
+    the same values."""
 
     def __call__(self, phenotype: str) -> float:
         tree, dims = self._tree(phenotype)  # kept

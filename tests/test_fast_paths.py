@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from abte_dsl import runtime
 from abte_dsl.bt.nodes import BUILTINS, NodeModel, read_palette
-from abte_dsl.bt.phenotype import parse_phenotype
+from abte_dsl.bt.phenotype import MAX_FLAT_DEPTH, PhenotypeParser, Tokens, flatten, parse_phenotype, slot
 from abte_dsl.bt.tree import Node
 from abte_dsl.bt.xml import parse_fragment
 from abte_dsl.errors import AbteError
@@ -360,6 +360,33 @@ def btxml_compact(node: Node, open_leaves: bool = False) -> str:
     return f"<{node.tag}>{inner}</{node.tag}>"
 
 
+@given(fusable_trees(), st.booleans())
+def test_the_flat_tree_reads_back_as_the_parsed_one(node, open_leaves):
+    """The compact fast path (``flatten``, then ``nodes``) gives the tree and shape lxml's parser does."""
+    text = btxml_compact(node, open_leaves)
+    parsed = parse_fragment(text, PALETTE)
+    assert PhenotypeParser(PALETTE).parse(text) == (parsed, (parsed.width(), parsed.depth(), parsed.size()))
+
+
+def test_pieces_that_share_a_slot_are_told_apart():
+    """Tags of one length with the same second and last characters land in one slot of the table."""
+    palette = BUILTINS | [NodeModel(tag, "Action") for tag in ("Sab", "Scb", "Sdb")]
+    tokens = Tokens(palette)
+    assert slot("<Sab", 0, 4) == slot("<Scb", 0, 4) == slot("<Sdb", 0, 4)
+    codes, ends, shape = flatten("<Sequence><Scb/><Sdb/><Sab/></Sequence>", tokens)
+    assert [tokens.tags[c] for c in codes] == ["Sequence", "Scb", "Sdb", "Sab"]
+    assert ends == [4, 2, 3, 4] and shape == (3, 2, 4)
+    assert flatten("<Sequence><Seb/></Sequence>", tokens) is None
+
+
+def test_a_tree_deeper_than_the_flat_bound_goes_to_the_full_parser():
+    deep = "<Inverter>" * (MAX_FLAT_DEPTH + 5) + "<L0/>" + "</Inverter>" * (MAX_FLAT_DEPTH + 5)
+    assert flatten(deep, Tokens(PALETTE)) is None
+    node, shape = PhenotypeParser(PALETTE).parse(deep)
+    assert node == parse_fragment(deep, PALETTE) and shape == (1, MAX_FLAT_DEPTH + 6, MAX_FLAT_DEPTH + 6)
+    assert Fuser(Script(["S", "S", "S"]).leaves(), PALETTE)(deep) is None
+
+
 @pytest.mark.parametrize("text", [
     "<Parallel><L0/><L1/></Parallel>",  # not a fused node
     "<SequenceWithMemory><L0/></SequenceWithMemory>",  # has memory
@@ -373,6 +400,9 @@ def btxml_compact(node: Node, open_leaves: bool = False) -> str:
     "<L0/><L1/>",  # two roots
     "<Sequence><L0/>",  # never closed
     "<L0></L1>",
+    "<Sequence><L0/></Sequence>trailing",  # text after the last tag
+    "<Sequence><L0/>></Sequence>",  # an empty piece
+    "<Sequence><L0></Sequence>",  # a leaf left open
 ])
 def test_a_fuser_declines_what_it_cannot_fuse(text):
     assert Fuser(Script(["S", "S", "S"]).leaves(), PALETTE)(text) is None

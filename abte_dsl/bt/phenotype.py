@@ -5,8 +5,9 @@ back to back, no attributes, no whitespace) takes a fast path without lxml: the 
 into ``<Tag``, ``</Tag`` and ``<Tag/``, and each piece is one dictionary lookup. Anything else, and
 anything wrong, goes through :func:`~abte_dsl.bt.xml.parse_fragment`, the full checked parser, for its
 checks and messages; the fast path accepts only what that accepts, and builds the same tree. The fast
-path is a fold (:func:`fold_compact`): it builds :class:`Node` objects here, and the GE fitness's fused
-closures in :mod:`abte_dsl.runtime.fused`, from the same pieces, with the tree's shape on the way.
+path flattens the text first (:func:`flatten`: the nodes in preorder as ints, no object per node, with
+the tree's shape on the way); :class:`Node` objects are built from that here, and the GE fitness's fused
+program (:mod:`abte_dsl.runtime.fused`) is that flat tree itself.
 
 May import: ``errors``, ``atomic`` and ``bt`` itself.
 """
@@ -24,23 +25,27 @@ from .xml import parse_fragment
 Shape = tuple[int, int, int]  # width (most nodes on one level), depth, size, as Node defines them
 
 
+COMPILED = not __file__.endswith(".py")  # this module, as the process imported it
+
+
 class PhenotypeParser:
     """``PhenotypeParser(palette)(text) -> Node``, with the palette's lookup table built once."""
 
     def __init__(self, palette: Palette):
         self.palette = palette
-        self.tokens = compact_tokens(palette, lambda tag: Node(tag), _node)
+        self.tokens = Tokens(palette)
 
     def __call__(self, text: str) -> Node:
         return self.parse(text)[0]
 
     def parse(self, text: str) -> tuple[Node, Shape]:
         """The tree and its width, depth and size."""
-        folded = fold_compact(text, self.tokens)
-        if folded is None:
+        flat = flatten(text, self.tokens)
+        if flat is None:
             node = parse_fragment(text, self.palette)
             return node, node_shape(node)
-        return folded
+        codes, ends, shape = flat
+        return nodes(codes, ends, self.tokens.tags), shape
 
 
 def parse_phenotype(text: str, palette: Palette) -> Node:
@@ -57,76 +62,133 @@ def node_shape(node: Node) -> Shape:
     return width, depth, size
 
 
-Build = Callable[[list], object]  # a node from its children
-Tokens = dict[str, tuple[str, int, int, Build] | str | object]
+OPEN, CLOSE, LEAF = 0, 1, 2  # what a piece of a compact phenotype is: its entry in Tokens.pieces is code·4 + this
+MAX_FLAT_DEPTH = 200  # deeper trees are left to the full parser (the flat tree's users recurse)
+SLOTS = 4096  # Tokens.slots: a power of two
 
 
-def compact_tokens(palette: Palette, leaf: Callable[[str], object], node: Callable[[str], Build],
-                   accept: Callable[[str], bool] = lambda tag: True) -> Tokens:
-    """What each piece of a compact phenotype is: an opening tag (``(tag, least, most, build)``: the
-    children it takes, and ``node(tag)``, which builds it from them), a closing one (the tag) or a leaf
-    (``leaf(tag)``, built once and shared; a leaf written ``<Tag></Tag>`` is the same leaf). Only for
-    the ``accept``-ed nodes that need no attribute and have no special child rule; other tags are
-    absent, so a phenotype holding one is not compact."""
-    tokens: Tokens = {}
-    for tag, model in palette.items():
-        least, most = model.children_range
-        if (model.ports or model.min_children is not None or model.max_children is not None
-                or not tag.isidentifier() or not accept(tag)):
+class Tokens:
+    """What each piece of a compact phenotype is, for the nodes of ``palette`` that need no attribute
+    and have no special child rule and that ``codes`` numbers (other tags are absent, so a phenotype
+    holding one is not compact): ``pieces`` maps ``<Tag``, ``</Tag`` and ``<Tag/`` to the tag's code
+    times 4 plus :data:`OPEN`, :data:`CLOSE` or :data:`LEAF`; ``tags``, ``least`` and ``most`` give,
+    by code, the tag and how many children it takes. The codes are the palette's order unless
+    ``codes`` gives each tag its own (distinct, or ``None`` to leave it out): a user of the flat tree
+    may then read what a node does from its code alone. ``slots`` holds the pieces' entries by
+    :func:`slot`, so that a piece is found where it stands in the text, without cutting it out."""
+
+    def __init__(self, palette: Palette, codes: Callable[[str], int | None] | None = None):
+        self.pieces: dict[str, int] = {}
+        self.tags: list[str | None] = []
+        self.least: list[int] = []
+        self.most: list[int] = []
+        for tag, model in palette.items():
+            least, most = model.children_range
+            code = len(self.tags) if codes is None else codes(tag)
+            if (model.ports or model.min_children is not None or model.max_children is not None
+                    or not tag.isidentifier() or code is None):
+                continue
+            while len(self.tags) <= code:
+                self.tags.append(None)
+                self.least.append(0)
+                self.most.append(0)
+            self.tags[code], self.least[code] = tag, least
+            self.most[code] = sys.maxsize if most is None else most
+            self.pieces[f"<{tag}"], self.pieces[f"</{tag}"] = code * 4 + OPEN, code * 4 + CLOSE
+            if least == 0:
+                self.pieces[f"<{tag}/"] = code * 4 + LEAF
+        slots: list[list[tuple[str, int]]] = [[] for _ in range(SLOTS)]
+        for piece, entry in self.pieces.items():
+            slots[slot(piece, 0, len(piece))].append((piece, entry))
+        self.slots = [tuple(s) for s in slots]
+
+
+def slot(text: str, start: int, end: int) -> int:
+    """Where in :attr:`Tokens.slots` the piece ``text[start:end]`` (two characters or more) is: from its
+    length, second and last characters."""
+    return ((end - start) * 31 + ord(text[start + 1]) * 7 + ord(text[end - 1])) & (SLOTS - 1)
+
+
+def entry_at(text: str, start: int, end: int, slots: list[tuple[tuple[str, int], ...]]) -> int:
+    """``pieces.get(text[start:end], -1)`` from :attr:`Tokens.slots`, without cutting the piece out of the
+    text: the compiled flattener's lookup (plain Python cuts it out, which there is cheaper)."""
+    for piece, entry in slots[slot(text, start, end)]:
+        if len(piece) == end - start and text.startswith(piece, start, end):
+            return entry
+    return -1
+
+
+Flat = tuple[list[int], list[int], Shape]  # a tree in preorder: each node's tag code, where its subtree ends
+
+
+def flatten(text: str, tokens: Tokens) -> Flat | None:
+    """A compact phenotype (tags back to back, nothing between them) as a flat tree: its nodes in
+    preorder as tag codes (``tokens.tags``), with the index just past each node's subtree (its
+    children are ``i + 1`` and, from each child ``j``, ``ends[j]``, up to ``ends[i]``); with the tree's
+    shape. No object per piece or node; ``None`` for anything that is not compact, not a tree of
+    ``tokens`` or deeper than :data:`MAX_FLAT_DEPTH`. A leaf written ``<Tag></Tag>`` is ``<Tag/>``."""
+    pieces, slots, least, most = tokens.pieces, tokens.slots, tokens.least, tokens.most
+    codes: list[int] = []
+    ends: list[int] = []
+    opened: list[int] = []  # the open nodes, outermost first
+    levels = [0]  # nodes per level; the root's is 0
+    depth = width = pos = 0
+    size = len(text)
+    while pos < size:
+        end = text.find(">", pos)
+        if end - pos < 2:  # no '>' left, or too short a piece
+            return None
+        entry = entry_at(text, pos, end, slots) if COMPILED else pieces.get(text[pos:end], -1)
+        if entry < 0:
+            return None
+        pos = end + 1
+        kind, code = entry & 3, entry >> 2
+        if kind == CLOSE:
+            if not opened:
+                return None
+            i = opened.pop()
+            opener = codes[i]
+            if opener != code:
+                return None
+            children, j, n = 0, i + 1, len(codes)
+            while j < n:  # its children are closed: hop over their subtrees
+                children += 1
+                j = ends[j]
+            low, high = least[code], most[code]
+            if not low <= children <= high:
+                return None
+            ends[i] = n
+            depth -= 1
             continue
-        value = leaf(tag) if least == 0 else None
-        build = (lambda kids, value=value: value) if most == 0 and value is not None else node(tag)
-        tokens[f"<{tag}"], tokens[f"</{tag}"] = (tag, least, sys.maxsize if most is None else most, build), tag
-        if value is not None:
-            tokens[f"<{tag}/"] = value
-    return tokens
-
-
-def fold_compact(text: str, tokens: Tokens) -> tuple[object, Shape] | None:
-    """A compact phenotype (tags back to back, nothing between them) folded bottom-up: a leaf is its
-    token's value, a node its ``build`` of its children; with the tree's shape. One lookup per tag;
-    ``None`` for anything that is not compact or not a tree of ``tokens``. (Nodes are counted per level
-    as their parent closes, not as each piece comes: the loop runs once per piece; a tree's levels have
-    no gap, so its depth is one more than the deepest level any node closed into.)"""
-    parts = text.split(">")
-    if parts.pop():
+        here = levels[depth] = levels[depth] + 1
+        if here > width:
+            width = here
+        codes.append(code)
+        if kind == LEAF:
+            ends.append(len(codes))
+        else:
+            ends.append(0)
+            opened.append(len(codes) - 1)
+            depth += 1
+            if depth > MAX_FLAT_DEPTH:
+                return None
+            if depth == len(levels):
+                levels.append(0)
+    if opened or levels[0] != 1:
         return None
-    stack: list = []  # (what the open tag maps to, the children of its parent so far)
-    kids: list = []
-    levels = [0] * (len(parts) + 1)  # nodes per level below the root; no tree is deeper than its pieces
-    depth = deepest = 0
-    width = size = 1  # the root
-    try:
-        for part in parts:
-            entry = tokens[part]
-            kind = type(entry)
-            if kind is tuple:
-                stack.append((entry, kids))
-                kids = []
-                depth += 1
-            elif kind is str:
-                (tag, least, most, build), outer = stack.pop()
-                count = len(kids)
-                if tag != entry or not least <= count <= most:
-                    return None
-                if count:
-                    size += count
-                    here = levels[depth] = levels[depth] + count
-                    if here > width:
-                        width = here
-                    if depth > deepest:
-                        deepest = depth
-                outer.append(build(kids))
-                kids = outer
-                depth -= 1
-            else:
-                kids.append(entry)
-    except (KeyError, IndexError):  # a piece that is no token; a closing tag with nothing open
-        return None
-    if stack or len(kids) != 1:
-        return None
-    return kids[0], (width, deepest + 1, size)
+    deepest = len(levels) - 1
+    while not levels[deepest]:  # a level opened for children that never came
+        deepest -= 1
+    return codes, ends, (width, deepest + 1, len(codes))
 
 
-def _node(tag: str) -> Build:
-    return lambda kids: Node(tag, (), tuple(kids))
+def nodes(codes: list[int], ends: list[int], tags: list[str]) -> Node:
+    """The :class:`Node` tree of a flat one (:func:`flatten`), built from its last node back."""
+    built: list[Node | None] = [None] * len(codes)
+    for i in range(len(codes) - 1, -1, -1):
+        kids, j = [], i + 1
+        while j < ends[i]:
+            kids.append(built[j])
+            j = ends[j]
+        built[i] = Node(tags[codes[i]], (), tuple(kids))
+    return built[0]

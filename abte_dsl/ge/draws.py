@@ -18,7 +18,6 @@ exactly where the same draws made through it would have left it. Plain Python as
 from __future__ import annotations
 
 import random
-import types
 from collections.abc import Sequence
 
 # MT19937 as CPython's Modules/_randommodule.c runs it: state words, shift, masks, tempering
@@ -27,11 +26,7 @@ MATRIX_A, UPPER, LOWER = 0x9908B0DF, 0x80000000, 0x7FFFFFFF
 TEMPER_B, TEMPER_C = 0x9D2C5680, 0xEFC60000
 
 
-def _probe() -> None:
-    """A function of this module: a Python function in plain Python, Cython's own type compiled."""
-
-
-COMPILED = not isinstance(_probe, types.FunctionType)
+COMPILED = not __file__.endswith(".py")  # this module, as the process imported it
 
 
 class Draws:

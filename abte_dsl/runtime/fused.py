@@ -1,14 +1,16 @@
-"""A memoryless tree fused into closures: the GE's fitness runs thousands of small trees a second.
+"""A memoryless tree run as a flat program: the GE's fitness runs thousands of small trees a second.
 
 When every leaf completes in the tick that calls it (returns SUCCESS or FAILURE, never RUNNING) — the
 Disaster Rescue world's leaves do — a tree of Sequences, Fallbacks, Inverters, ForceSuccess/ForceFailure
 and constants keeps no state between ticks, and one tick is a boolean expression over its leaves:
 ``Sequence`` is ``and``, ``Fallback`` is ``or``, each short-circuiting where BT.CPP's node returns. A
-:class:`Fuser` folds a compact phenotype (:func:`~abte_dsl.bt.phenotype.fold_compact`) straight into
-nested closures, one per node, with no node objects and no statuses to reset, and a tick is one call of
-the root's closure. What it cannot fuse (another node, an attribute, a leaf it was not given) it
-declines, and the caller compiles the tree as usual (:class:`~abte_dsl.runtime.compiler.Loader`); a
-property test (``tests/test_fast_paths.py``) holds the two to the same statuses, leaf calls and world.
+:class:`Fuser` flattens a compact phenotype (:func:`~abte_dsl.bt.phenotype.flatten`: its nodes in
+preorder, and where each subtree ends) and runs that as it stands: a :class:`Program` is the list of
+each node's operation beside the list of subtree ends, with no object per node and no statuses to
+reset, and a tick evaluates it from the root, hopping over the subtrees that short-circuit skips. What
+it cannot fuse (another node, an attribute, a leaf it was not given) it declines, and the caller
+compiles the tree as usual (:class:`~abte_dsl.runtime.compiler.Loader`); a property test
+(``tests/test_fast_paths.py``) holds the two to the same statuses, leaf calls and world.
 """
 
 from __future__ import annotations
@@ -16,112 +18,68 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 
 from ..bt.nodes import Palette
-from ..bt.phenotype import Shape, compact_tokens, fold_compact
+from ..bt.phenotype import Shape, Tokens, flatten
 from .status import Status
 
 S, F = Status.SUCCESS, Status.FAILURE
 Tick = Callable[[], Status]
 
+# The operations of a program; a leaf is LEAF + its index among the program's leaves.
+SEQUENCE, FALLBACK, INVERTER, FORCE_SUCCESS, FORCE_FAILURE, ALWAYS_SUCCESS, ALWAYS_FAILURE, LEAF = range(8)
+OPERATIONS = {"Sequence": SEQUENCE, "Fallback": FALLBACK, "Inverter": INVERTER, "ForceSuccess": FORCE_SUCCESS,
+              "ForceFailure": FORCE_FAILURE, "AlwaysSuccess": ALWAYS_SUCCESS, "AlwaysFailure": ALWAYS_FAILURE}
 
-class Fused:
+
+class Program:
     """A fused tree, ticked like :class:`~abte_dsl.runtime.tree.Tree` (``tick_once``), with nothing to
-    reset between runs."""
+    reset between runs: the flat tree (:func:`~abte_dsl.bt.phenotype.flatten`), whose codes are the
+    nodes' operations, and the leaves' ticks."""
 
-    __slots__ = ("tick_once",)
     memoryless = True
 
-    def __init__(self, tick_once: Tick):
-        self.tick_once = tick_once
+    def __init__(self, ops: list[int], ends: list[int], leaves: tuple[Tick, ...]):
+        self.ops, self.ends, self.leaves = ops, ends, leaves
+
+    def tick_once(self) -> Status:
+        return S if self.run(0) else F
 
     def reset(self) -> None:
         """Nothing to do: a fused tree keeps no state."""
 
+    def run(self, i: int) -> bool:
+        """Tick node ``i``: whether it succeeded."""
+        op = self.ops[i]
+        if op >= LEAF:
+            return self.leaves[op - LEAF]() is S
+        if op <= FALLBACK:  # the children in turn, until one fails (Sequence) or succeeds (Fallback)
+            want, j, end = op == FALLBACK, i + 1, self.ends[i]
+            while j < end:
+                op = self.ops[j]  # most children are leaves: called here, not through run
+                if (self.leaves[op - LEAF]() is S if op >= LEAF else self.run(j)) == want:
+                    return want
+                j = self.ends[j]
+            return not want
+        if op == INVERTER:
+            return not self.run(i + 1)
+        if op <= FORCE_FAILURE:
+            self.run(i + 1)
+            return op == FORCE_SUCCESS
+        return op == ALWAYS_SUCCESS
+
 
 class Fuser:
-    """``Fuser(leaves, palette)(text) -> (Fused, shape) | None`` for ``leaves`` that only ever return
+    """``Fuser(leaves, palette)(text) -> (Program, shape) | None`` for ``leaves`` that only ever return
     SUCCESS or FAILURE (the caller's promise), bound by palette name."""
 
     def __init__(self, leaves: Mapping[str, Tick], palette: Palette):
-        known = {**CONSTANTS, **leaves}
-        self.tokens = compact_tokens(palette, known.get, CONTROLS.get, lambda tag: tag in known or tag in CONTROLS)
+        named = [tag for tag in palette if tag in leaves and tag not in OPERATIONS]
+        self.leaves = tuple(leaves[tag] for tag in named)
+        ops = {**{tag: LEAF + k for k, tag in enumerate(named)}, **OPERATIONS}
+        self.tokens = Tokens(palette, ops.get)  # each node's code is its operation
 
-    def __call__(self, text: str) -> tuple[Fused, Shape] | None:
-        folded = fold_compact(text, self.tokens)
-        if folded is None:
+    def __call__(self, text: str) -> tuple[Program, Shape] | None:
+        flat = flatten(text, self.tokens)
+        if flat is None:
             return None
-        root, shape = folded
-        return Fused(root), shape
-
-
-# Each builder takes the node's children's ticks as a list (the fold's own), so a node costs one call.
-
-# -- Sequence: and ------------------------------------------------------------------------------------
-
-def _sequence(kids: list[Tick]) -> Tick:
-    if len(kids) == 1:
-        return kids[0]
-    if len(kids) == 2:
-        a, b = kids
-        return lambda: S if a() is S and b() is S else F
-    if len(kids) == 3:
-        a, b, c = kids
-        return lambda: S if a() is S and b() is S and c() is S else F
-    if len(kids) == 4:
-        a, b, c, d = kids
-        return lambda: S if a() is S and b() is S and c() is S and d() is S else F
-    kids = tuple(kids)
-
-    def tick() -> Status:
-        for kid in kids:
-            if kid() is not S:
-                return F
-        return S
-    return tick
-
-
-# -- Fallback: or (Sequence's mirror image: written out, as a shared helper would cost a call per tick) ---
-
-def _fallback(kids: list[Tick]) -> Tick:
-    if len(kids) == 1:
-        return kids[0]
-    if len(kids) == 2:
-        a, b = kids
-        return lambda: S if a() is S or b() is S else F
-    if len(kids) == 3:
-        a, b, c = kids
-        return lambda: S if a() is S or b() is S or c() is S else F
-    if len(kids) == 4:
-        a, b, c, d = kids
-        return lambda: S if a() is S or b() is S or c() is S or d() is S else F
-    kids = tuple(kids)
-
-    def tick() -> Status:
-        for kid in kids:
-            if kid() is S:
-                return S
-        return F
-    return tick
-
-
-# -- decorators and constants -------------------------------------------------------------------------
-
-def _inverter(kids: list[Tick]) -> Tick:
-    (a,) = kids
-    return lambda: F if a() is S else S
-
-
-def _force(value: Status) -> Callable[[list[Tick]], Tick]:
-    def force(kids: list[Tick]) -> Tick:
-        (a,) = kids
-
-        def tick() -> Status:
-            a()
-            return value
-        return tick
-    return force
-
-
-CONTROLS: dict[str, Callable[[list[Tick]], Tick]] = {
-    "Sequence": _sequence, "Fallback": _fallback, "Inverter": _inverter,
-    "ForceSuccess": _force(S), "ForceFailure": _force(F)}
-CONSTANTS: dict[str, Tick] = {"AlwaysSuccess": lambda: S, "AlwaysFailure": lambda: F}
+        ops, ends, shape = flat
+        return Program(ops, ends, self.leaves), shape

@@ -15,7 +15,7 @@ finishes more tasks always wins; among trees that finish the same tasks, D, T an
 (n the number of nodes) for a tree that finished every task, and 10000 plus the same terms otherwise.
 
 This is the GE's inner loop. :class:`Fitness` builds its one-robot world once and resets it in place for
-each phenotype; the phenotype is fused into closures once (:mod:`abte_dsl.runtime.fused`: the world's
+each phenotype; the phenotype is fused into a flat program once (:mod:`abte_dsl.runtime.fused`: the world's
 leaves only succeed or fail), or parsed (:mod:`abte_dsl.bt.phenotype`) and compiled where it cannot be,
 then run by the simulation core's loop for a robot alone (:func:`abte_dsl.world.loop.alone`). It pickles without its
 world, which a worker process rebuilds on first use.
@@ -31,7 +31,7 @@ from .. import runtime
 from ..bt.nodes import Palette
 from ..bt.phenotype import PhenotypeParser, Shape, node_shape
 from ..bt.tree import Node
-from ..runtime.fused import Fused, Fuser
+from ..runtime.fused import Fuser, Program
 from .loop import alone, clock_of
 from .rescue import ACCOMPLISHED, TIMED_OUT, Agent, World, leaves, palette_for
 from .scenario import FitnessConfig, Scenario, SimulationConfig, Task
@@ -103,7 +103,7 @@ class Fitness(WorldBound):
             raise ValueError(f"unknown fitness formula {self.config.formula!r}; use one of {FORMULAS}")
         self._palette = palette
         self._world: World | None = None
-        self._compiled: dict[str, tuple[runtime.Tree | Fused, Shape]] = {}
+        self._compiled: dict[str, tuple[runtime.Tree | Program, Shape]] = {}
 
 
     def _build(self) -> None:
@@ -136,7 +136,7 @@ class Fitness(WorldBound):
         tree = self._loader.load(node)
         return self._score(node_shape(node), self._run(tree))
 
-    def _tree(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
+    def _tree(self, phenotype: str) -> tuple[runtime.Tree | Program, Shape]:
         """The compiled tree of ``phenotype``, ready for a run, and its width, depth and size, kept for
         when it comes again."""
         entry = self._compiled.get(phenotype)
@@ -149,7 +149,7 @@ class Fitness(WorldBound):
         self._compiled[phenotype] = entry
         return entry
 
-    def _compile(self, phenotype: str) -> tuple[runtime.Tree | Fused, Shape]:
+    def _compile(self, phenotype: str) -> tuple[runtime.Tree | Program, Shape]:
         """Fused (:mod:`abte_dsl.runtime.fused`) when it can be, compiled node by node otherwise."""
         self._ready()
         entry = self._fuse(phenotype)
@@ -158,7 +158,7 @@ class Fitness(WorldBound):
             entry = self._loader.load(node), dims
         return entry
 
-    def _run(self, tree: runtime.Tree | Fused) -> int:
+    def _run(self, tree: runtime.Tree | Program) -> int:
         """Reset the world, run the robot alone, return its root ticks."""
         self._world.reset()
         return alone(self._world.agents[0], tree, self.simulation, self._start)[0]
