@@ -1,7 +1,22 @@
 cimport cython
+from abte_dsl.command cimport cost
+
+cdef class Terrain:
+    cdef public object map, _fields
+    cdef public Py_ssize_t columns
+    cdef public bytearray free
+    cdef public tuple rects
+
+    @cython.locals(stop=Py_ssize_t, x_min=Py_ssize_t, x_max=Py_ssize_t, y_min=Py_ssize_t, y_max=Py_ssize_t)
+    cpdef Py_ssize_t stop_x(self, Py_ssize_t x0, Py_ssize_t x1, Py_ssize_t y)
+    @cython.locals(stop=Py_ssize_t, x_min=Py_ssize_t, x_max=Py_ssize_t, y_min=Py_ssize_t, y_max=Py_ssize_t)
+    cpdef Py_ssize_t stop_y(self, Py_ssize_t y0, Py_ssize_t y1, Py_ssize_t x)
+    @cython.locals(i=Py_ssize_t)
+    cpdef Py_ssize_t path_length(self, Py_ssize_t x, Py_ssize_t y, Py_ssize_t tx, Py_ssize_t ty) except? -2
 
 cdef class World:
-    cdef public object map, terrain, tasks, task_index, type_names, agents, agent_index
+    cdef public Terrain terrain
+    cdef public object map, tasks, task_index, type_names, agents, agent_index
     cdef public tuple _initial_state, _initial_owner
     cdef public list task_x, task_y, task_type, task_limit, state, owner
     cdef public Py_ssize_t changes
@@ -21,3 +36,22 @@ cdef class Agent:
     @cython.locals(queue=list, state=list, owner=list, dropped=bytearray, head=Py_ssize_t, me=Py_ssize_t, t=Py_ssize_t)
     cpdef Py_ssize_t next_allocated(self)
     cpdef tuple mark(self)
+    cpdef bint work_done(self) except -1
+    cpdef bint affordable(self, Py_ssize_t t) except -1
+    cpdef bint _move(self, Py_ssize_t x, Py_ssize_t y, double distance) except -1
+    cpdef object _drop(self, Py_ssize_t t, str why)
+    @cython.locals(best=Py_ssize_t, best_d=double, d=double, t=Py_ssize_t, s=Py_ssize_t, w=World)
+    cpdef Py_ssize_t _nearest_idle(self) except? -2
+    cpdef object check_state(self)
+    @cython.locals(t=Py_ssize_t)
+    cpdef object get_tasks(self)
+    @cython.locals(t=Py_ssize_t, tx=Py_ssize_t, ty=Py_ssize_t, x=Py_ssize_t, y=Py_ssize_t, steps=Py_ssize_t,
+                   terrain=Terrain, blocked=bint)
+    cpdef object move_to_task(self)
+    @cython.locals(t=Py_ssize_t, tx=Py_ssize_t, ty=Py_ssize_t, length=Py_ssize_t)
+    cpdef object avoid_obstacle(self)
+    cpdef object is_blocked(self)
+    @cython.locals(t=Py_ssize_t)
+    cpdef object reach_location(self)
+    @cython.locals(t=Py_ssize_t, w=World, energy=double)
+    cpdef object execute(self)

@@ -1,0 +1,6 @@
+cpdef double path_cost(double x0, double y0, double x1, double y1)
+cpdef double travel_time(double distance, double speed)
+cpdef double travel_energy(double distance, double energy_factor)
+cpdef double execution_time(double workload, double capability)
+cpdef double execution_energy(double energy_rate, double workload, double capability)
+cpdef bint affordable(double energy, double cost, double initial_energy)
