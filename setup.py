@@ -27,7 +27,7 @@ def extensions() -> list:
     except ImportError as error:
         print(f"abte_dsl: {error}; the package stays plain Python (same results, slower)", file=sys.stderr)
         return []
-    modules = [Extension(m, [m.replace(".", "/") + ".py"], extra_compile_args=["-O1", "-g0"])
+    modules = [Extension(m, [m.replace(".", "/") + ".py"], extra_compile_args=["-O2", "-g0"])
                for m in compiled_modules()]
     # annotation_typing off: the annotations are Python's (a list-typed name may be given a tuple)
     return cythonize(modules, build_dir="build/cython", nthreads=os.cpu_count() or 1, quiet=True,

@@ -27,6 +27,7 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from abte_dsl.ge.draws import Draws
 from abte_dsl.ge.evolution import EvolutionConfig, _Engine, _geometric_sites
 from abte_dsl.ge.grammar import Grammar, read_grammar, terminal_levels
 from abte_dsl.ge.mapping import Limits, Mapper, Tables, encode, grow_derivation, merged
@@ -194,7 +195,7 @@ class PlainEngine(_Engine):
 
     def mutate(self, genome, bound):
         bound = min(bound, len(genome))
-        sites = _geometric_sites(self.rng.random, self.config.mutation_probability, bound) if bound > 0 else []
+        sites = _geometric_sites(Draws(self.rng), self.config.mutation_probability, bound) if bound > 0 else []
         if not sites:
             return None
         out = list(genome)

@@ -9,22 +9,22 @@ import pytest
 
 from abte_dsl.ge.draws import COMPILED, Draws
 
-SIZES = [1, 2, 3, 5, 6, 8, 64, 100, 12_500, 16_666, 100_000, 2**31 - 1, 2**32 - 1, 2**32, 2**32 + 1,
-         2**40 + 3, 2**62, 2**62 + 1, 2**63 - 2]  # below(n) and between(1, n) take n below 2**63
+SIZES = sorted({1, 3, 5, 6, 100, 12_500, 16_666, 100_000, 2**40 + 3, 2**63 - 2}
+               | {2**k + d for k in range(1, 63) for d in (-1, 0, 1)})  # every bit length; n below 2**63
 
 
 class Subclass(random.Random):
     """A generator that is not exactly ``random.Random``: asked through its own methods."""
 
 
-def _stream(draws, seq, rounds=20):
+def _stream(draws, seq, rounds=4):
     out = []
     for n in SIZES * rounds:
         out += [draws.below(n), draws.between(1, n), draws.choice(seq[: 1 + n % 7]), draws.pick(seq), draws.random()]
     return out
 
 
-def _own(rng, seq, rounds=20):
+def _own(rng, seq, rounds=4):
     out = []
     for n in SIZES * rounds:
         out += [rng.randrange(n), rng.randint(1, n), rng.choice(seq[: 1 + n % 7]), rng.choices(seq)[0], rng.random()]

@@ -17,8 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from abte_dsl.errors import AbteError
-from abte_dsl.ge.evolution import (EvolutionConfig, Individual, _Engine, _individual, evolve, stats_csv, stats_json,
-                                   write_stats)
+from abte_dsl.ge.draws import Draws
+from abte_dsl.ge.evolution import (EvolutionConfig, Individual, _Engine, _individual, _tournament, evolve, stats_csv,
+                                   stats_json, write_stats)
 from abte_dsl.ge.grammar import read_grammar
 from abte_dsl.ge.mapping import Mapper, derive
 from abte_dsl.ge.recogniser import recogniser
@@ -331,6 +332,17 @@ def test_docs_evolution_example_runs_and_prints_what_it_says(monkeypatch, capsys
     exec(compile(example, "docs/evolution.md", "exec"), {})
     shown = [line[2:] for line in example.splitlines() if line.startswith("# ")]
     assert capsys.readouterr().out.split() == shown
+
+
+@pytest.mark.parametrize("size", [1, 2, 3, 7])
+def test_the_tournament_picks_what_the_generators_choices_would(size):
+    """The first of the fittest among ``size`` picks, as ``min(rng.choices(population, k=size))``; ties kept."""
+    rng, own = random.Random(5), random.Random(5)
+    population = [Individual((i,), "x", 1, float(i % 4)) for i in range(30)]
+    with Draws(rng) as draws:
+        picked = [_tournament(draws, population, size) for _ in range(200)]
+    assert picked == [min(own.choices(population, k=size), key=lambda i: i.fitness) for _ in range(200)]
+    assert rng.getstate() == own.getstate()
 
 
 def test_the_scenario_selects_the_engine_variant(tmp_path):

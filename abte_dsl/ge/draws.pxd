@@ -16,7 +16,7 @@ cdef class Draws:
     cdef void _twist(self)
     @cython.locals(low=cython.ulonglong, high=cython.ulonglong)
     cdef unsigned long long bits(self, Py_ssize_t k)
-    @cython.locals(k=Py_ssize_t, r=cython.ulonglong)
+    @cython.locals(k=Py_ssize_t, m=Py_ssize_t, r=cython.ulonglong)
     cpdef Py_ssize_t below(self, Py_ssize_t n) except? -1
     @cython.locals(a=cython.uint, b=cython.uint)
     cpdef double random(self) except? -1.0

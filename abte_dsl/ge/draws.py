@@ -97,8 +97,18 @@ class Draws:
     def below(self, n: int) -> int:
         """A uniform integer in ``[0, n)``, ``0 < n < 2**63``: ``rng.randrange(n)``."""
         if self.held:
-            k = 0
-            while n >> k:
+            k, m = 1, n  # k = n.bit_length(), by halves
+            if m >> 32:
+                k, m = k + 32, m >> 32
+            if m >> 16:
+                k, m = k + 16, m >> 16
+            if m >> 8:
+                k, m = k + 8, m >> 8
+            if m >> 4:
+                k, m = k + 4, m >> 4
+            if m >> 2:
+                k, m = k + 2, m >> 2
+            if m >> 1:
                 k += 1
             r = self.bits(k)
             while r >= n:

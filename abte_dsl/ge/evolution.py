@@ -262,13 +262,7 @@ class _Engine:
         """A tournament: ``min(rng.choices(population, k=size), key=fitness)``, drawn inline."""
         if not self.draws.exact:
             return min(self.rng.choices(population, k=self.config.tournament_size), key=_key)
-        pick = self.draws.pick
-        best = pick(population)
-        for _ in range(self.config.tournament_size - 1):
-            rival = pick(population)
-            if rival.fitness < best.fitness:
-                best = rival
-        return best
+        return _tournament(self.draws, population, self.config.tournament_size)
 
     def breed(self, population: list[Individual], count: int) -> list[tuple[tuple[int, ...], tuple | None]]:
         """``count`` children, each ``(genome, mapping)``; the mapping is the parent's when nothing changed."""
@@ -333,7 +327,7 @@ class _Engine:
         if cfg.mutation == "int_flip_per_ind":
             sites = [draws.below(bound) for _ in range(cfg.mutation_events)]
         else:
-            sites = _geometric_sites(draws.random, cfg.mutation_probability, bound)
+            sites = _geometric_sites(draws, cfg.mutation_probability, bound)
         if not sites:
             return None
         out = list(genome)
@@ -439,14 +433,26 @@ def _finite_or_worst(value) -> float:
     return WORST if math.isnan(value) else value
 
 
-def _geometric_sites(uniform: Callable[[], float], p: float, bound: int) -> list[int]:
+def _tournament(draws: Draws, population: list[Individual], size: int) -> Individual:
+    """``min(rng.choices(population, k=size), key=fitness)``, drawn one pick at a time (ties: the first)."""
+    best = draws.pick(population)
+    for _ in range(size - 1):
+        rival = draws.pick(population)
+        if rival.fitness < best.fitness:
+            best = rival
+    return best
+
+
+def _geometric_sites(draws: Draws, p: float, bound: int) -> list[int]:
+    """The codons below ``bound`` that a flip with probability ``p`` each picks, as gaps drawn from the
+    geometric distribution."""
     if p <= 0:
         return []
     if p >= 1:
         return list(range(bound))
     scale, sites, i = 1 / math.log1p(-p), [], -1
     while True:
-        i += 1 + int(math.log(1.0 - uniform()) * scale)
+        i += 1 + int(math.log(1.0 - draws.random()) * scale)
         if i >= bound:
             return sites
         sites.append(i)

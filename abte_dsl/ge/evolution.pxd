@@ -1,0 +1,7 @@
+cimport cython
+from abte_dsl.ge.draws cimport Draws
+
+@cython.locals(best=object, rival=object)
+cpdef object _tournament(Draws draws, object population, Py_ssize_t size)
+@cython.locals(scale=double, sites=list, i=Py_ssize_t)
+cpdef list _geometric_sites(Draws draws, double p, Py_ssize_t bound)
