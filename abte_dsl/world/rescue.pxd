@@ -13,6 +13,11 @@ cdef class Terrain:
     cpdef Py_ssize_t stop_y(self, Py_ssize_t y0, Py_ssize_t y1, Py_ssize_t x)
     @cython.locals(i=Py_ssize_t)
     cpdef Py_ssize_t path_length(self, Py_ssize_t x, Py_ssize_t y, Py_ssize_t tx, Py_ssize_t ty) except? -2
+    @cython.locals(cols=Py_ssize_t, free=bytearray, size=Py_ssize_t, i=Py_ssize_t, d=cython.int, x=Py_ssize_t,
+                   j=Py_ssize_t, distances="int[:]")
+    cpdef _search(self, object dist, object queue, Py_ssize_t goal)
+
+cdef class Agent
 
 cdef class World:
     cdef public Terrain terrain
@@ -21,6 +26,9 @@ cdef class World:
     cdef public list task_x, task_y, task_type, task_limit, state, owner
     cdef public Py_ssize_t changes
     cdef public bint claiming
+
+    @cython.locals(agent=Agent)
+    cpdef reset(self)
 
 cdef class Agent:
     cdef public World world
@@ -36,6 +44,7 @@ cdef class Agent:
     @cython.locals(queue=list, state=list, owner=list, dropped=bytearray, head=Py_ssize_t, me=Py_ssize_t, t=Py_ssize_t)
     cpdef Py_ssize_t next_allocated(self)
     cpdef tuple mark(self)
+    cpdef reset(self)
     cpdef bint work_done(self) except -1
     cpdef bint affordable(self, Py_ssize_t t) except -1
     cpdef bint _move(self, Py_ssize_t x, Py_ssize_t y, double distance) except -1

@@ -113,17 +113,17 @@ class Terrain:
         """Run the search on until it reaches ``goal`` or runs out. A point's distance is final when it is
         first reached, so a search stopped early and resumed for a farther point gives every point the
         distance a full search would."""
-        cols, free = self.columns, self.free
+        cols, free, distances = self.columns, self.free, dist  # compiled, a typed view of the array
         size = len(free)
         while queue:
             i = queue.popleft()
-            d = dist[i] + 1
+            d = distances[i] + 1
             x = i % cols
             for j in (i - cols, i + cols, i - 1 if x > 0 else -1, i + 1 if x < cols - 1 else -1):
-                if 0 <= j < size and free[j] and dist[j] < 0:
-                    dist[j] = d
+                if 0 <= j < size and free[j] and distances[j] < 0:
+                    distances[j] = d
                     queue.append(j)
-            if dist[goal] >= 0:
+            if distances[goal] >= 0:
                 return
 
 
@@ -199,7 +199,8 @@ class Agent:
         self.current_type = ""
         self.head = 0
         self.blocked = False
-        self.dropped[:] = self._no_drops
+        if 1 in self.dropped:  # few runs give a task up: looking costs less than clearing
+            self.dropped[:] = self._no_drops
         if self.notes is not None:
             self.notes.clear()
 
