@@ -5,3 +5,6 @@ from abte_dsl.ge.draws cimport Draws
 cpdef object _tournament(Draws draws, object population, Py_ssize_t size)
 @cython.locals(scale=double, sites=list, i=Py_ssize_t)
 cpdef list _geometric_sites(Draws draws, double p, Py_ssize_t bound)
+@cython.locals(ca=Py_ssize_t, cb=Py_ssize_t)
+cpdef list _one_point(Draws draws, tuple ga, tuple gb, Py_ssize_t ba, Py_ssize_t bb, bint fixed)
+cpdef double _mean(list values) except? -1.0

@@ -284,13 +284,7 @@ class _Engine:
             return [(a.genome, self._bound(a), a), (b.genome, self._bound(b), b)]
         if cfg.crossover == "subtree":
             return self._swap_subtrees(a, b)
-        ba, bb = self._bound(a), self._bound(b)
-        if cfg.crossover == "fixed_onepoint":
-            ca = cb = draws.between(1, max(1, min(ba, bb)))
-        else:
-            ca, cb = draws.between(1, max(1, ba)), draws.between(1, max(1, bb))
-        return [(a.genome[:ca] + b.genome[cb:], ca + max(0, bb - cb), None),
-                (b.genome[:cb] + a.genome[ca:], cb + max(0, ba - ca), None)]
+        return _one_point(draws, a.genome, b.genome, self._bound(a), self._bound(b), cfg.crossover == "fixed_onepoint")
 
     def _swap_subtrees(self, a: Individual, b: Individual):
         """Subtree crossover (PonyGE2's ``subtree``) on the genomes: a rule both parents expand, drawn
@@ -411,8 +405,8 @@ class _Engine:
         return GenerationStats(
             generation, best.fitness, sum(scores) / len(scores) if scores else WORST,
             len(population) - len(valid), evals, hits,
-            _mean(len(i.genome) for i in population), _mean(i.used for i in population),
-            _mean(sizes[i.phenotype] for i in valid), time.perf_counter() - clock, best.phenotype or "",
+            _mean([len(i.genome) for i in population]), _mean([i.used for i in population]),
+            _mean([sizes[i.phenotype] for i in valid]), time.perf_counter() - clock, best.phenotype or "",
             len({i.phenotype for i in valid}))
 
     def _size(self, phenotype: str) -> int:
@@ -423,14 +417,23 @@ def _key(ind: Individual) -> float:
     return ind.fitness
 
 
-def _mean(values) -> float:
-    values = list(values)
+def _mean(values: list) -> float:
     return sum(values) / len(values) if values else 0.0
 
 
 def _finite_or_worst(value) -> float:
     value = float(value)
     return WORST if math.isnan(value) else value
+
+
+def _one_point(draws: Draws, ga: tuple[int, ...], gb: tuple[int, ...], ba: int, bb: int, fixed: bool) -> list:
+    """One-point crossover of two genomes cut within their bounds ``ba`` and ``bb``, at one point each
+    (variable) or at the same point (``fixed``): the children as :meth:`_Engine.cross` gives them."""
+    if fixed:
+        ca = cb = draws.between(1, max(1, min(ba, bb)))
+    else:
+        ca, cb = draws.between(1, max(1, ba)), draws.between(1, max(1, bb))
+    return [(ga[:ca] + gb[cb:], ca + max(0, bb - cb), None), (gb[:cb] + ga[ca:], cb + max(0, ba - ca), None)]
 
 
 def _tournament(draws: Draws, population: list[Individual], size: int) -> Individual:
