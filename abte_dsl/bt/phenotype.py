@@ -133,7 +133,7 @@ def flatten(text: str, tokens: Tokens) -> Flat | None:
     opened: list[int] = []  # the open nodes, outermost first
     levels = [0]  # nodes per level; the root's is 0
     depth = width = pos = 0
-    size = len(text)
+    size, limit = len(text), MAX_FLAT_DEPTH
     while pos < size:
         end = text.find(">", pos)
         if end - pos < 2:  # no '>' left, or too short a piece
@@ -170,7 +170,7 @@ def flatten(text: str, tokens: Tokens) -> Flat | None:
             ends.append(0)
             opened.append(len(codes) - 1)
             depth += 1
-            if depth > MAX_FLAT_DEPTH:
+            if depth > limit:
                 return None
             if depth == len(levels):
                 levels.append(0)

@@ -1,6 +1,8 @@
 cimport cython
 from abte_dsl.command cimport cost
 
+cdef Py_ssize_t _IDLE, _EXECUTED
+
 cdef class Terrain:
     cdef public object map, _fields
     cdef public Py_ssize_t columns
