@@ -3,6 +3,7 @@ cimport cython
 cdef Py_ssize_t N, M
 cdef unsigned int MATRIX_A, UPPER, LOWER, TEMPER_B, TEMPER_C
 
+@cython.final
 cdef class Draws:
     cdef public object rng, getrandbits
     cdef public bint exact, held

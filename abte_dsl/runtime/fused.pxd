@@ -2,6 +2,7 @@ cimport cython
 
 cdef Py_ssize_t SEQUENCE, FALLBACK, INVERTER, FORCE_SUCCESS, FORCE_FAILURE, ALWAYS_SUCCESS, ALWAYS_FAILURE, LEAF
 
+@cython.final
 cdef class Program:
     cdef public list ops, ends
     cdef public tuple leaves
