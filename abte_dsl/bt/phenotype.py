@@ -109,9 +109,35 @@ def slot(text: str, start: int, end: int) -> int:
     return ((end - start) * 31 + ord(text[start + 1]) * 7 + ord(text[end - 1])) & (SLOTS - 1)
 
 
+def entries(text: str, tokens: Tokens) -> list[int] | None:
+    """Each piece of ``text`` (up to and without its ``>``) as its entry in ``tokens.pieces``, in order;
+    ``None`` if one is no piece of ``tokens`` or text follows the last ``>``. Compiled, the pieces are
+    found where they stand (:func:`entry_at`); plain Python cuts them out and looks them up, which
+    there costs less."""
+    if not COMPILED:
+        parts = text.split(">")
+        if parts.pop():
+            return None
+        get = tokens.pieces.get
+        found = [get(part, -1) for part in parts]
+        return None if -1 in found else found
+    slots, found = tokens.slots, []
+    pos, size = 0, len(text)
+    while pos < size:
+        end = text.find(">", pos)
+        if end - pos < 2:  # no '>' left, or too short a piece
+            return None
+        entry = entry_at(text, pos, end, slots)
+        if entry < 0:
+            return None
+        found.append(entry)
+        pos = end + 1
+    return found
+
+
 def entry_at(text: str, start: int, end: int, slots: list[tuple[tuple[str, int], ...]]) -> int:
-    """``pieces.get(text[start:end], -1)`` from :attr:`Tokens.slots`, without cutting the piece out of the
-    text: the compiled flattener's lookup (plain Python cuts it out, which there is cheaper)."""
+    """``tokens.pieces.get(text[start:end], -1)``, from :attr:`Tokens.slots`, without cutting the piece
+    out of the text."""
     for piece, entry in slots[slot(text, start, end)]:
         if len(piece) == end - start and text.startswith(piece, start, end):
             return entry
@@ -125,23 +151,19 @@ def flatten(text: str, tokens: Tokens) -> Flat | None:
     """A compact phenotype (tags back to back, nothing between them) as a flat tree: its nodes in
     preorder as tag codes (``tokens.tags``), with the index just past each node's subtree (its
     children are ``i + 1`` and, from each child ``j``, ``ends[j]``, up to ``ends[i]``); with the tree's
-    shape. No object per piece or node; ``None`` for anything that is not compact, not a tree of
+    shape. No object per node; ``None`` for anything that is not compact, not a tree of
     ``tokens`` or deeper than :data:`MAX_FLAT_DEPTH`. A leaf written ``<Tag></Tag>`` is ``<Tag/>``."""
-    pieces, slots, least, most = tokens.pieces, tokens.slots, tokens.least, tokens.most
+    found = entries(text, tokens)
+    if found is None:
+        return None
+    least, most = tokens.least, tokens.most
     codes: list[int] = []
     ends: list[int] = []
     opened: list[int] = []  # the open nodes, outermost first
     levels = [0]  # nodes per level; the root's is 0
-    depth = width = pos = 0
-    size, limit = len(text), MAX_FLAT_DEPTH
-    while pos < size:
-        end = text.find(">", pos)
-        if end - pos < 2:  # no '>' left, or too short a piece
-            return None
-        entry = entry_at(text, pos, end, slots) if COMPILED else pieces.get(text[pos:end], -1)
-        if entry < 0:
-            return None
-        pos = end + 1
+    depth = width = 0
+    limit = MAX_FLAT_DEPTH
+    for entry in found:
         kind, code = entry & 3, entry >> 2
         if kind == CLOSE:
             if not opened:
