@@ -29,7 +29,7 @@ from pathlib import Path
 
 from abte_dsl.ge.draws import Draws
 from abte_dsl.ge.evolution import EvolutionConfig, _Engine, _geometric_sites
-from abte_dsl.ge.grammar import Grammar, read_grammar, terminal_levels
+from abte_dsl.ge.grammar import MAX_DERIVATION_DEPTH, Grammar, read_grammar, terminal_levels
 from abte_dsl.ge.mapping import Limits, Mapper, Tables, encode, grow_derivation, merged
 
 TAG = re.compile(r"<(/?)(\w+)(/?)>")
@@ -163,10 +163,10 @@ class PlainEngine(_Engine):
         super().__init__(grammar, fitness, config, rng, executor)
         self.mapper = _PlainMapper(grammar, config.limits)
 
-    def fresh(self, count, seen, offset=0):
+    def fresh(self, count, seen, offset=0, deepest=MAX_DERIVATION_DEPTH):
         cfg, tables = self.config, self.mapper.tables
         low = int(self.mapper.grammar.min_depth[self.mapper.grammar.start])
-        depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth)) + 1))
+        depths = list(range(low, max(low, min(cfg.max_init_depth, cfg.max_derivation_depth, deepest)) + 1))
         out = []
         for i in range(offset, offset + count):
             for attempt in range(50):
