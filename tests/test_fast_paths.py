@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from abte_dsl import runtime
 from abte_dsl.bt.nodes import BUILTINS, NodeModel, read_palette
-from abte_dsl.bt.phenotype import MAX_FLAT_DEPTH, PhenotypeParser, Tokens, flatten, parse_phenotype, slot
+from abte_dsl.bt.phenotype import MAX_FLAT_DEPTH, PhenotypeParser, Tokens, flatten, parse_phenotype
 from abte_dsl.bt.tree import Node
 from abte_dsl.bt.xml import parse_fragment
 from abte_dsl.errors import AbteError
@@ -368,15 +368,31 @@ def test_the_flat_tree_reads_back_as_the_parsed_one(node, open_leaves):
     assert PhenotypeParser(PALETTE).parse(text) == (parsed, (parsed.width(), parsed.depth(), parsed.size()))
 
 
-def test_pieces_that_share_a_slot_are_told_apart():
-    """Tags of one length with the same second and last characters land in one slot of the table."""
-    palette = BUILTINS | [NodeModel(tag, "Action") for tag in ("Sab", "Scb", "Sdb")]
+def test_pieces_that_are_prefixes_of_one_another_are_told_apart():
+    """Tags that begin as another does share the trie's path up to where they part."""
+    palette = BUILTINS | [NodeModel(tag, "Action") for tag in ("S", "Sa", "Sab", "Sb")]
     tokens = Tokens(palette)
-    assert slot("<Sab", 0, 4) == slot("<Scb", 0, 4) == slot("<Sdb", 0, 4)
-    codes, ends, shape = flatten("<Sequence><Scb/><Sdb/><Sab/></Sequence>", tokens)
-    assert [tokens.tags[c] for c in codes] == ["Sequence", "Scb", "Sdb", "Sab"]
-    assert ends == [4, 2, 3, 4] and shape == (3, 2, 4)
-    assert flatten("<Sequence><Seb/></Sequence>", tokens) is None
+    codes, ends, shape = flatten("<Sequence><Sab/><S/><Sa/><Sb/></Sequence>", tokens)
+    assert [tokens.tags[c] for c in codes] == ["Sequence", "Sab", "S", "Sa", "Sb"]
+    assert ends == [5, 2, 3, 4, 5] and shape == (4, 2, 5)
+    for text in ("<Sequence><Sac/></Sequence>", "<Sequence><Sa/></Sequence", "<Sequence><Sa/></Sequence>x",
+                 "<Sequence><Sa></Sequence>", "<Sequence><Seq/></Sequence>", "<Sequence><S<a/></Sequence>"):
+        assert flatten(text, tokens) is None, text
+
+
+def test_a_tag_beyond_ascii_is_read_by_the_full_parser():
+    palette = BUILTINS | [NodeModel("Größe", "Action")]
+    text = "<Sequence><Größe/></Sequence>"
+    node, shape = PhenotypeParser(palette).parse(text)
+    assert node == parse_fragment(text, palette) and shape == (1, 2, 2)
+
+
+def test_a_tree_as_deep_as_the_flat_bound_is_flattened():
+    """:data:`MAX_FLAT_DEPTH` open nodes and a leaf below them: the deepest tree the fast path reads."""
+    text = "<Inverter>" * MAX_FLAT_DEPTH + "<L0/>" + "</Inverter>" * MAX_FLAT_DEPTH
+    codes, ends, shape = flatten(text, Tokens(PALETTE))
+    assert shape == (1, MAX_FLAT_DEPTH + 1, MAX_FLAT_DEPTH + 1) and ends == [MAX_FLAT_DEPTH + 1] * len(codes)
+    assert PhenotypeParser(PALETTE).parse(text)[0] == parse_fragment(text, PALETTE)
 
 
 def test_a_tree_deeper_than_the_flat_bound_goes_to_the_full_parser():

@@ -15,6 +15,7 @@ May import: ``errors``, ``atomic`` and ``bt`` itself.
 from __future__ import annotations
 
 import sys
+from array import array
 from collections.abc import Callable
 
 from .nodes import Palette
@@ -64,7 +65,7 @@ def node_shape(node: Node) -> Shape:
 
 OPEN, CLOSE, LEAF = 0, 1, 2  # what a piece of a compact phenotype is: its entry in Tokens.pieces is code·4 + this
 MAX_FLAT_DEPTH = 200  # deeper trees are left to the full parser (the flat tree's users recurse)
-SLOTS = 4096  # Tokens.slots: a power of two
+ASCII = 128  # Tokens.step's row width: a piece with another character is no piece of the tokens, compiled
 
 
 class Tokens:
@@ -74,8 +75,10 @@ class Tokens:
     times 4 plus :data:`OPEN`, :data:`CLOSE` or :data:`LEAF`; ``tags``, ``least`` and ``most`` give,
     by code, the tag and how many children it takes. The codes are the palette's order unless
     ``codes`` gives each tag its own (distinct, or ``None`` to leave it out): a user of the flat tree
-    may then read what a node does from its code alone. ``slots`` holds the pieces' entries by
-    :func:`slot`, so that a piece is found where it stands in the text, without cutting it out."""
+    may then read what a node does from its code alone. ``step`` and ``accept`` are the pieces as a
+    trie read one character at a time (see :func:`entries`): from node ``t``, character ``c`` leads to
+    ``step[t * ASCII + c]`` (-1: no piece goes on so), and a piece ending at ``t`` is ``accept[t]``
+    (-1: none); the root is node 0."""
 
     def __init__(self, palette: Palette, codes: Callable[[str], int | None] | None = None):
         self.pieces: dict[str, int] = {}
@@ -97,23 +100,36 @@ class Tokens:
             self.pieces[f"<{tag}"], self.pieces[f"</{tag}"] = code * 4 + OPEN, code * 4 + CLOSE
             if least == 0:
                 self.pieces[f"<{tag}/"] = code * 4 + LEAF
-        slots: list[list[tuple[str, int]]] = [[] for _ in range(SLOTS)]
-        for piece, entry in self.pieces.items():
-            slots[slot(piece, 0, len(piece))].append((piece, entry))
-        self.slots = [tuple(s) for s in slots]
+        self.step, self.accept = _trie(self.pieces)
 
 
-def slot(text: str, start: int, end: int) -> int:
-    """Where in :attr:`Tokens.slots` the piece ``text[start:end]`` (two characters or more) is: from its
-    length, second and last characters."""
-    return ((end - start) * 31 + ord(text[start + 1]) * 7 + ord(text[end - 1])) & (SLOTS - 1)
+def _trie(pieces: dict[str, int]) -> tuple[array, array]:
+    """:attr:`Tokens.step` and :attr:`Tokens.accept` for ``pieces`` (those of ASCII characters)."""
+    children: list[dict[int, int]] = [{}]
+    accept = [-1]
+    for piece, entry in pieces.items():
+        if not piece.isascii():
+            continue
+        node = 0
+        for c in piece.encode():
+            if c not in children[node]:
+                children[node][c] = len(children)
+                children.append({})
+                accept.append(-1)
+            node = children[node][c]
+        accept[node] = entry
+    step = array("i", [-1]) * (ASCII * len(children))
+    for node, kids in enumerate(children):
+        for c, child in kids.items():
+            step[node * ASCII + c] = child
+    return step, array("i", accept)
 
 
 def entries(text: str, tokens: Tokens) -> list[int] | None:
     """Each piece of ``text`` (up to and without its ``>``) as its entry in ``tokens.pieces``, in order;
-    ``None`` if one is no piece of ``tokens`` or text follows the last ``>``. Compiled, the pieces are
-    found where they stand (:func:`entry_at`); plain Python cuts them out and looks them up, which
-    there costs less."""
+    ``None`` if one is no piece of ``tokens`` or text follows the last ``>``. Compiled, the text is
+    read once, a character at a time, down the pieces' trie; plain Python cuts the pieces out and looks
+    them up, which there costs less."""
     if not COMPILED:
         parts = text.split(">")
         if parts.pop():
@@ -121,27 +137,23 @@ def entries(text: str, tokens: Tokens) -> list[int] | None:
         get = tokens.pieces.get
         found = [get(part, -1) for part in parts]
         return None if -1 in found else found
-    slots, found = tokens.slots, []
-    pos, size = 0, len(text)
-    while pos < size:
-        end = text.find(">", pos)
-        if end - pos < 2:  # no '>' left, or too short a piece
-            return None
-        entry = entry_at(text, pos, end, slots)
-        if entry < 0:
-            return None
-        found.append(entry)
-        pos = end + 1
-    return found
-
-
-def entry_at(text: str, start: int, end: int, slots: list[tuple[tuple[str, int], ...]]) -> int:
-    """``tokens.pieces.get(text[start:end], -1)``, from :attr:`Tokens.slots`, without cutting the piece
-    out of the text."""
-    for piece, entry in slots[slot(text, start, end)]:
-        if len(piece) == end - start and text.startswith(piece, start, end):
-            return entry
-    return -1
+    if not text.isascii():
+        return None
+    step, accept, found = tokens.step, tokens.accept, []
+    node = 0
+    data = text.encode()
+    for c in data:
+        if c == 62:  # ">"
+            entry = accept[node]
+            if entry < 0:
+                return None
+            found.append(entry)
+            node = 0
+        else:
+            node = step[node * ASCII + c]
+            if node < 0:
+                return None
+    return None if node else found
 
 
 Flat = tuple[list[int], list[int], Shape]  # a tree in preorder: each node's tag code, where its subtree ends
@@ -159,20 +171,20 @@ def flatten(text: str, tokens: Tokens) -> Flat | None:
     least, most = tokens.least, tokens.most
     codes: list[int] = []
     ends: list[int] = []
-    opened: list[int] = []  # the open nodes, outermost first
-    levels = [0]  # nodes per level; the root's is 0
-    depth = width = 0
+    opened = [0] * 201  # opened[d]: the open node at depth d; 201 = MAX_FLAT_DEPTH + 1 (compiled, a C array)
+    levels = [0] * 201  # nodes per level, the root's first
+    depth = width = reached = n = 0  # depth: the nodes open; n: the nodes so far
     limit = MAX_FLAT_DEPTH
     for entry in found:
         kind, code = entry & 3, entry >> 2
         if kind == CLOSE:
-            if not opened:
+            if not depth:
                 return None
-            i = opened.pop()
-            opener = codes[i]
-            if opener != code:
+            depth -= 1
+            i = opened[depth]
+            if codes[i] != code:
                 return None
-            children, j, n = 0, i + 1, len(codes)
+            children, j = 0, i + 1
             while j < n:  # its children are closed: hop over their subtrees
                 children += 1
                 j = ends[j]
@@ -180,28 +192,28 @@ def flatten(text: str, tokens: Tokens) -> Flat | None:
             if not low <= children <= high:
                 return None
             ends[i] = n
-            depth -= 1
             continue
-        here = levels[depth] = levels[depth] + 1
-        if here > width:
-            width = here
+        levels[depth] += 1
+        if levels[depth] > width:
+            width = levels[depth]
         codes.append(code)
+        n += 1
         if kind == LEAF:
-            ends.append(len(codes))
+            ends.append(n)
         else:
-            ends.append(0)
-            opened.append(len(codes) - 1)
-            depth += 1
-            if depth > limit:
+            if depth == limit:
                 return None
-            if depth == len(levels):
-                levels.append(0)
-    if opened or levels[0] != 1:
+            ends.append(0)
+            opened[depth] = n - 1
+            depth += 1
+            if depth > reached:
+                reached = depth
+    if depth or levels[0] != 1:
         return None
-    deepest = len(levels) - 1
+    deepest = reached
     while not levels[deepest]:  # a level opened for children that never came
         deepest -= 1
-    return codes, ends, (width, deepest + 1, len(codes))
+    return codes, ends, (width, deepest + 1, n)
 
 
 def nodes(codes: list[int], ends: list[int], tags: list[str]) -> Node:

@@ -8,3 +8,4 @@ cpdef list _geometric_sites(Draws draws, double p, Py_ssize_t bound)
 @cython.locals(ca=Py_ssize_t, cb=Py_ssize_t)
 cpdef list _one_point(Draws draws, tuple ga, tuple gb, Py_ssize_t ba, Py_ssize_t bb, bint fixed)
 cpdef double _mean(list values) except? -1.0
+cpdef Py_ssize_t _size(str phenotype, bint tree) except -1

@@ -247,7 +247,7 @@ class _Engine:
         ``None`` if none did."""
         cfg, found = self.config, None
         for _ in range(50):
-            grown = grow_derivation(self.mapper.tables, self.draws, target, cfg.limits, method)
+            grown = grow_derivation(self.mapper.tables, self.draws, target, self.mapper.limits, method)
             if grown is None:
                 continue
             genome = tuple(encode(grown[0], self.draws, cfg.codon_size, cfg.tail))
@@ -337,7 +337,7 @@ class _Engine:
         phenos = [m[0] for _, m in mapped if m[0] is not None]
         new = [p for p in dict.fromkeys(phenos) if p not in self.cache]
         self.cache.update(zip(new, self.score(new)))
-        self.sizes.update((p, self._size(p)) for p in new)
+        self.sizes.update((p, _size(p, self.tree)) for p in new)
         self.evaluations += len(new)
         self.hits += len(phenos) - len(new)
         cache = self.cache
@@ -409,8 +409,10 @@ class _Engine:
             _mean([sizes[i.phenotype] for i in valid]), time.perf_counter() - clock, best.phenotype or "",
             len({i.phenotype for i in valid}))
 
-    def _size(self, phenotype: str) -> int:
-        return phenotype.count("<") - phenotype.count("</") if self.tree else len(phenotype)
+
+def _size(phenotype: str, tree: bool) -> int:
+    """A phenotype's size for the records: a tree's nodes (its opening tags), else its length."""
+    return phenotype.count("<") - phenotype.count("</") if tree else len(phenotype)
 
 
 def _key(ind: Individual) -> float:
