@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import random
+from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -111,25 +112,32 @@ class Tables:
 
 class Expansions:
     """The mapping's states ``(rule, derivation depth, XML level)``, numbered as they are first reached,
-    and per state, filled on first use, what each alternative does: ``alts[s][k]`` is ``(lead, reach,
-    first, rest)``, the text of the terminal it begins with (or "") and how deep that text's tags reach,
-    the rule that follows it (or 0), which the mapper expands next without pushing it, and the entries
-    after those, right to left. The depth and level a symbol sits at follow from its parent's, so they
-    are baked in: a rule entry is a state id (from 2), a terminal entry ``~j`` names a (text, how deep
-    its tags reach) pair, and a rule at the derivation bound is the state :data:`TOO_DEEP`, whose zero
-    alternatives make the genome invalid where the mapper meets it, as a depth counter would."""
+    and per state, laid out on first use, what each alternative does — its *move* — in flat arrays of
+    ints, so that the mapper's loop reads no Python object but the terminals' texts.
+
+    Per state ``s``: ``counts[s]`` alternatives and ``first[s]``, the move of its alternative 0 (-1 until
+    laid out; alternative ``k``'s is ``first[s] + k``). Per move ``m``: ``lead[m]``, the terminal it
+    begins with (-1: none) and ``far[m]``, how deep that terminal's tags reach; ``then[m]``, the rule
+    that follows it (or 0), which the mapper expands next without pushing it; and ``rest[rest_from[m]:
+    rest_to[m]]``, the entries after those, right to left. The depth and level a symbol sits at follow
+    from its parent's, so they are baked in: a rule entry is a state id (from 2), a terminal entry is
+    ``~t`` for terminal ``t`` (``texts[t]``, whose tags reach ``reach[t]`` deep), and a rule at the
+    derivation bound is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where
+    the mapper meets it, as a depth counter would. ``stack`` is the mapper's, grown as a map needs."""
 
     TOO_DEEP = 1
 
     def __init__(self, tables: Tables, limits: Limits):
         self.tables, self.limits = tables, limits
         self.ids: dict[tuple[int, int, int], int] = {}
-        self.place: list[tuple[int, int, int]] = [(-1, 0, 0), (-1, 0, 0)]  # 0: no rule; TOO_DEEP
-        self.counts: list[int] = [0, 0]
-        self.alts: list[list[tuple[str, int, int, tuple[int, ...]]] | None] = [[], []]
+        self.place: list[tuple[int, int, int]] = []
         self.terminal_ids: dict[tuple[int, int], int] = {}
         self.texts: list[str] = []
-        self.reach: list[int] = []
+        self.states = self.moves = self.entries = 0  # how many of each are laid out
+        self.counts, self.first, self.reach, self.rest, self.stack = (_room(16) for _ in range(5))
+        self.lead, self.far, self.then, self.rest_from, self.rest_to = (_room(16) for _ in range(5))
+        self._add((-1, 0, 0), 0)  # 0: no rule
+        self._add((-1, 0, 0), 0)  # TOO_DEEP
         self.root = self.state(tables.start, 0, 0)
 
     def state(self, rule: int, depth: int, level: int) -> int:
@@ -137,34 +145,81 @@ class Expansions:
             return self.TOO_DEEP
         key = (rule, depth, level)
         if key not in self.ids:
-            self.ids[key] = len(self.place)
-            self.place.append(key)
-            self.counts.append(self.tables.counts[rule])
-            self.alts.append(None)
+            self.ids[key] = self.states
+            self._add(key, self.tables.counts[rule])
         return self.ids[key]
+
+    def _add(self, place: tuple[int, int, int], count: int) -> None:
+        if self.states == len(self.counts):
+            self.counts, self.first = _grown(self.counts), _grown(self.first)
+        self.place.append(place)
+        self.counts[self.states], self.first[self.states] = count, -1
+        self.states += 1
 
     def terminal(self, code: int, level: int) -> int:
         key = (code, level)
         if key not in self.terminal_ids:
-            self.terminal_ids[key] = len(self.texts)
+            t = self.terminal_ids[key] = len(self.texts)
+            if t == len(self.reach):
+                self.reach = _grown(self.reach)
             self.texts.append(self.tables.texts[code])
-            self.reach.append(level + self.tables.peaks[code])
+            self.reach[t] = level + self.tables.peaks[code]
         return ~self.terminal_ids[key]
 
-    def build(self, s: int) -> list[tuple[str, int, int, tuple[int, ...]]]:
+    def build(self, s: int) -> None:
+        """Lay out state ``s``'s moves."""
         t, (r, depth, level) = self.tables, self.place[s]
-        self.alts[s] = [self._alternative(codes, offsets, depth, level)
-                        for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
-        return self.alts[s]
+        moves = [self._move(codes, offsets, depth, level) for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
+        self.first[s] = self.moves
+        for lead, then, rest in moves:
+            m = self.moves
+            if m == len(self.lead):
+                self.lead, self.far, self.then = _grown(self.lead), _grown(self.far), _grown(self.then)
+                self.rest_from, self.rest_to = _grown(self.rest_from), _grown(self.rest_to)
+            while self.entries + len(rest) > len(self.rest):
+                self.rest = _grown(self.rest)
+            self.lead[m], self.far[m] = lead, (self.reach[lead] if lead >= 0 else 0)
+            self.then[m], self.rest_from[m] = then, self.entries
+            for e in rest:
+                self.rest[self.entries] = e
+                self.entries += 1
+            self.rest_to[m] = self.entries
+            self.moves += 1
 
-    def _alternative(self, codes, offsets, depth: int, level: int) -> tuple[str, int, int, tuple[int, ...]]:
+    def _move(self, codes, offsets, depth: int, level: int) -> tuple[int, int, list[int]]:
+        """An alternative as ``(the terminal it begins with or -1, the rule after it or 0, the rest
+        right to left)``."""
         rules = self.tables.rules
         entries = [self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
                    for c, off in zip(codes, offsets)]
-        lead = ~entries.pop(0) if entries and entries[0] < 0 else None
-        first = entries.pop(0) if entries and entries[0] > 0 else 0
-        text, reach = ("", 0) if lead is None else (self.texts[lead], self.reach[lead])
-        return text, reach, first, tuple(reversed(entries))
+        lead = ~entries.pop(0) if entries and entries[0] < 0 else -1
+        then = entries.pop(0) if entries and entries[0] > 0 else 0
+        return lead, then, entries[::-1]
+
+    def room(self, size: int) -> None:
+        """A stack of ``size`` entries at least (what it holds is kept)."""
+        while len(self.stack) < size:
+            self.stack = _grown(self.stack)
+
+    def children(self, s: int, k: int) -> tuple[int, ...]:
+        """The rule states alternative ``k`` of state ``s`` expands into, to be pushed (leftmost last)."""
+        if self.first[s] < 0:
+            self.build(s)
+        m = self.first[s] + k
+        rest = [self.rest[j] for j in range(self.rest_from[m], self.rest_to[m])]
+        return tuple(e for e in rest if e > 0) + ((self.then[m],) if self.then[m] else ())
+
+
+def _room(size: int) -> array:
+    """``size`` zero ints, for :class:`Expansions`."""
+    return array("i", bytes(4 * size))
+
+
+def _grown(ints) -> array:
+    """A copy of an array of ints (or a view of one) with twice its room."""
+    grown = _room(2 * len(ints))
+    memoryview(grown)[:len(ints)] = memoryview(ints)
+    return grown
 
 
 class Mapper:
@@ -197,10 +252,11 @@ class Mapper:
         (Depths and levels are in the states, see :class:`Expansions`; a rule that comes first in an
         alternative is expanded at once, not pushed and popped.)
         """
+        genome = genome if type(genome) is tuple else tuple(genome)
         try:
             return _map(self.expansions, genome, self.limits.max_tree_depth, self.limits.max_wraps)
         except OverflowError:  # compiled, a codon beyond a machine int: the same choices, from small codons
-            return _map(self.expansions, [c % self.period for c in genome], self.limits.max_tree_depth,
+            return _map(self.expansions, tuple([c % self.period for c in genome]), self.limits.max_tree_depth,
                         self.limits.max_wraps)
 
     def subtrees(self, genome: Genome) -> list[tuple[int, int, int]] | None:
@@ -230,25 +286,25 @@ class Mapper:
             else:
                 k = 0
             kids = get(s * wide + k)
-            extend(kids if kids is not None else self._children(s, k))
+            if kids is None:
+                kids = children[s * wide + k] = x.children(s, k)
+                counts = x.counts  # laying out may have grown it
+            extend(kids)
         return out
 
-    def _children(self, s: int, k: int) -> tuple[int, ...]:
-        """The rule states alternative ``k`` of state ``s`` expands into, to be pushed (leftmost last)."""
-        _, _, first, rest = (self.expansions.alts[s] or self.expansions.build(s))[k]
-        kids = self.children[s * self.wide + k] = tuple(e for e in rest if e > 0) + ((first,) if first else ())
-        return kids
 
-
-def _map(x: Expansions, genome: Genome, max_tree: int, wraps_left: int) -> tuple[str | None, int, int]:
-    """:meth:`Mapper.map`'s loop (a function of its own, which the compiled core types)."""
-    alts, counts, texts, reach = x.alts, x.counts, x.texts, x.reach
-    stack = [x.root]
+def _map(x: Expansions, genome: tuple[int, ...], max_tree: int, wraps_left: int) -> tuple[str | None, int, int]:
+    """:meth:`Mapper.map`'s loop (a function of its own, which the compiled core types). A state not
+    yet laid out is laid out, and a stack too small grown, and the map starts again."""
+    texts, counts, first, reach, rest, stack = x.texts, x.counts, x.first, x.reach, x.rest, x.stack
+    lead, far, then, rest_from, rest_to = x.lead, x.far, x.then, x.rest_from, x.rest_to
     out: list[str] = []
     top = i = wraps = 0
     n = len(genome)
-    while stack:
-        s = stack.pop()
+    stack[0], size = x.root, 1
+    while size:
+        size -= 1
+        s = stack[size]
         if s < 0:
             out.append(texts[~s])
             if reach[~s] > top:
@@ -270,18 +326,23 @@ def _map(x: Expansions, genome: Genome, max_tree: int, wraps_left: int) -> tuple
                 i += 1
             else:  # TOO_DEEP
                 return None, i + wraps * n, top
-            moves = alts[s]
-            if moves is None:
-                moves = x.build(s)
-            lead, far, s, rest = moves[k]
-            if lead:
-                out.append(lead)
-                if far > top:
-                    top = far
+            if first[s] < 0:
+                x.build(s)
+                return _map(x, genome, max_tree, wraps_left)
+            m = first[s] + k
+            if lead[m] >= 0:
+                out.append(texts[lead[m]])
+                if far[m] > top:
+                    top = far[m]
                     if top > max_tree:
                         return None, i + wraps * n, top
-            if rest:
-                stack.extend(rest)
+            s = then[m]
+            if size + rest_to[m] - rest_from[m] > len(stack):
+                x.room(size + rest_to[m] - rest_from[m])
+                return _map(x, genome, max_tree, wraps_left)
+            for j in range(rest_from[m], rest_to[m]):
+                stack[size] = rest[j]
+                size += 1
     return "".join(out), i + wraps * n, top
 
 
