@@ -12,11 +12,11 @@ cdef class Draws:
     cdef tuple state
 
     @cython.locals(y=cython.uint)
-    cdef unsigned int word(self)
+    cdef unsigned int word(self) noexcept
     @cython.locals(y=cython.uint, k=Py_ssize_t)
-    cdef void _twist(self)
+    cdef void _twist(self) noexcept
     @cython.locals(low=cython.ulonglong, high=cython.ulonglong)
-    cdef unsigned long long bits(self, Py_ssize_t k)
+    cdef unsigned long long bits(self, Py_ssize_t k) noexcept
     @cython.locals(k=Py_ssize_t, m=Py_ssize_t, r=cython.ulonglong)
     cpdef Py_ssize_t below(self, Py_ssize_t n) except? -1
     @cython.locals(a=cython.uint, b=cython.uint)
