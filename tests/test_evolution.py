@@ -217,10 +217,14 @@ def test_a_neighbour_is_the_repeat_with_one_used_codon_drawn_anew():
 def test_neighbours_replace_their_share_of_the_repeats_spread_evenly(share, replaced):
     engine = _Engine(PAPER, tree_shape, replace(SMALL, neighbours=share), random.Random(1), None)
     grown = engine.fresh(1, set(), 0, 12)
-    calls = []
-    engine.neighbour = lambda genome, mapping, seen: calls.append(len(calls) + 1) or (genome, mapping)
     kept = engine.distinct(grown * 5, set())  # the first is new, the four after it repeats
-    assert len(calls) == len(replaced) and len(kept) == 5 and len({m[0] for _, m in kept}) == 5
+    (genome, _), = grown
+
+    def neighbour(other):  # one codon drawn anew; a new derivation is another genome altogether
+        return len(other) == len(genome) and sum(a != b for a, b in zip(genome, other)) == 1
+
+    assert sum(neighbour(g) for g, _ in kept) == len(replaced) and len(kept) == 5
+    assert len({m[0] for _, m in kept}) == 5
 
 
 def test_neighbours_keep_every_generation_distinct_and_find_what_new_derivations_miss():
@@ -268,10 +272,10 @@ def test_repeats_are_replaced_from_the_ramp_up_to_max_replace_depth():
     engine = _Engine(PAPER, tree_shape, replace(SMALL, max_replace_depth=9), random.Random(1), None)
     depth = lambda grown: max(derive(PAPER, genome).depth() for genome, _ in grown)  # noqa: E731
     assert depth(engine.fresh(60, set(), 0, engine.config.max_replace_depth)) <= 9 < depth(engine.fresh(60, set()))
-    calls = []
-    engine.fresh = lambda count, seen, offset=0, deepest=17: calls.append(deepest) or []
-    engine.distinct([((0,), (None, 1, 0))], set())  # an invalid child, replaced
-    assert calls == [9]
+    invalid = [((0,), (None, 1, 0))] * 60  # invalid children, each replaced by a new derivation
+    assert depth(engine.distinct(invalid, set())) <= 9
+    deeper = _Engine(PAPER, tree_shape, replace(SMALL, max_replace_depth=17), random.Random(1), None)
+    assert depth(deeper.distinct(invalid, set())) > 9
 
 
 def test_replacing_repeats_grows_where_full_cannot_fit():

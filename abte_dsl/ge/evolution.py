@@ -211,8 +211,8 @@ class _Engine:
         cfg = self.config
         genomes = [tuple(g) for g in seeds][:cfg.population]
         if cfg.init == "random":
-            rand = self.draws.below
-            genomes += [tuple(rand(cfg.codon_size) for _ in range(cfg.genome_length))
+            draws = self.draws
+            genomes += [tuple([draws.below(cfg.codon_size) for _ in range(cfg.genome_length)])
                         for _ in range(cfg.population - len(genomes))]
             return [(g, self.mapper.map(g)) for g in genomes]
         return self.ramped(genomes)
@@ -337,7 +337,7 @@ class _Engine:
         phenos = [m[0] for _, m in mapped if m[0] is not None]
         new = [p for p in dict.fromkeys(phenos) if p not in self.cache]
         self.cache.update(zip(new, self.score(new)))
-        self.sizes.update((p, _size(p, self.tree)) for p in new)
+        self.sizes.update([(p, _size(p, self.tree)) for p in new])
         self.evaluations += len(new)
         self.hits += len(phenos) - len(new)
         cache = self.cache

@@ -8,6 +8,15 @@ cdef class Expansions:
     cdef public Py_ssize_t root, states, moves, entries
     cdef readonly int[::1] counts, first, reach, rest, stack, lead, far, then, rest_from, rest_to
 
+@cython.final
+cdef class Mapper:
+    cdef public object grammar, limits, tables, period
+    cdef public Expansions expansions
+    cdef public dict children
+    cdef public Py_ssize_t wide
+
+    cpdef tuple map(self, object genome)
+
 @cython.locals(texts=list, counts="int[::1]", first="int[::1]", reach="int[::1]", rest="int[::1]",
                stack="int[::1]", lead="int[::1]", far="int[::1]", then="int[::1]", rest_from="int[::1]",
                rest_to="int[::1]", out=list, top=Py_ssize_t, i=Py_ssize_t, wraps=Py_ssize_t, n=Py_ssize_t,
