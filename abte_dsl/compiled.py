@@ -25,6 +25,7 @@ MODULES = (
     "abte_dsl.command.cost",
     "abte_dsl.ge.draws",
     "abte_dsl.ge.growth",
+    "abte_dsl.ge.moves",
     "abte_dsl.ge.mapping",
     "abte_dsl.ge.evolution",
     "abte_dsl.runtime.fused",

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from .draws import Draws
+from .moves import Moves, grown, ints
 
 if TYPE_CHECKING:
     from .mapping import Limits, Tables
@@ -35,33 +36,44 @@ class Growth:
     state, filled on first expansion: ``fits`` (alternatives that can still complete, shallowest first,
     so that a drawn 0 is the smallest tree, which Hypothesis shrinks towards), ``deep`` (the recursive
     ones among them, or all of them if none is) and ``pushes[k]`` (what alternative k puts on the stack,
-    right to left: child states, and terminals as ``~code``); ``steps[deep][s]`` lays the same out for the
-    depth-first loop (see :meth:`step`). State 0 stands for "no rule", so states are true ints."""
+    right to left: child states, and terminals as ``~code``). The depth-first loop reads the same laid
+    out as :class:`~.moves.Moves`: per slot ``2·s + deep``, ``count`` options (-1 until laid out) from
+    move ``first``, each option's ``(choice, count)`` in ``pairs`` (``None``: the rule takes no codon).
+    State 0 stands for "no rule", so states are true ints."""
 
     def __init__(self, tables: Tables):
         self.tables = tables
         self.ids: dict[tuple[int, float, float], int] = {}
-        self.rule: list[int] = [-1]  # state 0 is no state: "no rule comes next"
-        self.room: list[tuple[float, float]] = [(0, 0)]
-        self.fits: list[list[int] | None] = [[]]
-        self.deep: list[list[int] | None] = [[]]
-        self.pushes: list[list[tuple[int, ...] | None]] = [[]]
-        self.steps: dict[bool, list[tuple | None]] = {False: [None], True: [None]}
+        self.rule: list[int] = []
+        self.room: list[tuple[float, float]] = []
+        self.fits: list[list[int] | None] = []
+        self.deep: list[list[int] | None] = []
+        self.pushes: list[list[tuple[int, ...] | None]] = []
+        self.moves, self.pairs = Moves(), []
+        self.count, self.first = ints(16), ints(16)
+        self.states = 0
+        self._add(-1, 0, 0)  # state 0 is no state: "no rule comes next"
+        self.fits[0], self.deep[0], self.count[0], self.count[1] = [], [], 0, 0
         self.order = [sorted(range(len(d)), key=lambda k, d=d, p=p: (d[k], p[k]))
                       for d, p in zip(tables.alt_depth, tables.alt_peak)]
 
     def state(self, rule: int, depth_left: float, tree_left: float) -> int:
         key = (rule, depth_left, tree_left)
         if key not in self.ids:
-            self.ids[key] = len(self.rule)
-            self.rule.append(rule)
-            self.room.append((depth_left, tree_left))
-            self.fits.append(None)
-            self.deep.append(None)
-            self.pushes.append([])
-            self.steps[False].append(None)
-            self.steps[True].append(None)
+            self.ids[key] = self.states
+            self._add(rule, depth_left, tree_left)
         return self.ids[key]
+
+    def _add(self, rule: int, depth_left: float, tree_left: float) -> None:
+        if 2 * self.states + 1 >= len(self.count):
+            self.count, self.first = grown(self.count), grown(self.first)
+        self.rule.append(rule)
+        self.room.append((depth_left, tree_left))
+        self.fits.append(None)
+        self.deep.append(None)
+        self.pushes.append([])
+        self.count[2 * self.states] = self.count[2 * self.states + 1] = -1
+        self.states += 1
 
     def root(self, target: int, limits: Limits) -> int:
         return self.state(self.tables.start, min(target, limits.max_derivation_depth), limits.max_tree_depth)
@@ -71,30 +83,25 @@ class Growth:
         fits = [k for k in self.order[r] if t.alt_depth[r][k] <= depth_left and t.alt_peak[r][k] <= tree_left]
         count = t.counts[r]
         pushes: list[tuple[int, ...] | None] = [None] * count
-        moves: list[tuple | None] = [None] * count
         for k in fits:
             pushes[k] = tuple(self.state(c, depth_left - 1, tree_left - off) if c < t.rules else ~c
                               for c, off in zip(reversed(t.alt_symbols[r][k]), reversed(t.offsets[r][k])))
-            moves[k] = self._move((k, count) if count > 1 else None, pushes[k])
         self.pushes[s] = pushes
         self.deep[s] = [k for k in fits if t.recursive[r][k]] or fits
         self.fits[s] = fits
-        for deep, options in ((False, fits), (True, self.deep[s])):
-            self.steps[deep][s] = (options, len(options), [moves[k] for k in options])
+        for deep, options in ((0, fits), (1, self.deep[s])):
+            self.count[2 * s + deep], self.first[2 * s + deep] = len(options), self.moves.size
+            for k in options:
+                self._lay_out((k, count) if count > 1 else None, pushes[k])
 
-    def _move(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> tuple:
-        """An alternative as ``(the (choice, count) it records or None, leading text or "", first rule's
-        state or 0, the rest as pushed)``."""
+    def _lay_out(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> None:
+        """An alternative as a move (its leading terminal, first rule's state and the rest as pushed),
+        with the ``(choice, count)`` it records."""
         entries = list(pushes)
-        lead = self.tables.texts[~entries.pop()] if entries and entries[-1] < 0 else ""
-        first = entries.pop() if entries and entries[-1] > 0 else 0
-        return pair, lead, first, tuple(entries)
-
-    def step(self, s: int, deep: bool) -> tuple:
-        """``(options, how many, the move each makes: see _move)``."""
-        if self.fits[s] is None:
-            self.build(s)
-        return self.steps[deep][s]
+        lead = ~entries.pop() if entries and entries[-1] < 0 else -1
+        then = entries.pop() if entries and entries[-1] > 0 else 0
+        self.moves.add(lead, 0, then, entries)
+        self.pairs.append(pair)
 
     def options(self, s: int, deep: bool) -> list[int]:
         if self.fits[s] is None:
@@ -131,7 +138,7 @@ def grow_derivation(tables: Tables, rng: Source | None, target: int, limits: Lim
 
 def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: bool, max_nodes: int) -> Grown | None:
     """Expand the leftmost open rule each time, writing its terminals as they come."""
-    texts, steps = growth.tables.texts, growth.steps[full]  # steps is filled in place by growth.step
+    texts, pairs, moves = growth.tables.texts, growth.pairs, growth.moves
     exact = pick is None and draws is not None and draws.exact
     stack, choices, out = [root], [], []
     expanded = 0
@@ -144,20 +151,25 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
             expanded += 1
             if expanded > max_nodes:
                 return None
-            options, n, moves = steps[s] or growth.step(s, full)
+            slot = 2 * s + full
+            if growth.count[slot] < 0:
+                growth.build(s)
+            n = growth.count[slot]
             if not n:
                 return None
             if exact:  # j = index of draws.choice(options)
                 j = draws.below(n)
             else:
+                options = growth.options(s, full)
                 j = options.index(pick(options) if pick is not None else draws.choice(options))
-            pair, lead, s, rest = moves[j]
-            if pair:
-                choices.append(pair)
-            if lead:
-                out.append(lead)
-            if rest:
-                stack.extend(rest)
+            m = growth.first[slot] + j
+            if pairs[m] is not None:
+                choices.append(pairs[m])
+            if moves.lead[m] >= 0:
+                out.append(texts[moves.lead[m]])
+            s = moves.then[m]
+            for e in range(moves.rest_from[m], moves.rest_to[m]):
+                stack.append(moves.rest[e])
     return choices, "".join(out)
 
 

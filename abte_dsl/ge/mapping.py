@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import math
 import random
-from array import array
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .draws import Draws
 from .grammar import MAX_DERIVATION_DEPTH, MAX_TREE_DEPTH, Grammar, Symbol, alternative_levels, terminal_levels
 from .growth import CODON_SIZE, CODON_SIZE_LIMIT, MAX_GROWN, Growth, encode, grow, grow_derivation
+from .moves import Moves, grown, ints
 
 __all__ = ["CODON_SIZE", "CODON_SIZE_LIMIT", "MAX_GROWN", "Derivation", "Limits", "Mapper", "Tables", "derive", "encode", "grow",
            "grow_derivation", "map_genome", "merged", "sample", "sample_genomes"]
@@ -112,18 +112,15 @@ class Tables:
 
 class Expansions:
     """The mapping's states ``(rule, derivation depth, XML level)``, numbered as they are first reached,
-    and per state, laid out on first use, what each alternative does — its *move* — in flat arrays of
-    ints, so that the mapper's loop reads no Python object but the terminals' texts.
+    and per state, laid out on first use, what each alternative does (:class:`~.moves.Moves`), so that
+    the mapper's loop reads no Python object but the terminals' texts.
 
     Per state ``s``: ``counts[s]`` alternatives and ``first[s]``, the move of its alternative 0 (-1 until
-    laid out; alternative ``k``'s is ``first[s] + k``). Per move ``m``: ``lead[m]``, the terminal it
-    begins with (-1: none) and ``far[m]``, how deep that terminal's tags reach; ``then[m]``, the rule
-    that follows it (or 0), which the mapper expands next without pushing it; and ``rest[rest_from[m]:
-    rest_to[m]]``, the entries after those, right to left. The depth and level a symbol sits at follow
-    from its parent's, so they are baked in: a rule entry is a state id (from 2), a terminal entry is
-    ``~t`` for terminal ``t`` (``texts[t]``, whose tags reach ``reach[t]`` deep), and a rule at the
-    derivation bound is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where
-    the mapper meets it, as a depth counter would. ``stack`` is the mapper's, grown as a map needs."""
+    laid out; alternative ``k``'s is ``first[s] + k``). The depth and level a symbol sits at follow from
+    its parent's, so they are baked in: a rule entry is a state id (from 2), a terminal entry is ``~t``
+    for terminal ``t`` (``texts[t]``, whose tags reach ``reach[t]`` deep), and a rule at the derivation
+    bound is the state :data:`TOO_DEEP`, whose zero alternatives make the genome invalid where the
+    mapper meets it, as a depth counter would. ``stack`` is the mapper's, grown as a map needs."""
 
     TOO_DEEP = 1
 
@@ -133,9 +130,9 @@ class Expansions:
         self.place: list[tuple[int, int, int]] = []
         self.terminal_ids: dict[tuple[int, int], int] = {}
         self.texts: list[str] = []
-        self.states = self.moves = self.entries = 0  # how many of each are laid out
-        self.counts, self.first, self.reach, self.rest, self.stack = (_room(16) for _ in range(5))
-        self.lead, self.far, self.then, self.rest_from, self.rest_to = (_room(16) for _ in range(5))
+        self.moves = Moves()
+        self.states = 0
+        self.counts, self.first, self.reach, self.stack = ints(16), ints(16), ints(16), ints(16)
         self._add((-1, 0, 0), 0)  # 0: no rule
         self._add((-1, 0, 0), 0)  # TOO_DEEP
         self.root = self.state(tables.start, 0, 0)
@@ -151,7 +148,7 @@ class Expansions:
 
     def _add(self, place: tuple[int, int, int], count: int) -> None:
         if self.states == len(self.counts):
-            self.counts, self.first = _grown(self.counts), _grown(self.first)
+            self.counts, self.first = grown(self.counts), grown(self.first)
         self.place.append(place)
         self.counts[self.states], self.first[self.states] = count, -1
         self.states += 1
@@ -161,7 +158,7 @@ class Expansions:
         if key not in self.terminal_ids:
             t = self.terminal_ids[key] = len(self.texts)
             if t == len(self.reach):
-                self.reach = _grown(self.reach)
+                self.reach = grown(self.reach)
             self.texts.append(self.tables.texts[code])
             self.reach[t] = level + self.tables.peaks[code]
         return ~self.terminal_ids[key]
@@ -170,21 +167,9 @@ class Expansions:
         """Lay out state ``s``'s moves."""
         t, (r, depth, level) = self.tables, self.place[s]
         moves = [self._move(codes, offsets, depth, level) for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
-        self.first[s] = self.moves
+        self.first[s] = self.moves.size
         for lead, then, rest in moves:
-            m = self.moves
-            if m == len(self.lead):
-                self.lead, self.far, self.then = _grown(self.lead), _grown(self.far), _grown(self.then)
-                self.rest_from, self.rest_to = _grown(self.rest_from), _grown(self.rest_to)
-            while self.entries + len(rest) > len(self.rest):
-                self.rest = _grown(self.rest)
-            self.lead[m], self.far[m] = lead, (self.reach[lead] if lead >= 0 else 0)
-            self.then[m], self.rest_from[m] = then, self.entries
-            for e in rest:
-                self.rest[self.entries] = e
-                self.entries += 1
-            self.rest_to[m] = self.entries
-            self.moves += 1
+            self.moves.add(lead, self.reach[lead] if lead >= 0 else 0, then, rest)
 
     def _move(self, codes, offsets, depth: int, level: int) -> tuple[int, int, list[int]]:
         """An alternative as ``(the terminal it begins with or -1, the rule after it or 0, the rest
@@ -199,27 +184,15 @@ class Expansions:
     def room(self, size: int) -> None:
         """A stack of ``size`` entries at least (what it holds is kept)."""
         while len(self.stack) < size:
-            self.stack = _grown(self.stack)
+            self.stack = grown(self.stack)
 
     def children(self, s: int, k: int) -> tuple[int, ...]:
         """The rule states alternative ``k`` of state ``s`` expands into, to be pushed (leftmost last)."""
         if self.first[s] < 0:
             self.build(s)
         m = self.first[s] + k
-        rest = [self.rest[j] for j in range(self.rest_from[m], self.rest_to[m])]
-        return tuple(e for e in rest if e > 0) + ((self.then[m],) if self.then[m] else ())
-
-
-def _room(size: int) -> array:
-    """``size`` zero ints, for :class:`Expansions`."""
-    return array("i", bytes(4 * size))
-
-
-def _grown(ints) -> array:
-    """A copy of an array of ints (or a view of one) with twice its room."""
-    grown = _room(2 * len(ints))
-    memoryview(grown)[:len(ints)] = memoryview(ints)
-    return grown
+        then = self.moves.then[m]
+        return tuple(e for e in self.moves.pushed(m) if e > 0) + ((then,) if then else ())
 
 
 class Mapper:
@@ -296,8 +269,9 @@ class Mapper:
 def _map(x: Expansions, genome: tuple[int, ...], max_tree: int, wraps_left: int) -> tuple[str | None, int, int]:
     """:meth:`Mapper.map`'s loop (a function of its own, which the compiled core types). A state not
     yet laid out is laid out, and a stack too small grown, and the map starts again."""
-    texts, counts, first, reach, rest, stack = x.texts, x.counts, x.first, x.reach, x.rest, x.stack
-    lead, far, then, rest_from, rest_to = x.lead, x.far, x.then, x.rest_from, x.rest_to
+    texts, counts, first, reach, stack, moves = x.texts, x.counts, x.first, x.reach, x.stack, x.moves
+    lead, far, then, rest = moves.lead, moves.reach, moves.then, moves.rest
+    rest_from, rest_to = moves.rest_from, moves.rest_to
     out: list[str] = []
     top = i = wraps = 0
     n = len(genome)
