@@ -13,7 +13,7 @@ cdef class Growth:
 
 @cython.locals(texts=list, pairs=list, moves=Moves, exact=bint, stack=list, choices=list, out=list,
                expanded=Py_ssize_t, s=Py_ssize_t, slot=Py_ssize_t, n=Py_ssize_t, j=Py_ssize_t, m=Py_ssize_t,
-               e=Py_ssize_t)
+               t=Py_ssize_t, a=Py_ssize_t, b=Py_ssize_t)
 cpdef tuple _depth_first(Growth growth, Draws draws, object pick, Py_ssize_t root, bint full,
                          Py_ssize_t max_nodes)
 

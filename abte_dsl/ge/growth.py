@@ -100,7 +100,7 @@ class Growth:
         entries = list(pushes)
         lead = ~entries.pop() if entries and entries[-1] < 0 else -1
         then = entries.pop() if entries and entries[-1] > 0 else 0
-        self.moves.add(lead, 0, then, entries)
+        self.moves.add(lead, then, entries)
         self.pairs.append(pair)
 
     def options(self, s: int, deep: bool) -> list[int]:
@@ -165,11 +165,14 @@ def _depth_first(growth: Growth, draws: Draws | None, pick, root: int, full: boo
             m = growth.first[slot] + j
             if pairs[m] is not None:
                 choices.append(pairs[m])
-            if moves.lead[m] >= 0:
-                out.append(texts[moves.lead[m]])
+            t = moves.lead[m]
+            if t >= 0:
+                out.append(texts[t])
             s = moves.then[m]
-            for e in range(moves.rest_from[m], moves.rest_to[m]):
-                stack.append(moves.rest[e])
+            a, b = moves.rest_from[m], moves.rest_to[m]
+            while a < b:
+                stack.append(moves.rest[a])
+                a += 1
     return choices, "".join(out)
 
 

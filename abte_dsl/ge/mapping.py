@@ -169,7 +169,7 @@ class Expansions:
         moves = [self._move(codes, offsets, depth, level) for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
         self.first[s] = self.moves.size
         for lead, then, rest in moves:
-            self.moves.add(lead, self.reach[lead] if lead >= 0 else 0, then, rest)
+            self.moves.add(lead, then, rest)
 
     def _move(self, codes, offsets, depth: int, level: int) -> tuple[int, int, list[int]]:
         """An alternative as ``(the terminal it begins with or -1, the rule after it or 0, the rest
@@ -270,8 +270,7 @@ def _map(x: Expansions, genome: tuple[int, ...], max_tree: int, wraps_left: int)
     """:meth:`Mapper.map`'s loop (a function of its own, which the compiled core types). A state not
     yet laid out is laid out, and a stack too small grown, and the map starts again."""
     texts, counts, first, reach, stack, moves = x.texts, x.counts, x.first, x.reach, x.stack, x.moves
-    lead, far, then, rest = moves.lead, moves.reach, moves.then, moves.rest
-    rest_from, rest_to = moves.rest_from, moves.rest_to
+    lead, then, rest, rest_from, rest_to = moves.lead, moves.then, moves.rest, moves.rest_from, moves.rest_to
     out: list[str] = []
     top = i = wraps = 0
     n = len(genome)
@@ -300,23 +299,27 @@ def _map(x: Expansions, genome: tuple[int, ...], max_tree: int, wraps_left: int)
                 i += 1
             else:  # TOO_DEEP
                 return None, i + wraps * n, top
-            if first[s] < 0:
+            m = first[s]
+            if m < 0:
                 x.build(s)
                 return _map(x, genome, max_tree, wraps_left)
-            m = first[s] + k
-            if lead[m] >= 0:
-                out.append(texts[lead[m]])
-                if far[m] > top:
-                    top = far[m]
+            m += k
+            t = lead[m]
+            if t >= 0:
+                out.append(texts[t])
+                if reach[t] > top:
+                    top = reach[t]
                     if top > max_tree:
                         return None, i + wraps * n, top
             s = then[m]
-            if size + rest_to[m] - rest_from[m] > len(stack):
-                x.room(size + rest_to[m] - rest_from[m])
+            a, b = rest_from[m], rest_to[m]
+            if size + b - a > len(stack):
+                x.room(size + b - a)
                 return _map(x, genome, max_tree, wraps_left)
-            for j in range(rest_from[m], rest_to[m]):
-                stack[size] = rest[j]
+            while a < b:
+                stack[size] = rest[a]
                 size += 1
+                a += 1
     return "".join(out), i + wraps * n, top
 
 

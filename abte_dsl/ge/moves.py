@@ -15,24 +15,23 @@ from collections.abc import Sequence
 
 
 class Moves:
-    """Move ``m`` begins with terminal ``lead[m]`` (-1: none), whose tags reach ``reach[m]`` deep, then
-    expands state ``then[m]`` (0: none), and pushes ``rest[rest_from[m]:rest_to[m]]``; ``size`` moves
-    are laid out."""
+    """Move ``m`` begins with terminal ``lead[m]`` (-1: none), then expands state ``then[m]`` (0: none),
+    and pushes ``rest[rest_from[m]:rest_to[m]]``; ``size`` moves are laid out."""
 
     def __init__(self):
-        self.lead, self.reach, self.then, self.rest_from, self.rest_to = (ints(16) for _ in range(5))
+        self.lead, self.then, self.rest_from, self.rest_to = ints(16), ints(16), ints(16), ints(16)
         self.rest = ints(64)
         self.size = self.entries = 0
 
-    def add(self, lead: int, reach: int, then: int, rest: Sequence[int]) -> int:
+    def add(self, lead: int, then: int, rest: Sequence[int]) -> int:
         """Lay out one move; its number."""
         m = self.size
         if m == len(self.lead):
-            self.lead, self.reach, self.then = grown(self.lead), grown(self.reach), grown(self.then)
+            self.lead, self.then = grown(self.lead), grown(self.then)
             self.rest_from, self.rest_to = grown(self.rest_from), grown(self.rest_to)
         while self.entries + len(rest) > len(self.rest):
             self.rest = grown(self.rest)
-        self.lead[m], self.reach[m], self.then[m], self.rest_from[m] = lead, reach, then, self.entries
+        self.lead[m], self.then[m], self.rest_from[m] = lead, then, self.entries
         for e in rest:
             self.rest[self.entries] = e
             self.entries += 1
