@@ -13,7 +13,7 @@ cdef class Draws:
 
     @cython.locals(y=cython.uint)
     cdef unsigned int word(self) noexcept
-    @cython.locals(y=cython.uint, k=Py_ssize_t)
+    @cython.locals(y=cython.uint, k=Py_ssize_t, after=Py_ssize_t, ahead=Py_ssize_t)
     cdef void _twist(self) noexcept
     @cython.locals(low=cython.ulonglong, high=cython.ulonglong)
     cdef unsigned long long bits(self, Py_ssize_t k) noexcept

@@ -80,9 +80,12 @@ class Draws:
 
     def _twist(self) -> None:
         """The next N state words, in place (CPython's three loops are this one, read modulo N)."""
+        after, ahead = 1, M  # k + 1 and k + M, modulo N
         for k in range(N):
-            y = (self.mt[k] & UPPER) | (self.mt[(k + 1) % N] & LOWER)
-            self.mt[k] = self.mt[(k + M) % N] ^ (y >> 1) ^ (MATRIX_A if y & 1 else 0)
+            y = (self.mt[k] & UPPER) | (self.mt[after] & LOWER)
+            self.mt[k] = self.mt[ahead] ^ (y >> 1) ^ (MATRIX_A if y & 1 else 0)
+            after = after + 1 if after < N - 1 else 0
+            ahead = ahead + 1 if ahead < N - 1 else 0
         self.index = 0
 
     def bits(self, k: int) -> int:
