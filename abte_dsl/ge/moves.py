@@ -13,6 +13,8 @@ from __future__ import annotations
 from array import array
 from collections.abc import Sequence
 
+COMPILED = not __file__.endswith(".py")  # this module, as the process imported it
+
 
 class Moves:
     """Move ``m`` begins with terminal ``lead[m]`` (-1: none), then expands state ``then[m]`` (0: none),
@@ -44,13 +46,16 @@ class Moves:
         return [self.rest[j] for j in range(self.rest_from[m], self.rest_to[m])]
 
 
-def ints(size: int) -> array:
-    """``size`` zero ints (C ints: the ids and counts of a grammar's tables fit)."""
-    return array("i", bytes(4 * size))
+def ints(size: int) -> array | list[int]:
+    """``size`` zero ints: C ints when compiled (the ids and counts of a grammar's tables fit), read as
+    typed views; plain Python reads a list faster."""
+    return array("i", bytes(4 * size)) if COMPILED else [0] * size
 
 
-def grown(values) -> array:
-    """A copy of an array of ints (or a view of one) with twice its room."""
+def grown(values) -> array | list[int]:
+    """A copy of :func:`ints` (or a view of them) with twice the room."""
+    if not COMPILED:
+        return list(values) + [0] * len(values)
     out = ints(2 * len(values))
     memoryview(out)[:len(values)] = memoryview(values)
     return out
