@@ -10,8 +10,7 @@ cpdef list _one_point(Draws draws, tuple ga, tuple gb, Py_ssize_t ba, Py_ssize_t
 cpdef double _mean(list values) except? -1.0
 cpdef Py_ssize_t _size(str phenotype, bint tree) except -1
 
-@cython.final
-cdef class _Engine:
+cdef class _Engine:  # not final: bench/ge.py runs its straightforward parts in a subclass
     cdef public object mapper, fitness, config, rng, executor
     cdef public bint tree
     cdef public Draws draws
