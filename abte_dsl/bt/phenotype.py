@@ -2,7 +2,7 @@
 
 A phenotype is the GE's output and is parsed once per new individual, so the grammar's own form (tags
 back to back, no attributes, no whitespace) takes a fast path without lxml: the text is read as pieces
-``<Tag``, ``</Tag`` and ``<Tag/`` up to each ``>``, each one lookup (:func:`entries`). Anything else, and
+``<Tag``, ``</Tag`` and ``<Tag/`` up to each ``>``, each known in one pass (:func:`entries`). Anything else, and
 anything wrong, goes through :func:`~abte_dsl.bt.xml.parse_fragment`, the full checked parser, for its
 checks and messages; the fast path accepts only what that accepts, and builds the same tree. The fast
 path flattens the text first (:func:`flatten`: the nodes in preorder as ints, no object per node, with
