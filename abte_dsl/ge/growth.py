@@ -92,16 +92,8 @@ class Growth:
         for deep, options in ((0, fits), (1, self.deep[s])):
             self.count[2 * s + deep], self.first[2 * s + deep] = len(options), self.moves.size
             for k in options:
-                self._lay_out((k, count) if count > 1 else None, pushes[k])
-
-    def _lay_out(self, pair: tuple[int, int] | None, pushes: tuple[int, ...]) -> None:
-        """An alternative as a move (its leading terminal, first rule's state and the rest as pushed),
-        with the ``(choice, count)`` it records."""
-        entries = list(pushes)
-        lead = ~entries.pop() if entries and entries[-1] < 0 else -1
-        then = entries.pop() if entries and entries[-1] > 0 else 0
-        self.moves.add(lead, then, entries)
-        self.pairs.append(pair)
+                self.moves.lay_out(pushes[k])
+                self.pairs.append((k, count) if count > 1 else None)
 
     def options(self, s: int, deep: bool) -> list[int]:
         if self.fits[s] is None:

@@ -166,20 +166,11 @@ class Expansions:
     def build(self, s: int) -> None:
         """Lay out state ``s``'s moves."""
         t, (r, depth, level) = self.tables, self.place[s]
-        moves = [self._move(codes, offsets, depth, level) for codes, offsets in zip(t.alt_symbols[r], t.offsets[r])]
-        self.first[s] = self.moves.size
-        for lead, then, rest in moves:
-            self.moves.add(lead, then, rest)
-
-    def _move(self, codes, offsets, depth: int, level: int) -> tuple[int, int, list[int]]:
-        """An alternative as ``(the terminal it begins with or -1, the rule after it or 0, the rest
-        right to left)``."""
-        rules = self.tables.rules
-        entries = [self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
-                   for c, off in zip(codes, offsets)]
-        lead = ~entries.pop(0) if entries and entries[0] < 0 else -1
-        then = entries.pop(0) if entries and entries[0] > 0 else 0
-        return lead, then, entries[::-1]
+        rules, first = t.rules, self.moves.size
+        for codes, offsets in zip(t.alt_symbols[r], t.offsets[r]):
+            self.moves.lay_out([self.state(c, depth + 1, level + off) if c < rules else self.terminal(c, level + off)
+                                for c, off in zip(reversed(codes), reversed(offsets))])
+        self.first[s] = first
 
     def room(self, size: int) -> None:
         """A stack of ``size`` entries at least (what it holds is kept)."""

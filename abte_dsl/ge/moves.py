@@ -25,6 +25,14 @@ class Moves:
         self.rest = ints(64)
         self.size = self.entries = 0
 
+    def lay_out(self, pushes: Sequence[int]) -> int:
+        """The move of an alternative whose entries, pushed right to left, are ``pushes``: its leftmost
+        terminal leads, the rule after it is expanded at once; the move's number."""
+        rest = list(pushes)
+        lead = ~rest.pop() if rest and rest[-1] < 0 else -1
+        then = rest.pop() if rest and rest[-1] > 0 else 0
+        return self.add(lead, then, rest)
+
     def add(self, lead: int, then: int, rest: Sequence[int]) -> int:
         """Lay out one move; its number."""
         m = self.size
