@@ -4,11 +4,11 @@ where a C compiler is present (``setup.py``), and which stay plain Python where 
 A compiled module is the same source run without the interpreter's loop (a ``.pxd`` file beside one
 declares for the compiler its hottest loops' small ints and lists, and the classes whose fields its
 neighbours read, the world's robots, the engine and its draws, the grammar's tables, as C structs;
-plain Python never reads it), so a seeded run gives the same individuals, fitnesses and files either way; only its speed
-differs (docs/evolution.md §8). This module names them, tells which ones a process runs compiled, and
-finds a build older than its source (an edited module, or a ``.pxd``, runs as it was built until ``pip
-install -e .`` compiles it again). It imports nothing from the package, so that ``setup.py`` can read
-:data:`MODULES` before anything is built.
+plain Python never reads it), so a seeded run gives the same individuals, fitnesses and files either
+way; only its speed differs (docs/evolution.md §8). This module names them, tells which ones a process
+runs compiled, and finds a build older than its source (an edited module, or a ``.pxd``, runs as it
+was built until ``pip install -e .`` compiles it again). It imports nothing from the package, so that
+``setup.py`` can read :data:`MODULES` before anything is built.
 """
 
 from __future__ import annotations

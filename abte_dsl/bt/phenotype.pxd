@@ -8,7 +8,8 @@ cdef class Tokens:
     cdef public list tags, least, most
     cdef readonly int[::1] step, accept
 
-@cython.locals(step="int[::1]", accept="int[::1]", found=list, node=Py_ssize_t, entry=Py_ssize_t, data=bytes, c=cython.uchar)
+@cython.locals(step="int[::1]", accept="int[::1]", found=list, node=Py_ssize_t, entry=Py_ssize_t, data=bytes,
+               c=cython.uchar)
 cpdef list entries(str text, Tokens tokens)
 
 @cython.locals(found=list, least=list, most=list, codes=list, ends=list, opened="Py_ssize_t[201]",
