@@ -35,7 +35,8 @@
   <auction order="priority" reply_timeout="1.0"/>
   <evolution grammar="../grammars/dynamic_rescue.bnf" population="100" generations="100"
              max_depth="7" crossover="variable_onepoint" crossover_probability="0.75"
-             mutation_probability="0.01" tournament_size="2" elite="1" seed="1" futures="5"/>
+             mutation_probability="0.01" tournament_size="2" elite="1" seed="1" futures="5"
+             duplicates="replace-seen"/>
   <fitness alpha="0.02" beta="0.05" gamma="1" unfinished_penalty="10000">
     <term name="found" weight="-5000"/>
   </fitness>

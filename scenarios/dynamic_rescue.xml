@@ -6,7 +6,10 @@
      (the example plugin "charging" of examples/charging: pip install it, or load abte_charging with the
      plugin option of abte).
      A robot that can charge does not stop for energy (stop_energy 0; the reserve rule keeps 5 % of E0).
-     The GE scores each tree in 5 futures; a victim revealed is worth half a task (the term found). -->
+     The GE scores each tree in 5 futures; a victim revealed is worth half a task (the term found).
+     Table 1's GE, except that a tree already scored in an earlier generation is a repeat and is
+     replaced (duplicates="replace-seen"), so that the GE scores as many distinct trees as random search
+     (docs/experiments.md, "What the GE contributes"). -->
 <scenario format="1" name="dynamic-rescue" plugins="dynamic charging">
   <world width="100" height="100" energy_factor="5">
     <start x="50" y="50"/>
@@ -42,7 +45,8 @@
   <auction order="priority" reply_timeout="1.0"/>
   <evolution grammar="../grammars/dynamic_rescue.bnf" population="100" generations="100"
              max_depth="7" crossover="variable_onepoint" crossover_probability="0.75"
-             mutation_probability="0.01" tournament_size="2" elite="1" seed="1" futures="5"/>
+             mutation_probability="0.01" tournament_size="2" elite="1" seed="1" futures="5"
+             duplicates="replace-seen"/>
   <fitness alpha="0.02" beta="0.05" gamma="1" unfinished_penalty="10000">
     <term name="found" weight="-5000"/>
   </fitness>
