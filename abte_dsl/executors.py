@@ -25,6 +25,7 @@ Cell = TypeVar("Cell")
 
 NO_WORKER_DEADLINE = 60.0  # seconds a Dask sweep waits with cells to run and no worker alive, then fails
 SCHEDULER = Position("--scheduler")  # where a cluster problem is reported: the option that named it
+LOCAL = "local:"  # --scheduler local:N: a LocalCluster of N processes made for the run
 
 
 def timed(evaluate: Callable[[Cell], dict], cell: Cell) -> tuple[Cell, dict, float]:
@@ -70,6 +71,34 @@ def dask_executor(scheduler: str, no_worker_deadline: float = NO_WORKER_DEADLINE
     finally:
         client.cancel([f for f in futures if not f.done()])
         client.close()
+
+
+@contextmanager
+def dask_client(scheduler: str):
+    """A Dask client of ``scheduler``: the cluster at that address, or, for ``local:N``, a LocalCluster of
+    N worker processes (one thread each) made here and closed on exit."""
+    if scheduler.startswith(LOCAL):
+        from dask.distributed import Client, LocalCluster
+
+        workers = local_workers(scheduler)
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as made, \
+                Client(made) as client:
+            yield client
+        return
+    client = connect(scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+def local_workers(scheduler: str) -> int:
+    """N of ``local:N``, or an error naming the option."""
+    count = scheduler[len(LOCAL):]
+    if not count.isdigit() or not 1 <= int(count) <= 256:
+        raise AbteError(f"'{scheduler}' is not a local cluster", SCHEDULER,
+                        "write local:N with N worker processes from 1 to 256, e.g. local:2")
+    return int(count)
 
 
 def label(cell: Cell) -> str:

@@ -21,6 +21,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
+from uuid import uuid4
 
 from . import baselines
 from .bt import xml as btxml
@@ -72,6 +73,8 @@ class RunOptions:
     workers: int = 1
     order: Order | None = None  # overrides the scenario's auction order
     simulation: SimulationOptions = SimulationOptions(btlog=True)  # a run's folder holds the robots' .btlog
+    bids: bool = False  # allocation.json keeps every bid, not only each round's summary
+    scheduler: str | None = None  # evolve the robots on this Dask cluster (an address, or local:N), not locally
 
     def __post_init__(self) -> None:
         """A built-in method or an order given by its name is stored as its enum member; another name
@@ -148,8 +151,9 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
     """Auction, evolve (with ``search``: the GE, or a baseline of the search), splice, simulate."""
     clock, palette, command = Stopwatch(), project.palette, project.command
     grammar = read_grammar(scenario.grammar)
-    with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress, search) as evolver:
-        handshake = auction_scenario(scenario, command, palette, options.order, evolver)
+    with clock("auction + evolution"), \
+            evolvers(scenario, grammar, options.workers, progress, search, options.scheduler) as evolver:
+        handshake = auction_scenario(scenario, command, palette, options.order, evolver, bids=options.bids)
     evolved = handshake.evolved
     final = lambda rid: splice(command, evolved[rid].subtree(palette), palette)
     with clock("splice"):
@@ -272,11 +276,28 @@ def evolve_robot(scenario: Scenario, grammar: Grammar, robot: str, tasks: tuple[
 
 @contextmanager
 def evolvers(scenario: Scenario, grammar: Grammar, workers: int, progress: Callable[[str, str], None] | None = None,
-             search: Search = evolve) -> Iterator[Callable[[str, tuple[TaskSpec, ...]], Future]]:
-    """``evolver(robot, tasks) -> Future[Evolved]`` for EvolveBehaviors: inline for one worker, else processes."""
+             search: Search = evolve, scheduler: str | None = None
+             ) -> Iterator[Callable[[str, tuple[TaskSpec, ...]], Future]]:
+    """``evolver(robot, tasks) -> Future[Evolved]`` for EvolveBehaviors: inline for one worker, else
+    processes, or tasks on the Dask cluster of ``scheduler`` (an address, or ``local:N``). Each robot's GE
+    seeds itself from the run's seed and its id, so where it runs changes nothing in its result."""
     def report(future: Future) -> None:
         if not future.cancelled() and future.exception() is None:
             notify(progress, "evolved", future.result().robot)
+
+    if scheduler:
+        from .executors import dask_client
+
+        with dask_client(scheduler) as client:
+            [shared] = client.scatter([(scenario, grammar)], broadcast=True)  # once per worker, not per robot
+
+            def remote(robot: str, tasks: tuple[TaskSpec, ...]) -> Future:
+                future = client.submit(_evolve_shared, shared, robot, tuple(t.id for t in tasks), search,
+                                       key=f"evolve-{robot}-{uuid4().hex[:12]}")
+                future.add_done_callback(report)
+                return future
+            yield remote
+        return
 
     if workers <= 1:
         def inline(robot: str, tasks: tuple[TaskSpec, ...]) -> Future:
@@ -292,6 +313,11 @@ def evolvers(scenario: Scenario, grammar: Grammar, workers: int, progress: Calla
             future.add_done_callback(report)
             return future
         yield submit
+
+
+def _evolve_shared(shared: tuple[Scenario, Grammar], robot: str, tasks: tuple[str, ...], search: Search) -> Evolved:
+    """:func:`evolve_robot` on a Dask worker, the scenario and grammar scattered to it once."""
+    return evolve_robot(*shared, robot, tasks, search)
 
 
 def notify(progress: Callable[[str, str], None] | None, stage: str, detail: str) -> None:

@@ -13,6 +13,7 @@ import math
 from collections.abc import Sequence
 
 from abte_dsl.command import cost
+from abte_dsl.command.allocation import summarise
 from abte_dsl.command.auction import Allocation, Assignment, Bid, Round
 from abte_dsl.command.protocol import RobotState, TaskSpec
 
@@ -166,4 +167,4 @@ def _sell_by_insertion(team: list[_Route], tasks: list[TaskSpec]) -> list[Round]
         _, index, position, _, _ = tops[best]
         open_[index] = False
         team[best].win(tasks[index], position)
-        rounds.append(Round(tasks[index], team[best].state.id, bids))
+        rounds.append(summarise(tasks[index], team[best].state.id, bids, keep=True))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -147,13 +148,18 @@ def test_no_robot_is_allocated_past_its_reserve(states, tasks, order):
 
 
 @settings(max_examples=60, deadline=None)
-@given(states_st, tasks_st)
-def test_each_round_is_won_by_its_best_bid(states, tasks):
-    for r in auction(states, tasks).rounds:
+@given(states_st, tasks_st, st.sampled_from(Order))
+def test_each_round_is_won_by_its_best_bid(states, tasks, order):
+    for r, summary in zip(auction(states, tasks, order, bids=True).rounds, auction(states, tasks, order).rounds):
+        assert summary == replace(r, bids=())  # the summary is the same with or without every bid
+        assert r.bidders == len(r.bids)
         if r.winner is not None:
             assert r.price == max(b.value for b in r.bids)
             assert r.winner == next(b.robot for b in r.bids if b.value == r.price)
             assert r.margin is None or r.margin >= 0
+            others = [b for b in r.bids if b.robot != r.winner]
+            runner = max(others, key=lambda b: b.value, default=None)  # the first best of the others
+            assert (r.runner_up, r.runner_up_bid) == ((runner.robot, runner.value) if runner else (None, None))
 
 
 # --------------------------------------------------------------------------------------------- examples
@@ -202,8 +208,10 @@ def test_json_has_the_spec_shape_in_execution_order():
     for entry, assignment in zip(doc["allocation"], result.assignments):
         assert [t["id"] for t in entry["tasks"]] == [t.id for t in assignment.tasks]
         assert all(set(t) == {"id", "type", "x", "y"} for t in entry["tasks"])
-    assert len(doc["rounds"]) == 24 and {"task", "winner", "price", "margin", "bids"} <= set(doc["rounds"][0])
-    assert "rounds" not in result.to_json(bids=False)
+    summary = {"task", "winner", "price", "runner_up", "runner_up_bid", "margin", "bidders"}
+    assert len(doc["rounds"]) == 24 and set(doc["rounds"][0]) == summary
+    assert set(auction(team(3), paper_tasks(24), bids=True).to_json()["rounds"][0]) == summary | {"bids"}
+    assert "rounds" not in result.to_json(rounds=False)
 
 
 @pytest.mark.parametrize("energy, unallocated, by_specialists", [(20000, 0, 98), (10000, 60, 27), (2500, 106, 5)])
@@ -236,7 +244,7 @@ def test_reauction_gives_a_dead_robots_unfinished_tasks_to_the_live_ones():
     orphans = first.tasks_of(dead)[2:]  # it finished two, then died
     live = [s for s in states if s.id != dead]
     pending = {s.id: first.tasks_of(s.id) for s in live}
-    again = reauction(orphans, live, pending)
+    again = reauction(orphans, live, pending, bids=True)
     assert dead not in again.plan()
     assert sorted(t for ts in again.plan().values() for t in ts) == sorted(t.id for t in orphans)
     # each live robot bid from where its own pending tasks leave it

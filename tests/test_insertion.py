@@ -165,13 +165,17 @@ def cases() -> dict[str, tuple[list[RobotState], list[TaskSpec]]]:
 
 
 def digest(allocation) -> str:
-    """Every round's winner, task and bids (values exact: ``repr`` round-trips) and the routes, hashed."""
-    return hashlib.sha256(json.dumps(allocation.to_json(), sort_keys=True).encode()).hexdigest()
+    """Every round's winner, task and bids (values exact: ``repr`` round-trips) and the routes, hashed, in
+    the JSON form of the first implementation (a round: task, winner, price, margin, every bid)."""
+    first_form = allocation.to_json(rounds=False) | {"rounds": [
+        {"task": r.task.id, "winner": r.winner, "price": r.price, "margin": r.margin,
+         "bids": [{"robot": b.robot, "task": b.task, "value": b.value} for b in r.bids]} for r in allocation.rounds]}
+    return hashlib.sha256(json.dumps(first_form, sort_keys=True).encode()).hexdigest()
 
 
 def test_the_allocations_are_those_of_the_first_implementation():
     """Pinned on the shipped scenarios and scattered teams: same winners, same order, same prices."""
-    made = {name: auction(*case, "insertion") for name, case in cases().items()}
+    made = {name: auction(*case, "insertion", bids=True) for name, case in cases().items()}
     got = {name: {"plan": {r: " ".join(ts) for r, ts in a.plan().items()}, "digest": digest(a)}
            for name, a in made.items()}
     if os.environ.get("ABTE_UPDATE_GOLDEN"):
@@ -188,6 +192,6 @@ def test_equals_the_first_implementation(states, tasks, seed):
     """Random teams and tasks, plus a scattered case per example: the fast path and the reference agree
     round for round, bids included."""
     reference = _reference()
-    assert auction(states, tasks, "insertion") == reference(states, tasks)
+    assert auction(states, tasks, "insertion", bids=True) == reference(states, tasks)
     more = scattered(seed, 1 + seed % 5, seed % 40)
-    assert auction(*more, "insertion") == reference(*more)
+    assert auction(*more, "insertion", bids=True) == reference(*more)

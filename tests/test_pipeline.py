@@ -72,6 +72,32 @@ def test_same_seed_same_bytes_with_two_workers(serial, tmp_path):
     assert without_seconds(out / "evolution.csv") == without_seconds(serial / "evolution.csv")
 
 
+def test_same_seed_same_bytes_on_a_dask_cluster(serial, tmp_path):
+    """The robots' evolutions on a real two-process LocalCluster, made by ``--scheduler local:2`` and
+    reached at its address by ``--scheduler ADDR``: every file is the local run's, but for wall times."""
+    from dask.distributed import LocalCluster
+
+    local = tmp_path / "local"
+    run_cli("run", str(TINY), "--out", str(local), "--seed", "3", "--scheduler", "local:2", "--no-images")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        remote = tmp_path / "remote"
+        run_cli("run", str(TINY), "--out", str(remote), "--seed", "3", "--scheduler", cluster.scheduler_address,
+                "--no-images")
+    for out in (local, remote):
+        for name in ("robots/R1-1.xml", "robots/R4-1.xml", "metrics.json", "allocation.json", "trace.csv"):
+            assert (out / name).read_bytes() == (serial / name).read_bytes(), name
+        assert without_seconds(out / "evolution.csv") == without_seconds(serial / "evolution.csv")
+
+
+@pytest.mark.parametrize("scheduler, message", [
+    ("local:0", "--scheduler: 'local:0' is not a local cluster"),
+    ("local:two", "--scheduler: 'local:two' is not a local cluster"),
+    ("tcp://127.0.0.1:0x", "--scheduler: 'tcp://127.0.0.1:0x' is not a Dask scheduler address")])
+def test_a_bad_scheduler_is_refused_before_any_work(tmp_path, scheduler, message):
+    result = CliRunner().invoke(main, ["run", str(TINY), "--out", str(tmp_path / "out"), "--scheduler", scheduler])
+    assert result.exit_code == 2 and message in result.stderr and not (tmp_path / "out").exists()
+
+
 def without_seconds(path: Path) -> list[list[str]]:
     """evolution.csv without its wall-time column, the one value that differs between runs."""
     import csv

@@ -43,7 +43,7 @@ def bound_command(scenario_path: str, time_limit: float, output: str, **override
 
     scenario = read_scenario(scenario_path, plugins=plugins(), **overrides)
     result = solve(scenario, time_limit)
-    atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(bids=False), indent=2) + "\n")
+    atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(rounds=False), indent=2) + "\n")
     for line in summary(scenario, result):
         click.echo(line)
     click.echo(f"allocation -> {output}", err=True)

@@ -112,6 +112,9 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
 order_option = click.option("--order", type=choice(Order),
                             help="Auction order (default: the scenario's).")
+bids_option = click.option("--bids", is_flag=True,
+                           help="Keep every bid of every round, not only its summary (winner, price, runner-up, "
+                                "how many bid): robots x tasks of them.")
 
 
 def auction_table(allocation):
@@ -139,17 +142,18 @@ def won_cell(task: str, sale) -> str:
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @order_option
 @click.option("--json", "as_json", is_flag=True, help="The allocation as JSON on stdout.")
+@bids_option
 @command_option
 @scenario_options
 @palette_option
-def auction_command(scenario_path, order, as_json, command_path, palettes, **overrides) -> None:
+def auction_command(scenario_path, order, as_json, bids, command_path, palettes, **overrides) -> None:
     """Run the command layer's auction only: who won what, and by how much."""
     import json
 
     from ..command.layer import auction_scenario
 
     scenario, project = load_project(scenario_path, command_path, palettes, **overrides)
-    allocation = auction_scenario(scenario, project.command, project.palette, order).allocation
+    allocation = auction_scenario(scenario, project.command, project.palette, order, bids=bids).allocation
     if as_json:
         click.echo(json.dumps(allocation.to_json(), indent=2))
         return
@@ -206,6 +210,9 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @click.option("--seed", type=int, help="GE seed (default: the scenario's).")
 @click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
+@click.option("--scheduler", metavar="ADDR",
+              help="Evolve the robots on the Dask cluster at this address (e.g. tcp://host:8786), or on a local "
+                   "cluster of N processes made for the run (local:N); the results are those of a local run.")
 @runtime_options
 @click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME", callback=lambda ctx, param, value:
               tuple(failure_option(text) for text in value),
@@ -218,11 +225,12 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               help="Also run these baselines (e.g. greedy,geese) on the same scenario and seed, into "
                    "OUT/compare/<method>/; the report sets them side by side.")
 @order_option
+@bids_option
 @command_option
 @scenario_options
 @palette_option
-def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_port, tick_delay, fail, no_images,
-                no_btlog, as_json, compare, order, command_path, palettes, **overrides) -> None:
+def run_command(scenario_path, out_dir, method, seed, workers, scheduler, runtime, groot_port, tick_delay, fail, no_images,
+                no_btlog, as_json, compare, order, bids, command_path, palettes, **overrides) -> None:
     """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
     import dataclasses
     import json
@@ -238,7 +246,11 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
     simulation = simulation_options(runtime, groot_port, tick_delay, failures=failures)
-    options = RunOptions(method=method, seed=seed, workers=workers, order=order,
+    if scheduler:
+        from ..executors import LOCAL, check_address, local_workers
+
+        local_workers(scheduler) if scheduler.startswith(LOCAL) else check_address(scheduler)
+    options = RunOptions(method=method, seed=seed, workers=workers, order=order, bids=bids, scheduler=scheduler,
                          simulation=dataclasses.replace(simulation, btlog=not no_btlog))
     err = console(stderr=True)
     try:

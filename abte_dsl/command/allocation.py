@@ -1,4 +1,5 @@
-"""What an auction produces: the bids, the rounds, and the allocation of tasks to robots in execution order.
+"""What an auction produces: the rounds (a summary per sale, every bid on request), and the allocation of
+tasks to robots in execution order.
 
 Every order of :mod:`abte_dsl.command.auction` (the SSI orders and the insertion auction) returns an
 :class:`Allocation`, which the appointment carries as task ids per robot (:meth:`Allocation.plan`) and
@@ -7,6 +8,7 @@ Every order of :mod:`abte_dsl.command.auction` (the SSI orders and the insertion
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -21,9 +23,11 @@ class Bid(NamedTuple):
     value: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Round:
-    """One sale: the task sold (or offered and unsold), its winner, and the bids made.
+    """One sale, summarised: the task sold (or offered and unsold), its winner and the winning bid, the
+    runner-up (the best bid of any other robot) and its bid, and how many robots bid; ``bids`` holds every
+    bid only when the auction was asked to keep them (``--bids``): a large auction makes ~10^7.
 
     For ``priority``/``listed`` the bids are every robot's affordable bid on ``task``; for ``global`` and
     ``insertion`` they are each robot's best offer of the round, on whichever task that was.
@@ -31,18 +35,27 @@ class Round:
 
     task: TaskSpec
     winner: str | None
-    bids: tuple[Bid, ...]
-
-    @property
-    def price(self) -> float | None:
-        """The winning bid."""
-        return next((b.value for b in self.bids if b.robot == self.winner and b.task == self.task.id), None)
+    price: float | None = None
+    runner_up: str | None = None
+    runner_up_bid: float | None = None
+    bidders: int = 0
+    bids: tuple[Bid, ...] = ()
 
     @property
     def margin(self) -> float | None:
-        """How much the winner outbid the next best robot (None when nobody else bid)."""
-        others = [b.value for b in self.bids if b.robot != self.winner]
-        return None if self.price is None or not others else self.price - max(others)
+        """How much the winner outbid the runner-up (None when nobody else bid)."""
+        return None if self.price is None or self.runner_up_bid is None else self.price - self.runner_up_bid
+
+
+def summarise(task: TaskSpec, winner: str | None, bids: Sequence[Bid], keep: bool = False) -> Round:
+    """The :class:`Round` of a sale from its bids in team order (the runner-up: the first best of the others)."""
+    price = next((b.value for b in bids if b.robot == winner and b.task == task.id), None)
+    runner = None
+    for b in bids:
+        if b.robot != winner and (runner is None or b.value > runner.value):
+            runner = b
+    return Round(task, winner, price, runner and runner.robot, runner and runner.value, len(bids),
+                 tuple(bids) if keep else ())
 
 
 @dataclass(frozen=True)
@@ -78,13 +91,14 @@ class Allocation:
         unallocated = tuple(t for t in self.unallocated if t.id not in moved) + more.unallocated
         return Allocation(self.order, keep, unallocated, self.rounds + more.rounds)
 
-    def to_json(self, bids: bool = True) -> dict:
-        """SPEC's ``abte auction --json`` form, plus the unallocated tasks and (optionally) every round."""
+    def to_json(self, rounds: bool = True) -> dict:
+        """SPEC's ``abte auction --json`` form, plus the unallocated tasks and (optionally) every round's
+        summary, with its bids when the auction kept them."""
         out = {"order": self.order,
                "allocation": [{"robot": {"id": a.robot, "type": a.type}, "tasks": [_task_json(t) for t in a.tasks]}
                               for a in self.assignments],
                "unallocated": [_task_json(t) for t in self.unallocated]}
-        if bids:
+        if rounds:
             out["rounds"] = [_round_json(r) for r in self.rounds]
         return out
 
@@ -98,5 +112,15 @@ def _task_json(t: TaskSpec) -> dict:
 
 
 def _round_json(r: Round) -> dict:
-    return {"task": r.task.id, "winner": r.winner, "price": r.price, "margin": r.margin,
-            "bids": [{"robot": b.robot, "task": b.task, "value": b.value} for b in r.bids]}
+    out = {"task": r.task.id, "winner": r.winner, "price": r.price, "runner_up": r.runner_up,
+           "runner_up_bid": r.runner_up_bid, "margin": r.margin, "bidders": r.bidders}
+    if r.bids:
+        out["bids"] = [{"robot": b.robot, "task": b.task, "value": b.value} for b in r.bids]
+    return out
+
+
+def round_from_json(obj: dict, task: TaskSpec) -> Round:
+    """A round of :meth:`Allocation.to_json` read back (``task``: its spec, looked up by the caller)."""
+    bids = tuple(Bid(b["robot"], b["task"], b["value"]) for b in obj.get("bids", ()))
+    return Round(task, obj["winner"], obj.get("price"), obj.get("runner_up"), obj.get("runner_up_bid"),
+                 obj.get("bidders", len(bids)), bids)

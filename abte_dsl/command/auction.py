@@ -16,17 +16,18 @@ group by group). Four orders decide which task is sold next:
 
 A task nobody can afford stays unallocated and is reported. Each robot executes its tasks in the order it
 won them (the insertion order: in route order). The :class:`~abte_dsl.command.allocation.Allocation` keeps
-every round's bids so a table can show who won what and by how much.
+a summary of every round (winner, price, runner-up, how many bid) so a table can show who won what and by
+how much; every bid only when asked (``bids=True``, ``--bids``), since they are robots x tasks.
 
-Cost: ``priority``/``listed`` make one bid per robot per task, O(tasks x robots). ``global`` keeps, per robot,
-a heap of its bids on the unassigned tasks; only the winner's bids change in a round (the others' states did
-not move), so a round costs one heap rebuild for the winner plus a look at every robot's best offer:
-O(tasks x (tasks + robots) log tasks) in all, instead of the naive O(tasks^2 x robots).
+Cost: ``priority``/``listed`` make one bid per able robot per task, as one array pass per task over the
+robots that can still afford something (:mod:`abte_dsl.command.virtual`); memory O(robots + tasks).
+``global`` keeps each robot's best offer between rounds and makes offers again only for the winner and
+for the robots whose best offer was the task just sold: O(tasks + robots) memory, one array pass over the
+open tasks per refreshed state.
 """
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from enum import StrEnum
 
@@ -35,6 +36,10 @@ from . import cost
 from .allocation import Allocation, Assignment, Bid, Round
 from .insertion import sell_by_insertion
 from .protocol import RobotState, TaskSpec
+from .virtual import VirtualTeam, sell_globally, sell_in_sequence
+
+__all__ = ["Allocation", "Assignment", "Bid", "Order", "Round", "advance", "auction", "auction_sequence", "offer",
+           "reauction"]
 
 
 class Order(StrEnum):
@@ -100,18 +105,20 @@ def advance(state: RobotState, tasks: Iterable[TaskSpec]) -> RobotState:
 
 # ------------------------------------------------------------------------------------------- auction
 
-def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = Order.PRIORITY) -> Allocation:
-    """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order."""
+def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = Order.PRIORITY,
+            bids: bool = False) -> Allocation:
+    """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order; each round keeps
+    its summary, and every bid only with ``bids``."""
     check_choice(order, Order, "auction order", str)
     _check_unique("robot", (s.id for s in states))
     _check_unique("task", (t.id for t in tasks))
     if order == Order.INSERTION:
-        routes, rounds = sell_by_insertion(states, tasks)
+        routes, rounds = sell_by_insertion(states, tasks, bids)
     else:
-        team = [_Virtual(s) for s in states]
-        rounds = (_sell_globally(team, list(tasks)) if order == Order.GLOBAL
-                  else _sell_in_sequence(team, auction_sequence(tasks, order)))
-        routes = [v.won for v in team]
+        team = VirtualTeam(states, tasks)
+        rounds = (sell_globally(team, tasks, bids) if order == Order.GLOBAL
+                  else sell_in_sequence(team, auction_sequence(tasks, order), bids))
+        routes = team.won
     sold = {t.id for route in routes for t in route}
     return Allocation(order, tuple(Assignment(s.id, s.type, tuple(r)) for s, r in zip(states, routes)),
                       tuple(t for t in tasks if t.id not in sold), tuple(rounds))
@@ -123,14 +130,15 @@ def auction_sequence(tasks: Sequence[TaskSpec], order: str) -> list[TaskSpec]:
 
 
 def reauction(tasks: Sequence[TaskSpec], states: Sequence[RobotState],
-              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = Order.PRIORITY) -> Allocation:
+              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = Order.PRIORITY,
+              bids: bool = False) -> Allocation:
     """Re-auction a dead robot's unfinished ``tasks`` among the live robots in ``states``.
 
     A live robot bids from where it will be once its own ``pending`` tasks are done, so the new tasks go
     after them; ``Allocation.extended`` appends the result to the first allocation.
     """
     pending = pending or {}
-    return auction([advance(s, pending.get(s.id, ())) for s in states], tasks, order)
+    return auction([advance(s, pending.get(s.id, ())) for s in states], tasks, order, bids)
 
 
 def _check_unique(what: str, ids: Iterable[str]) -> None:
@@ -139,70 +147,3 @@ def _check_unique(what: str, ids: Iterable[str]) -> None:
         if one in seen:
             raise AbteError(f"{what} {one} appears twice in the auction")
         seen.add(one)
-
-
-def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec]) -> list[Round]:
-    """Algorithm 1's loop, one task at a time.
-
-    for Tk_j in sequence:
-        for R_i in team (in team order):  B_ij = CalculateBid(virtual R_i, Tk_j), if affordable
-        winner = first R_i with the highest B_ij   (none: Tk_j stays unallocated)
-        Tk_{winner} += Tk_j;  virtual winner moves to Tk_j, pays its energy
-    """
-    rounds = []
-    for task in sequence:
-        bids, best, best_energy, best_value = [], None, 0.0, 0.0
-        for virtual in team:
-            made = virtual.offer(task)
-            if made is None:
-                continue
-            bids.append(Bid(virtual.state.id, task.id, made[0]))
-            if best is None or made[0] > best_value:
-                best, best_value, best_energy = virtual, made[0], made[1]
-        if best is not None:
-            best.win(task, best_energy)
-        rounds.append(Round(task, None if best is None else best.state.id, tuple(bids)))
-    return rounds
-
-
-def _heap_of(virtual: _Virtual, tasks: list[TaskSpec], open_: list[bool]) -> list[tuple[float, int, float]]:
-    """The robot's offers on every open task as a heap keyed (-bid, listed index): best first, ties as listed."""
-    heap = []
-    for index, task in enumerate(tasks):
-        if open_[index] and (made := virtual.offer(task)) is not None:
-            heap.append((-made[0], index, made[1]))
-    heapq.heapify(heap)
-    return heap
-
-
-def _top(heap: list, open_: list[bool]) -> tuple[float, int, float] | None:
-    """The heap's best offer on a still open task, discarding offers on tasks sold meanwhile."""
-    while heap and not open_[heap[0][1]]:
-        heapq.heappop(heap)
-    return heap[0] if heap else None
-
-
-def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec]) -> list[Round]:
-    """Classic SSI: each round sells the single best (robot, task) pair.
-
-    heaps[i] = R_i's offers on the open tasks
-    while some robot can afford an open task:
-        offers = each R_i's best open offer (top of heaps[i])
-        (R_w, Tk_j) = the highest offer; ties: R_w first in team, then Tk_j first as listed
-        Tk_{R_w} += Tk_j;  close Tk_j;  virtual R_w advances;  heaps[w] = rebuilt from R_w's new state
-        (the other robots did not move, so their offers still stand)
-    """
-    open_ = [True] * len(tasks)
-    heaps = [_heap_of(v, tasks, open_) for v in team]
-    rounds = []
-    while True:
-        tops = [_top(h, open_) for h in heaps]
-        bids = tuple(Bid(v.state.id, tasks[t[1]].id, -t[0]) for v, t in zip(team, tops) if t is not None)
-        best = max((i for i, t in enumerate(tops) if t is not None), key=lambda i: -tops[i][0], default=None)
-        if best is None:
-            return rounds
-        _, index, energy = tops[best]
-        open_[index] = False
-        team[best].win(tasks[index], energy)
-        heaps[best] = _heap_of(team[best], tasks, open_)
-        rounds.append(Round(tasks[index], team[best].state.id, bids))

@@ -30,10 +30,11 @@ import time
 from collections import Counter, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Protocol
 
 from .faults import Faults, Link, Rule
-from .protocol import Packet, Reason, Rejection, encode
+from .protocol import Packet, Reason, Rejection, decode, encode
 from .screen import Expectation, Screen
 
 __all__ = ["Bus", "BusStats", "Faults", "Mailbox", "Rule", "SimulatedBus", "ThreadedBus", "Ticker"]
@@ -147,7 +148,7 @@ class Mailbox:
         """Called by the bus when bytes reach this robot: screen them, then queue, answer or count the refusal."""
         answer = None
         with self._cond:
-            verdict = self._screen.admit(data, self._bus.now())
+            verdict = self._screen.admit(data, self._bus.now(), self._bus.decode)
             if isinstance(verdict, Rejection):
                 self._rejected[verdict.reason.value] += 1
                 answer = self._answer_to(verdict)
@@ -182,6 +183,10 @@ class Bus:
         self._mailboxes: dict[str, Mailbox] = {}
         self._counts: Counter[str] = Counter()
         self._activity = 0
+        # A broadcast puts the same bytes in every mailbox: decoded once, its (frozen) packet is shared, so
+        # a TaskInstruction of n tasks to r robots costs n records, not r x n.
+        memo = lru_cache(maxsize=8)(decode)
+        self.decode = lambda data: memo(data) if isinstance(data, (bytes, str)) else decode(data)
 
     # ---- membership and counters
     def join(self, robot: str) -> Mailbox:

@@ -51,13 +51,15 @@ TI, CI, TA, ACK = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointm
 
 @dataclass(frozen=True)
 class HandshakeConfig:
-    """Auction order, the two waits in bus seconds (replies after Notify, then the appointment), and how
-    many times in all each of the auctioneer's packets may be sent to a robot that has not answered."""
+    """Auction order, the two waits in bus seconds (replies after Notify, then the appointment), how
+    many times in all each of the auctioneer's packets may be sent to a robot that has not answered, and
+    whether the allocation keeps every bid (robots x tasks of them) or only each round's summary."""
 
     order: str = Order.PRIORITY
     reply_timeout: float = 1.0
     appoint_timeout: float = 1.0
     tries: int = 10
+    bids: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.tries, bool) or not isinstance(self.tries, int) or self.tries < 1:
@@ -135,7 +137,7 @@ class Auctioneer:
     def calculate_bid(self) -> Status:
         """Run the SSI auction over the states received, in team order."""
         states = [self.states[r] for r in self.team if r in self.states]
-        self.allocation = auction(states, self.tasks, self.config.order)
+        self.allocation = auction(states, self.tasks, self.config.order, self.config.bids)
         return Status.SUCCESS
 
     def allocate_tasks(self) -> Status:
@@ -253,11 +255,11 @@ class Bidder:
         return Status.SUCCESS
 
     def _resolve(self, ids: Sequence[str]) -> tuple[TaskSpec, ...]:
-        known = {t.id: t for t in self.instruction.tasks}
-        unknown = [i for i in ids if i not in known]
+        found = [(i, self.instruction.task(i)) for i in ids]
+        unknown = [i for i, t in found if t is None]
         if unknown:
             log.warning("%s: appointment names unknown tasks %s", self.mailbox.robot, ", ".join(unknown))
-        return tuple(known[i] for i in ids if i in known)
+        return tuple(t for _, t in found if t is not None)
 
     def wake_at(self) -> float:
         if self.instruction is None:

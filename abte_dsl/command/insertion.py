@@ -38,7 +38,7 @@ from heapq import heapify, heappop, heappush, heapreplace
 from itertools import accumulate
 
 from . import cost
-from .allocation import Bid, Round
+from .allocation import Bid, Round, summarise
 from .protocol import RobotState, TaskSpec
 
 IN_TIME, UNTIMED, LATE = 0, 1, 2  # an offer's class: better classes win whatever the added time
@@ -46,10 +46,10 @@ _NOBODY = (LATE + 1, math.inf)  # the key of a robot left without an offer: afte
 _ROUNDING = 1e-9  # relative: how far rounding may take an added time below the work time (a detour is >= 0)
 
 
-def sell_by_insertion(states: Sequence[RobotState],
-                      tasks: Sequence[TaskSpec]) -> tuple[list[list[TaskSpec]], list[Round]]:
+def sell_by_insertion(states: Sequence[RobotState], tasks: Sequence[TaskSpec],
+                      keep: bool = False) -> tuple[list[list[TaskSpec]], list[Round]]:
     """Each round sells the single best insertion over all robots and open tasks; returns each robot's
-    route (team order) and the rounds.
+    route (team order) and the rounds (their bids only with ``keep``).
 
     heaps[i] = R_i's best insertion of every open task, keyed (class, added time, listed index): one heap
                per class, keyed (added time, listed index)
@@ -70,7 +70,7 @@ def sell_by_insertion(states: Sequence[RobotState],
     rounds = []
     while tops and keys[best := min(range(len(tops)), key=keys.__getitem__)] != _NOBODY:
         j, position = tops[best].entry[1:3]
-        rounds.append(Round(board.tasks[j], states[best].id, tuple(filter(None, bids))))
+        rounds.append(summarise(board.tasks[j], states[best].id, list(filter(None, bids)), keep))
         board.is_open[j] = False
         tops[best].route.win(board.tasks[j], position)
         for i in [i for i, k in enumerate(tasks_on_top) if k == j]:  # the winner's top was j too

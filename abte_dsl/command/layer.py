@@ -134,13 +134,14 @@ def task_specs(scenario, tasks=None) -> list[TaskSpec]:
 
 
 def auction_scenario(scenario, command: Document, palette: Palette, order: str | None = None,
-                     evolver: Evolver | None = None, faults=None) -> HandshakeResult:
+                     evolver: Evolver | None = None, faults=None, bids: bool = False) -> HandshakeResult:
     """The command layer on a scenario: the first robot receives the tasks, every robot ticks ``command``
-    on a simulated-time bus; with an ``evolver`` each robot's EvolveBehaviors runs it."""
+    on a simulated-time bus; with an ``evolver`` each robot's EvolveBehaviors runs it. The allocation keeps
+    every bid only with ``bids``."""
     from .bus import Faults, SimulatedBus
 
     config = HandshakeConfig(order=order or scenario.auction.order, reply_timeout=scenario.auction.reply_timeout,
-                             appoint_timeout=scenario.auction.reply_timeout)
+                             appoint_timeout=scenario.auction.reply_timeout, bids=bids)
     return run_handshake(SimulatedBus(faults or Faults()), team_states(scenario), task_specs(scenario), config=config,
                          timeout=math.inf, command=command, palette=palette, evolver=evolver)
 

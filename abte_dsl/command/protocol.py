@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 from ..errors import PacketError
@@ -147,6 +147,7 @@ class TaskInstruction:
     appoint_by: float
     attempt: int = 1
     version: int = VERSION
+    _by_id: dict[str, TaskSpec] | None = field(default=None, init=False, repr=False, compare=False)
     kind = "TaskInstruction"
 
     def __post_init__(self) -> None:
@@ -159,6 +160,13 @@ class TaskInstruction:
         _set(self, "appoint_by", _number("TaskInstruction", "appoint_by", self.appoint_by))
         if self.appoint_by < self.reply_by:
             raise PacketError("TaskInstruction: appoint_by must not come before reply_by")
+
+    def task(self, task_id: str) -> TaskSpec | None:
+        """The task of that id, or None; the index is made once, on the first look-up, and shared by every
+        robot that received this packet (a bus decodes a broadcast once)."""
+        if self._by_id is None:
+            _set(self, "_by_id", {t.id: t for t in self.tasks})
+        return self._by_id.get(task_id)
 
 
 @dataclass(frozen=True, slots=True)

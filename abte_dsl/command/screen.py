@@ -51,8 +51,10 @@ class Screen:
         if exp is not None and exp.auction is not None:
             self.closed.add((kind, exp.auction))
 
-    def admit(self, data: bytes | str, now: float) -> Packet | Rejection:
-        packet = decode(data)
+    def admit(self, data: bytes | str, now: float, decoder=decode) -> Packet | Rejection:
+        """The packet ``data`` holds if this robot takes it now, else the rejection; ``decoder`` is
+        :func:`~abte_dsl.command.protocol.decode` or a bus's memo of it."""
+        packet = decoder(data)
         if isinstance(packet, Rejection):
             return packet
         refusal = self._refusal(packet, now)

@@ -21,7 +21,8 @@ from pathlib import Path
 
 from .. import atomic
 from ..bt import xml as btxml
-from ..command.auction import Allocation, Assignment, Bid, Round
+from ..command.allocation import round_from_json
+from ..command.auction import Allocation, Assignment
 from ..command.layer import task_specs
 from ..command.netbus import check_address
 from ..errors import AbteError, Position
@@ -156,8 +157,7 @@ def allocation_from_json(scenario: Scenario, obj: dict) -> Allocation:
     specs = {t.id: t for t in task_specs(scenario)}
     assignments = tuple(Assignment(a["robot"]["id"], a["robot"]["type"], tuple(specs[t["id"]] for t in a["tasks"]))
                         for a in obj["allocation"])
-    rounds = tuple(Round(specs[r["task"]], r["winner"], tuple(Bid(b["robot"], b["task"], b["value"]) for b in r["bids"]))
-                   for r in obj.get("rounds", ()))
+    rounds = tuple(round_from_json(r, specs[r["task"]]) for r in obj.get("rounds", ()))
     return Allocation(obj["order"], assignments, tuple(specs[t["id"]] for t in obj["unallocated"]), rounds)
 
 
