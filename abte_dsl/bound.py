@@ -35,10 +35,13 @@ and the solve all read the same instance tables; splitting them would only pass 
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from .command import cost
 from .command.auction import Allocation, Assignment
@@ -49,6 +52,7 @@ from .world.scenario import Robot, Scenario, Task
 
 SCALES = tuple(10 ** k for k in range(7))
 HINTS = ("insertion", "priority")  # the auction orders whose allocations start the solver
+TIME_LIMIT = "TIME_LIMIT"  # the status when the limit came before the solver could start
 
 
 def walk_length(terrain: Terrain, x: int, y: int, tx: int, ty: int) -> int:
@@ -114,14 +118,16 @@ class Instance:
         return [t for t in self.tasks if robot.type.capability(t.type.name) > 0
                 and cost.execution_time(t.type.workload, robot.type.capability(t.type.name)) <= t.type.time_limit]
 
-    def leg(self, robot: Robot, here: tuple[int, int], task: Task) -> tuple[float, float] | None:
-        """(time, energy) of walking from ``here`` to ``task`` and doing it; None if unreachable."""
-        d = self.walk(*here, task)
-        if d < 0:
-            return None
-        c = robot.type.capability(task.type.name)
-        return (cost.task_time(d, robot.type.speed, task.type.workload, c),
-                cost.task_energy(d, self.scenario.world.energy_factor, task.type.energy_rate, task.type.workload, c))
+    def legs(self, robot: Robot, points: Sequence[tuple[int, int]], tasks: Sequence[Task]) -> tuple[np.ndarray, np.ndarray]:
+        """(time, energy) of walking from each of ``points`` to each of ``tasks`` and doing it, as two
+        matrices, inf where unreachable: Eq. 1-4 in :mod:`~abte_dsl.command.cost`'s order, element for
+        element."""
+        d = np.array([[self.walk(*p, t) for t in tasks] for p in points], dtype=float).reshape(len(points), len(tasks))
+        c = np.array([robot.type.capability(t.type.name) for t in tasks], dtype=float)
+        workload = np.array([t.type.workload for t in tasks], dtype=float)
+        rate_work = np.array([t.type.energy_rate * t.type.workload for t in tasks], dtype=float)
+        d[d < 0] = np.inf
+        return d / robot.type.speed + workload / c, self.scenario.world.energy_factor * d + rate_work / c
 
 
 def scale_of(values: Sequence[float]) -> tuple[int, bool]:
@@ -151,16 +157,18 @@ def detours_never_help(instance: Instance) -> bool:
     ``walk(a, b) <= walk(a, s) + walk(s, b) + slack`` where ``slack`` is what doing ``s`` costs that
     robot in distance (``V * sigma/C`` for time, ``mu*sigma/C / f`` for energy). Then dropping such tasks
     from a route, the last before a counted one first, never makes a counted task later or poorer."""
-    import numpy as np
-
     scenario = instance.scenario
     every = scenario.tasks
     origins = list(dict.fromkeys([(r.x, r.y) for r in scenario.robots] + [(t.x, t.y) for t in every]))
     walk = lambda points, targets: np.array([[instance.walk(*p, t) for t in targets] for p in points], float)
     a_s, a_b = walk(origins, every), walk(origins, instance.tasks)
     s_b = walk([(t.x, t.y) for t in every], instance.tasks)
-    reach = (a_s[:, :, None] >= 0) & (s_b[None, :, :] >= 0) & (a_b[:, None, :] >= 0)
-    excess = np.where(reach, a_b[:, None, :] - a_s[:, :, None] - s_b[None, :, :], -np.inf).max(axis=(0, 2))
+    a_b = np.where(a_b >= 0, a_b, -np.inf)  # an unreachable b: no detour to compare
+    excess = np.full(len(every), -np.inf)
+    for k in range(len(every)):  # one task s at a time: origins x timed tasks, not the whole cube in memory
+        reach = (a_s[:, k, None] >= 0) & (s_b[None, k, :] >= 0)
+        if reach.any():
+            excess[k] = np.where(reach, a_b - a_s[:, k, None] - s_b[None, k, :], -np.inf).max()
     f = scenario.world.energy_factor
     for rt in {r.type for r in scenario.robots}:
         for k, task in enumerate(every):
@@ -182,13 +190,14 @@ class _RobotModel:
         self.robot, self.tasks = robot, instance.capable(robot)
         start = (robot.x, robot.y)
         here = [start] + [(t.x, t.y) for t in self.tasks]
-        up = (lambda v, s: round(v * s)) if exact else (lambda v, s: math.ceil(v * s - 1e-9))
-        self.costs: dict[tuple[int, int], tuple[int, int]] = {}
-        for i, p in enumerate(here):
-            for j, t in enumerate(self.tasks, 1):
-                made = instance.leg(robot, p, t) if i != j else None
-                if made is not None:
-                    self.costs[(i, j)] = (up(made[0], ts), up(made[1], es))
+        up = (lambda v, s: np.rint(v * s)) if exact else (lambda v, s: np.ceil(v * s - 1e-9))
+        times, energies = instance.legs(robot, here, self.tasks)
+        usable = np.isfinite(times)
+        usable[np.arange(1, len(here)), np.arange(len(self.tasks))] = False  # no arc from a task to itself
+        rows, cols = np.nonzero(usable)
+        pairs = zip(rows.tolist(), (cols + 1).tolist())
+        self.costs: dict[tuple[int, int], tuple[int, int]] = dict(zip(pairs, zip(
+            up(times[rows, cols], ts).astype(np.int64).tolist(), up(energies[rows, cols], es).astype(np.int64).tolist())))
         e0 = robot.type.energy
         self.limit = [0] + [math.floor(t.type.time_limit * ts + 1e-9) for t in self.tasks]
         self.energy_cap = math.floor((1 - cost.RESERVE) * e0 * es + 1e-9)
@@ -198,8 +207,9 @@ class _RobotModel:
 
     def _prune(self) -> None:
         """Drop arcs no route can use in time: into ``j`` after ``i``'s earliest completion."""
-        earliest = {j: min(c[0] for (i, k), c in self.costs.items() if k == j) for j in range(1, len(self.tasks) + 1)
-                    if any(k == j for _, k in self.costs)}
+        earliest: dict[int, int] = {}
+        for (_, j), (dt, _) in self.costs.items():
+            earliest[j] = min(dt, earliest.get(j, dt))
         self.earliest = earliest
         self.costs = {(i, j): c for (i, j), c in self.costs.items()
                       if j in earliest and (i == 0 or i in earliest) and (0 if i == 0 else earliest[i]) + c[0] <= self.limit[j]}
@@ -288,17 +298,36 @@ class _RobotModel:
         return order
 
 
+def _robot_models(instance: Instance, ts: int, exact: bool) -> list[_RobotModel]:
+    """One model per robot; robots of one type at one start share the tables of the first (a copy each, for
+    the variables each builds)."""
+    made: dict[tuple, _RobotModel] = {}
+    models = []
+    for robot in instance.scenario.robots:
+        key = (robot.type, robot.x, robot.y)
+        if key not in made:
+            made[key] = _RobotModel(instance, robot, ts, ts, exact)
+        models.append(copy.copy(made[key]))
+        models[-1].robot = robot
+    return models
+
+
 def solve(scenario: Scenario, time_limit: float = 60.0, workers: int = 2, seed: int = 0,
           prove_energy: bool = False) -> BoundResult:
     """The best allocation found within ``time_limit`` seconds (building the model included) and its
     proven bound. The search starts from the auctions' allocations and stops as soon as the count is
     proven -- before the solver is even called when the auctions reach the first bound (tasks doable at
     all, tasks that fit); the energy of the allocation is then the best found, not proven least, unless
-    ``prove_energy`` keeps the solver searching until the whole objective is optimal (``OPTIMAL``)."""
+    ``prove_energy`` keeps the solver searching until the whole objective is optimal (``OPTIMAL``).
+
+    At the limit it returns what it has: the solver's best allocation and bound (``FEASIBLE``), or, when
+    the limit came before the solver could start (``TIME_LIMIT``), the auctions' allocation and the first
+    bound; ``gap`` says how far apart they are."""
     start = time.perf_counter()
+    deadline = start + time_limit
     instance = Instance(scenario)
     ts, exact = scale_of(_units(scenario, instance.stop))
-    robots = [_RobotModel(instance, r, ts, ts, exact) for r in scenario.robots]
+    robots = _robot_models(instance, ts, exact)
     doable = {t.id for m in robots for j, t in enumerate(m.tasks, 1) if j in m.earliest}
     first = min(len(doable), sum(m.most() for m in robots))  # a bound before any LP: what can be done, what fits
     hint = _auction_routes(scenario, robots)
@@ -306,20 +335,26 @@ def solve(scenario: Scenario, time_limit: float = 60.0, workers: int = 2, seed: 
         {m.robot.id: tuple(t.id for t in r) for m, r in zip(robots, routes) if r}, sum(map(len, routes)),
         max(sum(map(len, routes)), bound), len(instance.tasks), energy / ts, status, exact,
         detours_never_help(instance), time.perf_counter() - start)
+    hinted = lambda status: result(hint, first, sum(m.route_energy(r) for m, r in zip(robots, hint)), status)
     if sum(map(len, hint)) >= first and not prove_energy:
-        return result(hint, first, sum(m.route_energy(r) for m, r in zip(robots, hint)), "FIRST_BOUND_MET")
-    return _solve(robots, hint, first, start + time_limit, workers, seed, prove_energy, result)
+        return hinted("FIRST_BOUND_MET")
+    if time.perf_counter() >= deadline:
+        return hinted(TIME_LIMIT)
+    return _solve(robots, hint, first, deadline, workers, seed, prove_energy, result, hinted)
 
 
 def _solve(robots: list[_RobotModel], hint: list[list[Task]], first: int, deadline: float, workers: int,
-           seed: int, prove_energy: bool, result) -> BoundResult:
-    """The CP-SAT model of the module docstring, started from ``hint``; the hint if nothing better is found."""
+           seed: int, prove_energy: bool, result, hinted) -> BoundResult:
+    """The CP-SAT model of the module docstring, started from ``hint``; the hint if nothing better is found
+    (or the deadline passes while the model is built)."""
     try:
         from ortools.sat.python import cp_model
     except ImportError:
         raise AbteError("the bound needs OR-Tools' CP-SAT solver", hint="pip install 'abte_dsl[bound]'") from None
     model = cp_model.CpModel()
     for m, route in zip(robots, hint):
+        if time.perf_counter() >= deadline:
+            return hinted(TIME_LIMIT)
         m.build(model)
         m.hint(model, route)
     _one_robot_each(model, robots)
@@ -328,8 +363,11 @@ def _solve(robots: list[_RobotModel], hint: list[list[Task]], first: int, deadli
     done = sum(v for m in robots for v in m.visit[1:])
     model.Add(done <= first)
     model.Maximize(weight * done - sum(m.energy() for m in robots))
+    left = deadline - time.perf_counter()
+    if left <= 0:
+        return hinted(TIME_LIMIT)
     solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = max(1.0, deadline - time.perf_counter())
+    solver.parameters.max_time_in_seconds = left
     solver.parameters.num_workers = workers
     solver.parameters.random_seed = seed
     solver.parameters.cp_model_presolve = False  # presolve costs more than it gains here: the hint is close
@@ -337,7 +375,7 @@ def _solve(robots: list[_RobotModel], hint: list[list[Task]], first: int, deadli
     solver.best_bound_callback = watch.on_bound
     status = solver.Solve(model, watch.callback)
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):  # not even the hint loaded in time
-        return result(hint, first, sum(m.route_energy(r) for m, r in zip(robots, hint)), solver.StatusName(status))
+        return hinted(solver.StatusName(status))
     routes = [m.route(solver) for m in robots]
     bound = sum(map(len, routes)) if status == cp_model.OPTIMAL else \
         min(watch.bound, math.ceil(solver.BestObjectiveBound() / weight - 1e-9))

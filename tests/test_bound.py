@@ -136,6 +136,20 @@ def test_the_docs_python_example_runs(monkeypatch, capsys):
     assert capsys.readouterr().out.split() == ["3", "3", "0%"]
 
 
+def test_at_the_time_limit_it_returns_the_auctions_allocation_the_first_bound_and_the_gap(tmp_path):
+    """A limit too short for the solver to start (the tight world needs the search: its auctions fall
+    short of the first bound): the answer is still an allocation, a proven bound and their gap."""
+    scenario = read_scenario(tight(tmp_path, 6, 500))
+    cut = bound.solve(scenario, time_limit=1e-9)
+    full = bound.solve(scenario, time_limit=20)
+    assert cut.status == bound.TIME_LIMIT and full.status == "OPTIMAL"
+    assert cut.found < cut.bound and cut.gap == (cut.bound - cut.found) / cut.bound
+    assert cut.found <= full.found <= full.bound <= cut.bound  # the bound holds; the search only improves on it
+    said = CliRunner().invoke(main, ["bound", str(tight(tmp_path, 6, 500)), "--time-limit", "1e-9",
+                                     "-o", str(tmp_path / "a.json")])
+    assert said.exit_code == 0 and "the time limit came before the solver could start" in said.stdout
+
+
 def test_numbers_that_are_not_whole_at_any_scale_are_rounded_up_and_the_bound_is_not_proven(tmp_path):
     """V = 3: a walk of d steps takes d/3, whole at no decimal scale. Durations are rounded up, so the
     found allocation is still feasible in the world, but the bound is no longer claimed as proven."""

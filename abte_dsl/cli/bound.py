@@ -24,6 +24,8 @@ def summary(scenario, result) -> list[str]:
 def how(result) -> str:
     if result.status == "FIRST_BOUND_MET":
         return "the auctions' allocation meets the first bound, no search needed"
+    if result.status == "TIME_LIMIT":
+        return "the time limit came before the solver could start: the auctions' allocation and the first bound"
     return f"CP-SAT {result.status}"
 
 
