@@ -61,7 +61,7 @@ def test_help_imports_no_command_and_no_stage(tmp_path):
      ("abte_dsl.bt.xml", "abte_dsl.command", "rich.console", *STAGES)),
     (("check", "trees/command.xml"), ("abte_dsl.cli.files", "abte_dsl.bt.xml"),
      ("abte_dsl.world", "abte_dsl.ge.evolution", *STAGES)),
-    (("auction", "--help"), ("abte_dsl.cli.runs", "abte_dsl.command.auction"), STAGES),
+    (("auction", "--help"), ("abte_dsl.cli.runs", "abte_dsl.command.auction"), (*STAGES, "numpy")),
 ], ids=["check a scenario", "check a tree", "auction --help"])
 def test_a_command_imports_what_it_needs(tmp_path, args, needed, unneeded):
     """Each imports its command's module, no other command's, and nothing of the stages it does not use."""

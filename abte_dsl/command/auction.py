@@ -36,7 +36,6 @@ from . import cost
 from .allocation import Allocation, Assignment, Bid, Round
 from .insertion import sell_by_insertion
 from .protocol import RobotState, TaskSpec
-from .virtual import VirtualTeam, sell_globally, sell_in_sequence
 
 __all__ = ["Allocation", "Assignment", "Bid", "Order", "Round", "advance", "auction", "auction_sequence", "offer",
            "reauction"]
@@ -115,6 +114,8 @@ def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str 
     if order == Order.INSERTION:
         routes, rounds = sell_by_insertion(states, tasks, bids)
     else:
+        from .virtual import VirtualTeam, sell_globally, sell_in_sequence  # numpy: only when an auction runs
+
         team = VirtualTeam(states, tasks)
         rounds = (sell_globally(team, tasks, bids) if order == Order.GLOBAL
                   else sell_in_sequence(team, auction_sequence(tasks, order), bids))
