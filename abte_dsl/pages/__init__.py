@@ -26,6 +26,8 @@ from .trace import STOPS, RobotTasks, failed, fell_short, robot_tasks, typed
 
 __all__ = ["METRICS", "RunFolder", "read_folder", "report_html", "value"]
 
+CARDS = 48  # robots on a page one card each (tree and curve drawn); a larger team gets one table row each
+
 STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.4em 0}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left;
 vertical-align:top}td.n{text-align:right;font-variant-numeric:tabular-nums}h2{border-bottom:1px solid #ddd;
@@ -164,6 +166,8 @@ def tree_drawings(folder: RunFolder, pool: Executor) -> Future[dict[str, str]]:
     own = {rid: trees.subtree(d) for rid, d in folder.trees.items() if trees.has_slot(d)}
     if not own and folder.trees:  # a baseline: one tree for the team
         own = {"team": next(iter(folder.trees.values()))}
+    if len(folder.team) > CARDS:  # a table row per robot: no drawing of each one (robots/<id>.svg has it)
+        own = {k: v for k, v in own.items() if k == "team"}
     return trees.drawings(({"": trees.command_layer(slotted[0])} if slotted else {}) | own, pool)
 
 
@@ -181,12 +185,44 @@ def robots(folder: RunFolder, tasks: dict[str, RobotTasks], colours: dict[str, s
            drawings: Future[dict[str, str]]) -> str:
     drawn = {rid: svg for rid, svg in drawings.result().items() if rid}
     outcome = {r["id"]: r for r in folder.metrics["robots"]}
-    cards = [robot(folder, rid, outcome[rid], tasks[rid], colours[rid], drawn.get(rid)) for rid in folder.team]
+    if len(folder.team) > CARDS:
+        cards = [summary(folder, outcome, tasks, colours)]
+    else:
+        cards = [robot(folder, rid, outcome[rid], tasks[rid], colours[rid], drawn.get(rid)) for rid in folder.team]
     team = ""
     if "team" in drawn or "team" in folder.evolution:
         team = "<div class='robot'><h3>The team's tree</h3><div class='cols'>" + _curve(folder, "team", "#333333") + (
             f"<div class='tree'>{drawn['team']}</div>" if "team" in drawn else "") + "</div></div>"
     return "<h2>Robots</h2>" + team + "\n".join(cards)
+
+
+def summary(folder: RunFolder, outcome: dict[str, dict], tasks: dict[str, RobotTasks], colours: dict[str, str]) -> str:
+    """A team too large for a card each: how the robots ended, by type, then one row per robot (its
+    anchor, for the links above); each robot's tree is its own file, ``robots/<id>.svg``."""
+    types = {a["robot"]["id"]: a["robot"]["type"] for a in folder.allocation["allocation"]}
+    fitness = folder.metrics.get("fitness", {})
+    by_type: dict[str, list[int]] = {}
+    for rid in folder.team:
+        t = tasks[rid]
+        row = by_type.setdefault(types.get(rid, ""), [0, 0, 0, 0, 0, 0])
+        for k, n in enumerate((1, len(t.won), len(t.in_time), len(t.late), len(t.not_done),
+                               int(failed(outcome[rid], t)))):
+            row[k] += n
+    head = ("type", "robots", "tasks won", "done in time", "late", "not done", "fell short")
+    totals = table([(escape(k), *map(str, v)) for k, v in sorted(by_type.items())], head)
+    rows = "".join(
+        f"<tr id='robot-{escape(rid)}'{' class=flag' if failed(outcome[rid], tasks[rid]) else ''}>"
+        f"<td><span class='swatch' style='background:{colours[rid]}'></span> {escape(rid)}</td>"
+        f"<td>{escape(types.get(rid, ''))}</td><td>{escape(' '.join(tasks[rid].won) or 'none')}</td>"
+        f"<td class='n'>{len(tasks[rid].in_time)}</td><td class='n'>{len(tasks[rid].late)}</td>"
+        f"<td class='n'>{len(tasks[rid].not_done)}</td><td>{escape(STOPS.get(outcome[rid]['stop'], outcome[rid]['stop']))}</td>"
+        f"<td class='n'>{outcome[rid]['energy']:.0f}</td>"
+        f"<td class='n'>{'' if fitness.get(rid) is None else f'{fitness[rid]:.2f}'}</td></tr>" for rid in folder.team)
+    columns = ("robot", "type", "won", "in time", "late", "not done", "stopped", "energy left", "GE fitness")
+    return (f"<p>{len(folder.team)} robots: more than {CARDS}, so one row each instead of a card; each robot's "
+            f"tree is drawn in <code>robots/&lt;id&gt;.svg</code>.</p>{totals}"
+            f"<details><summary>Every robot</summary><table><tr>{''.join(f'<th>{c}</th>' for c in columns)}</tr>"
+            f"{rows}</table></details>")
 
 
 def robot(folder: RunFolder, rid: str, outcome: dict, tasks: RobotTasks, colour: str, drawing: str | None) -> str:
