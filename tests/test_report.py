@@ -131,6 +131,28 @@ def test_the_page_has_every_section(run_dir):
     assert "<script" not in page and not re.search(r"""(src|href)=["']https?:""", page)  # nothing to fetch
 
 
+def test_a_large_team_gets_a_row_each_instead_of_a_card(tmp_path):
+    """More robots than the page has cards for: totals by type, then a row per robot that the links of the
+    robots that fell short lead to; no robot's card, curve or tree drawing."""
+    from pathlib import Path
+
+    from abte_dsl.pages import CARDS
+
+    tiny = Path(__file__).resolve().parents[1] / "scenarios" / "tiny.xml"
+    out = tmp_path / "out"
+    groups = CARDS // 2 + 1  # tiny.xml has two robot types
+    result = CliRunner().invoke(main, ["run", str(tiny), "--groups", str(groups), "--out", str(out), "--no-images",
+                                       "--no-btlog"])
+    assert result.exit_code == 0, result.output
+    page = (out / "report.html").read_text()
+    assert f"{2 * groups} robots: more than {CARDS}, so one row each instead of a card" in page
+    assert "class='robot'" not in page and "class='robot failed'" not in page
+    rows = re.findall(r"<tr id='robot-([^']+)'", page)
+    assert rows == [f"{t}-{g}" for g in range(1, groups + 1) for t in ("R1", "R4")]
+    assert all(link in rows for link in re.findall(r"<a href='#robot-([^']+)'>", page))
+    assert "<th>type</th><th>robots</th>" in page
+
+
 def test_a_baseline_in_compare_is_the_same_run_as_alone(run_dir, tmp_path):
     out, _ = run_dir
     alone = tmp_path / "greedy"
