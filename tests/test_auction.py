@@ -162,6 +162,22 @@ def test_each_round_is_won_by_its_best_bid(states, tasks, order):
             assert (r.runner_up, r.runner_up_bid) == ((runner.robot, runner.value) if runner else (None, None))
 
 
+@settings(max_examples=150, deadline=None)
+@given(states_st, tasks_st, st.sampled_from(sorted(REFERENCES)))
+def test_the_array_offers_are_the_robot_by_robot_ones_bit_for_bit(states, tasks, order):
+    """A large auction makes its offers as arrays (command.virtual), a small one robot by robot: on the
+    same inputs, the same rounds (every bid's value) and the same routes."""
+    from abte_dsl.command.auction import auction_sequence
+    from abte_dsl.command.virtual import VirtualTeam, sell_globally, sell_in_sequence
+
+    one_by_one = auction(states, tasks, order, bids=True)
+    team = VirtualTeam(states, tasks)
+    rounds = (sell_globally(team, tasks, True) if order == "global"
+              else sell_in_sequence(team, auction_sequence(tasks, order), True))
+    assert tuple(rounds) == one_by_one.rounds
+    assert [tuple(w) for w in team.won] == [a.tasks for a in one_by_one.assignments]
+
+
 # --------------------------------------------------------------------------------------------- examples
 
 def test_ties_go_to_the_robot_first_in_the_team():

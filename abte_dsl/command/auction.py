@@ -19,26 +19,31 @@ won them (the insertion order: in route order). The :class:`~abte_dsl.command.al
 a summary of every round (winner, price, runner-up, how many bid) so a table can show who won what and by
 how much; every bid only when asked (``bids=True``, ``--bids``), since they are robots x tasks.
 
-Cost: ``priority``/``listed`` make one bid per able robot per task, as one array pass per task over the
-robots that can still afford something (:mod:`abte_dsl.command.virtual`); memory O(robots + tasks).
-``global`` keeps each robot's best offer between rounds and makes offers again only for the winner and
-for the robots whose best offer was the task just sold: O(tasks + robots) memory, one array pass over the
-open tasks per refreshed state.
+Cost: ``priority``/``listed`` make one bid per able robot per task; ``global`` keeps each robot's best
+offer between rounds and makes offers again only for the winner and for the robots whose best offer was
+the task just sold. A small auction (robots x tasks below :data:`ARRAYS_FROM`) does so robot by robot
+below, ``global`` with a heap of each robot's offers; a large one as array passes over the robots that can
+still afford something (:mod:`abte_dsl.command.virtual`), in O(robots + tasks) memory. Both give the same
+bids, bit for bit, and so the same allocations (``tests/test_auction.py`` runs both on the same inputs).
 """
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from enum import StrEnum
 
 from ..errors import AbteError, check_choice
 from . import cost
-from .allocation import Allocation, Assignment, Bid, Round
+from .allocation import Allocation, Assignment, Bid, Round, summarise
 from .insertion import sell_by_insertion
 from .protocol import RobotState, TaskSpec
 
 __all__ = ["Allocation", "Assignment", "Bid", "Order", "Round", "advance", "auction", "auction_sequence", "offer",
            "reauction"]
+
+
+ARRAYS_FROM = 50_000  # robots x tasks from which the offers are made as arrays (numpy's import costs ~0.1 s)
 
 
 class Order(StrEnum):
@@ -113,8 +118,13 @@ def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str 
     _check_unique("task", (t.id for t in tasks))
     if order == Order.INSERTION:
         routes, rounds = sell_by_insertion(states, tasks, bids)
+    elif len(states) * len(tasks) < ARRAYS_FROM:
+        team = [_Virtual(s) for s in states]
+        rounds = (_sell_globally(team, list(tasks), bids) if order == Order.GLOBAL
+                  else _sell_in_sequence(team, auction_sequence(tasks, order), bids))
+        routes = [v.won for v in team]
     else:
-        from .virtual import VirtualTeam, sell_globally, sell_in_sequence  # numpy: only when an auction runs
+        from .virtual import VirtualTeam, sell_globally, sell_in_sequence  # numpy: only for a large auction
 
         team = VirtualTeam(states, tasks)
         rounds = (sell_globally(team, tasks, bids) if order == Order.GLOBAL
@@ -148,3 +158,70 @@ def _check_unique(what: str, ids: Iterable[str]) -> None:
         if one in seen:
             raise AbteError(f"{what} {one} appears twice in the auction")
         seen.add(one)
+
+
+def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec], keep: bool) -> list[Round]:
+    """Algorithm 1's loop, one task at a time.
+
+    for Tk_j in sequence:
+        for R_i in team (in team order):  B_ij = CalculateBid(virtual R_i, Tk_j), if affordable
+        winner = first R_i with the highest B_ij   (none: Tk_j stays unallocated)
+        Tk_{winner} += Tk_j;  virtual winner moves to Tk_j, pays its energy
+    """
+    rounds = []
+    for task in sequence:
+        bids, best, best_energy, best_value = [], None, 0.0, 0.0
+        for virtual in team:
+            made = virtual.offer(task)
+            if made is None:
+                continue
+            bids.append(Bid(virtual.state.id, task.id, made[0]))
+            if best is None or made[0] > best_value:
+                best, best_value, best_energy = virtual, made[0], made[1]
+        if best is not None:
+            best.win(task, best_energy)
+        rounds.append(summarise(task, None if best is None else best.state.id, bids, keep))
+    return rounds
+
+
+def _heap_of(virtual: _Virtual, tasks: list[TaskSpec], open_: list[bool]) -> list[tuple[float, int, float]]:
+    """The robot's offers on every open task as a heap keyed (-bid, listed index): best first, ties as listed."""
+    heap = []
+    for index, task in enumerate(tasks):
+        if open_[index] and (made := virtual.offer(task)) is not None:
+            heap.append((-made[0], index, made[1]))
+    heapq.heapify(heap)
+    return heap
+
+
+def _top(heap: list, open_: list[bool]) -> tuple[float, int, float] | None:
+    """The heap's best offer on a still open task, discarding offers on tasks sold meanwhile."""
+    while heap and not open_[heap[0][1]]:
+        heapq.heappop(heap)
+    return heap[0] if heap else None
+
+
+def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec], keep: bool) -> list[Round]:
+    """Classic SSI: each round sells the single best (robot, task) pair.
+
+    heaps[i] = R_i's offers on the open tasks
+    while some robot can afford an open task:
+        offers = each R_i's best open offer (top of heaps[i])
+        (R_w, Tk_j) = the highest offer; ties: R_w first in team, then Tk_j first as listed
+        Tk_{R_w} += Tk_j;  close Tk_j;  virtual R_w advances;  heaps[w] = rebuilt from R_w's new state
+        (the other robots did not move, so their offers still stand)
+    """
+    open_ = [True] * len(tasks)
+    heaps = [_heap_of(v, tasks, open_) for v in team]
+    rounds = []
+    while True:
+        tops = [_top(h, open_) for h in heaps]
+        bids = tuple(Bid(v.state.id, tasks[t[1]].id, -t[0]) for v, t in zip(team, tops) if t is not None)
+        best = max((i for i, t in enumerate(tops) if t is not None), key=lambda i: -tops[i][0], default=None)
+        if best is None:
+            return rounds
+        _, index, energy = tops[best]
+        open_[index] = False
+        team[best].win(tasks[index], energy)
+        heaps[best] = _heap_of(team[best], tasks, open_)
+        rounds.append(summarise(tasks[index], team[best].state.id, bids, keep))
