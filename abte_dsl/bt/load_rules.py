@@ -166,9 +166,12 @@ def check_children(node: Node, model: NodeModel, line: int = 0) -> None:
     least, most = model.children_range
     n = len(node.children)
     name = node.get("ID", "") if model.kind == "SubTree" else node.tag
-    btcpp = verify_text(line, _AT_LOAD[model.kind].format(name))
+
+    def btcpp() -> str:  # only an error prints it (counting BT.CPP's line prints the whole file)
+        return verify_text(line, _AT_LOAD[model.kind].format(name))
+
     if model.is_leaf and n:
-        raise TreeError(f"<{node.tag}> is a {model.kind.lower()} and cannot have children", node.pos, None, btcpp)
+        raise TreeError(f"<{node.tag}> is a {model.kind.lower()} and cannot have children", node.pos, None, btcpp())
     if n < least or (most is not None and n > most):
         want = f"exactly {least}" if least == most else (f"{least} to {most}" if most else f"at least {least}")
         plural = "child" if (most == 1 and least == 1) else "children"
@@ -176,7 +179,7 @@ def check_children(node: Node, model: NodeModel, line: int = 0) -> None:
         if node.tag in _AT_TICK and n:
             raise Lint(message, node.pos, FIRST_TICK, _AT_TICK[node.tag])
         raise TreeError(message, node.pos, "a decorator wraps exactly one node" if model.kind == "Decorator" else None,
-                        btcpp)
+                        btcpp())
     if node.tag == "Parallel":
         _check_parallel(node)
 

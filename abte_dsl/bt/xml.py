@@ -81,6 +81,23 @@ def parse_fragment(text: str | bytes, palette: Palette = BUILTINS, path: str = "
     return node
 
 
+class _Line:
+    """An element's line as BT.CPP counts it, formatted (the only use of it) when a message prints it."""
+
+    __slots__ = ("reader", "source", "elem")
+
+    def __init__(self, reader: _Reader, source: Source, elem):
+        self.reader, self.source, self.elem = reader, source, elem
+
+    def __int__(self) -> int:
+        return self.reader.count_line(self.source, self.elem)
+
+    def __format__(self, spec: str) -> str:
+        return format(int(self), spec)
+
+    __str__ = __format__
+
+
 class _Reader:
     """One read of a file and its includes. Every check of a name, an attribute, a node or a reference
     keeps its error and reading goes on (:class:`Errors`), so the file reports them all. What stops
@@ -96,8 +113,13 @@ class _Reader:
         self.broken: set[str] = set()  # node and tree IDs whose definition had an error: not reported where used
         self._lines: dict[int, tuple[Source, dict]] = {}
 
-    def line(self, source: Source, elem) -> int:
-        """The element's line as BT.CPP's errors count it (:func:`~.tinyxml.verify_lines`)."""
+    def line(self, source: Source, elem) -> _Line:
+        """The element's line as BT.CPP's errors count it (:func:`~.tinyxml.verify_lines`), counted when an
+        error prints it: the count prints the whole file as tinyxml2 does, which a file without errors
+        never needs."""
+        return _Line(self, source, elem)
+
+    def count_line(self, source: Source, elem) -> int:
         if id(source) not in self._lines:
             self._lines[id(source)] = source, verify_lines(source)
         return self._lines[id(source)][1].get(elem, 0)
