@@ -90,7 +90,11 @@ class PeakMemory:
             return
         while not self._done.is_set():
             total = 0
-            for p in [root, *root.children(recursive=True)]:
+            try:
+                tree = [root, *root.children(recursive=True)]
+            except psutil.Error:  # a descendant (a dot process) ended while it was listed
+                tree = [root]
+            for p in tree:
                 try:
                     total += p.memory_info().rss
                 except psutil.Error:
