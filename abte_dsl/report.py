@@ -10,7 +10,7 @@ no half files, and a folder abte did not write is never replaced (see docs/limit
     robots/<id>.btlog the robot's run as BT.CPP's FileLogger2 records it (Groot2 replays it; not with --no-btlog)
     robots.btproj     the team as one Groot2 project: it includes robots/<id>.team.xml, each robot's trees
                       named after the robot (R1-1, R1-1_ExecutionBehaviors), and the palette's models
-    allocation.json   who won what, every bid
+    allocation.json   who won what: each round's winner, price, runner-up and bidders (every bid with --bids)
     metrics.json      SPEC's metrics, per-robot outcomes, GE fitness per robot
     trace.csv         time, robot, node, status, event, and the events' fields (kind, task, x, y, …)
     evolution.csv     per robot, per generation
