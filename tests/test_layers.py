@@ -17,7 +17,7 @@ PACKAGE = Path(abte_dsl.__file__).parent
 
 # The method's data flow, bottom to top; a module may import its own stage and the ones below.
 STAGES = [
-    ("errors", "atomic", "compiled"),
+    ("errors", "atomic", "compiled", "executors"),
     ("bt",),
     ("runtime",),
     ("behaviortree",),
@@ -28,7 +28,7 @@ STAGES = [
     ("dynamic",),
     ("methods", "baselines", "bound", "geese"),
     ("pipeline", "team"),
-    ("pages", "report", "experiment", "executors", "comparison"),
+    ("pages", "report", "experiment", "comparison"),
     ("cli",),
     ("__init__", "__main__"),
 ]
