@@ -24,6 +24,8 @@ def summary(scenario, result) -> list[str]:
 def how(result) -> str:
     if result.status == "FIRST_BOUND_MET":
         return "the auctions' allocation meets the first bound, no search needed"
+    if result.status == "TIME_LIMIT":
+        return "the time limit came before the solver could start: the auctions' allocation and the first bound"
     return f"CP-SAT {result.status}"
 
 
@@ -43,7 +45,7 @@ def bound_command(scenario_path: str, time_limit: float, output: str, **override
 
     scenario = read_scenario(scenario_path, plugins=plugins(), **overrides)
     result = solve(scenario, time_limit)
-    atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(bids=False), indent=2) + "\n")
+    atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(rounds=False), indent=2) + "\n")
     for line in summary(scenario, result):
         click.echo(line)
     click.echo(f"allocation -> {output}", err=True)

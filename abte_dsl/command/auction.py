@@ -16,12 +16,15 @@ group by group). Four orders decide which task is sold next:
 
 A task nobody can afford stays unallocated and is reported. Each robot executes its tasks in the order it
 won them (the insertion order: in route order). The :class:`~abte_dsl.command.allocation.Allocation` keeps
-every round's bids so a table can show who won what and by how much.
+a summary of every round (winner, price, runner-up, how many bid) so a table can show who won what and by
+how much; every bid only when asked (``bids=True``, ``--bids``), since they are robots x tasks.
 
-Cost: ``priority``/``listed`` make one bid per robot per task, O(tasks x robots). ``global`` keeps, per robot,
-a heap of its bids on the unassigned tasks; only the winner's bids change in a round (the others' states did
-not move), so a round costs one heap rebuild for the winner plus a look at every robot's best offer:
-O(tasks x (tasks + robots) log tasks) in all, instead of the naive O(tasks^2 x robots).
+Cost: ``priority``/``listed`` make one bid per able robot per task; ``global`` keeps each robot's best
+offer between rounds and makes offers again only for the winner and for the robots whose best offer was
+the task just sold. A small auction (robots x tasks below :data:`ARRAYS_FROM`) does so robot by robot
+below, ``global`` with a heap of each robot's offers; a large one as array passes over the robots that can
+still afford something (:mod:`abte_dsl.command.virtual`), in O(robots + tasks) memory. Both give the same
+bids, bit for bit, and so the same allocations (``tests/test_auction.py`` runs both on the same inputs).
 """
 
 from __future__ import annotations
@@ -32,9 +35,15 @@ from enum import StrEnum
 
 from ..errors import AbteError, check_choice
 from . import cost
-from .allocation import Allocation, Assignment, Bid, Round
+from .allocation import Allocation, Assignment, Bid, Round, summarise
 from .insertion import sell_by_insertion
 from .protocol import RobotState, TaskSpec
+
+__all__ = ["Allocation", "Assignment", "Bid", "Order", "Round", "advance", "auction", "auction_sequence", "offer",
+           "reauction"]
+
+
+ARRAYS_FROM = 50_000  # robots x tasks from which the offers are made as arrays (numpy's import costs ~0.1 s)
 
 
 class Order(StrEnum):
@@ -100,18 +109,27 @@ def advance(state: RobotState, tasks: Iterable[TaskSpec]) -> RobotState:
 
 # ------------------------------------------------------------------------------------------- auction
 
-def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = Order.PRIORITY) -> Allocation:
-    """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order."""
+def auction(states: Sequence[RobotState], tasks: Sequence[TaskSpec], order: str = Order.PRIORITY,
+            bids: bool = False) -> Allocation:
+    """Sell ``tasks`` to the robots in ``states`` (team order) by SSI in the given order; each round keeps
+    its summary, and every bid only with ``bids``."""
     check_choice(order, Order, "auction order", str)
     _check_unique("robot", (s.id for s in states))
     _check_unique("task", (t.id for t in tasks))
     if order == Order.INSERTION:
-        routes, rounds = sell_by_insertion(states, tasks)
-    else:
+        routes, rounds = sell_by_insertion(states, tasks, bids)
+    elif len(states) * len(tasks) < ARRAYS_FROM:
         team = [_Virtual(s) for s in states]
-        rounds = (_sell_globally(team, list(tasks)) if order == Order.GLOBAL
-                  else _sell_in_sequence(team, auction_sequence(tasks, order)))
+        rounds = (_sell_globally(team, list(tasks), bids) if order == Order.GLOBAL
+                  else _sell_in_sequence(team, auction_sequence(tasks, order), bids))
         routes = [v.won for v in team]
+    else:
+        from .virtual import VirtualTeam, sell_globally, sell_in_sequence  # numpy: only for a large auction
+
+        team = VirtualTeam(states, tasks)
+        rounds = (sell_globally(team, tasks, bids) if order == Order.GLOBAL
+                  else sell_in_sequence(team, auction_sequence(tasks, order), bids))
+        routes = team.won
     sold = {t.id for route in routes for t in route}
     return Allocation(order, tuple(Assignment(s.id, s.type, tuple(r)) for s, r in zip(states, routes)),
                       tuple(t for t in tasks if t.id not in sold), tuple(rounds))
@@ -123,14 +141,15 @@ def auction_sequence(tasks: Sequence[TaskSpec], order: str) -> list[TaskSpec]:
 
 
 def reauction(tasks: Sequence[TaskSpec], states: Sequence[RobotState],
-              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = Order.PRIORITY) -> Allocation:
+              pending: Mapping[str, Sequence[TaskSpec]] | None = None, order: str = Order.PRIORITY,
+              bids: bool = False) -> Allocation:
     """Re-auction a dead robot's unfinished ``tasks`` among the live robots in ``states``.
 
     A live robot bids from where it will be once its own ``pending`` tasks are done, so the new tasks go
     after them; ``Allocation.extended`` appends the result to the first allocation.
     """
     pending = pending or {}
-    return auction([advance(s, pending.get(s.id, ())) for s in states], tasks, order)
+    return auction([advance(s, pending.get(s.id, ())) for s in states], tasks, order, bids)
 
 
 def _check_unique(what: str, ids: Iterable[str]) -> None:
@@ -141,7 +160,7 @@ def _check_unique(what: str, ids: Iterable[str]) -> None:
         seen.add(one)
 
 
-def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec]) -> list[Round]:
+def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec], keep: bool) -> list[Round]:
     """Algorithm 1's loop, one task at a time.
 
     for Tk_j in sequence:
@@ -161,7 +180,7 @@ def _sell_in_sequence(team: list[_Virtual], sequence: Iterable[TaskSpec]) -> lis
                 best, best_value, best_energy = virtual, made[0], made[1]
         if best is not None:
             best.win(task, best_energy)
-        rounds.append(Round(task, None if best is None else best.state.id, tuple(bids)))
+        rounds.append(summarise(task, None if best is None else best.state.id, bids, keep))
     return rounds
 
 
@@ -182,7 +201,7 @@ def _top(heap: list, open_: list[bool]) -> tuple[float, int, float] | None:
     return heap[0] if heap else None
 
 
-def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec]) -> list[Round]:
+def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec], keep: bool) -> list[Round]:
     """Classic SSI: each round sells the single best (robot, task) pair.
 
     heaps[i] = R_i's offers on the open tasks
@@ -205,4 +224,4 @@ def _sell_globally(team: list[_Virtual], tasks: list[TaskSpec]) -> list[Round]:
         open_[index] = False
         team[best].win(tasks[index], energy)
         heaps[best] = _heap_of(team[best], tasks, open_)
-        rounds.append(Round(tasks[index], team[best].state.id, bids))
+        rounds.append(summarise(tasks[index], team[best].state.id, bids, keep))
