@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 import json
 import math
 import re
@@ -385,3 +387,17 @@ def test_the_documented_example_runs(capsys):
     finally:
         os.chdir(cwd)
     assert capsys.readouterr().out == "T3 R1-1 8.93 4.6\n"
+
+
+def test_refusals_are_logged_once_per_peer_per_interval(caplog):
+    from abte_dsl.command.bus import RefusalLog
+
+    now = [0.0]
+    refusals = RefusalLog(interval=5.0, clock=lambda: now[0])
+    with caplog.at_level("INFO", logger="abte_dsl.command.bus"):
+        for t in (0.0, 1.0, 2.0, 4.9, 5.0, 5.5):
+            now[0] = t
+            refusals.note("A", "B", logging.WARNING, f"A refused x at {t}")
+        refusals.note("A", "C", logging.WARNING, "A refused y")
+    assert [r.getMessage() for r in caplog.records] == [
+        "A refused x at 0.0", "A refused x at 5.0 (and 3 more refused from B since the last line)", "A refused y"]

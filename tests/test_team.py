@@ -22,6 +22,17 @@ ROOT = Path(__file__).resolve().parent.parent
 TINY = str(ROOT / "scenarios" / "tiny.xml")
 
 
+def mission(folder: Path, scenario=TINY) -> list[str]:
+    """The options every robot of one mission takes: the team's keys (made in ``folder/keys`` once) and
+    the mission's epoch."""
+    from abte_dsl.command.keys import make_keys
+    from abte_dsl.command.wire import new_epoch
+
+    if not (folder / "keys").exists():
+        make_keys(folder / "keys", [r.id for r in read_scenario(scenario).robots])
+    return ["--keys", str(folder / "keys"), "--epoch", new_epoch().hex()]
+
+
 def test_a_team_of_processes_allocates_and_measures_as_abte_run(tmp_path):
     runner = CliRunner()
     team = runner.invoke(main, ["team", TINY, "--out", str(tmp_path / "team"), "--no-images", "--json",
@@ -50,8 +61,8 @@ def test_a_robot_killed_mid_mission_has_its_tasks_reauctioned_and_done_once(tmp_
     team = [r.id for r in scenario.robots]
     write_hosts(tmp_path / "hosts", free_addresses(team))
     # R1-1 carries its mission out slowly (0.5 s per simulated second), so it can die in the middle of it
-    lines = commands(TINY, tmp_path / "hosts", tmp_path, team, ["--deadline", "1", "--timeout", "60"],
-                     {"R1-1": ["--pace", "0.5"]})
+    lines = commands(TINY, tmp_path / "hosts", tmp_path, team, ["--deadline", "1", "--timeout", "60",
+                                                                 *mission(tmp_path)], {"R1-1": ["--pace", "0.5"]})
     procs = start(lines, tmp_path)
     try:
         wait_for(tmp_path / "R1-1.log", "accomplished", procs)
@@ -84,7 +95,7 @@ def run_alone(tmp_path, robot: str, options=()) -> dict:
     if not (tmp_path / "hosts").exists():
         write_hosts(tmp_path / "hosts", free_addresses([r.id for r in scenario.robots]))
     lines = commands(TINY, tmp_path / "hosts", tmp_path, [robot],
-                     ["--join-timeout", "1", "--deadline", "0.5", "--timeout", "60", *options])
+                     ["--join-timeout", "1", "--deadline", "0.5", "--timeout", "60", *mission(tmp_path), *options])
     procs = start(lines, tmp_path)
     try:
         assert reap(procs, 60.0) == {robot: 0}, (tmp_path / f"{robot}.out").read_text()
@@ -115,3 +126,39 @@ def test_an_address_off_this_machine_needs_remote(tmp_path):
     (tmp_path / "hosts").write_text("R1-1 tcp://127.0.0.1:5601\n")
     result = CliRunner().invoke(main, ["team", TINY, "--hosts", str(tmp_path / "hosts")])
     assert result.exit_code == 2 and "no address for R4-1" in result.output
+
+
+def test_a_robot_without_its_key_or_the_mission_s_epoch_is_refused(tmp_path):
+    write_hosts(tmp_path / "hosts", free_addresses(["R1-1", "R4-1"]))
+    base = ["robot", TINY, "--id", "R1-1", "--hosts", str(tmp_path / "hosts"), "--part", str(tmp_path)]
+    keys = mission(tmp_path)[:2]
+    cases = [([], "--keys: no team keys (a robot talks only to its team: abte team keys DIR SCENARIO makes"),
+             ([*keys, "--epoch", "12ab"], "--epoch: an epoch is 32 hex digits"),
+             (keys, "--epoch: no mission epoch (every robot of one mission takes the same epoch"),
+             ([*keys, "--epoch", "0" * 32], f"{tmp_path / 'keys' / 'R1-1.key_secret'}: secret key is readable by "
+                                           "other users (mode 0644) (chmod 600")]
+    for extra, message in cases:
+        if extra == cases[-1][0]:
+            (tmp_path / "keys" / "R1-1.key_secret").chmod(0o644)
+        result = CliRunner().invoke(main, [*base, *extra])
+        assert result.exit_code == 2 and message in result.output, (extra, result.output)
+        assert "Traceback" not in result.output
+
+
+def test_team_keys_makes_private_keys_for_robots_started_by_hand(tmp_path):
+    import stat
+
+    result = CliRunner().invoke(main, ["team", "keys", str(tmp_path / "k"), TINY])
+    assert result.exit_code == 0, result.output
+    assert "2 key pairs in" in result.stderr
+    assert {stat.S_IMODE(p.stat().st_mode) for p in (tmp_path / "k").iterdir()} == {0o600}
+    assert stat.S_IMODE((tmp_path / "k").stat().st_mode) == 0o700
+    again = CliRunner().invoke(main, ["team", "keys", str(tmp_path / "k"), TINY])
+    assert again.exit_code == 2 and "a key already exists here" in again.output
+    printed = CliRunner().invoke(main, ["team", TINY, "--print", "--out", str(tmp_path / "o"), "--keys",
+                                        str(tmp_path / "k")])
+    assert printed.exit_code == 0, printed.output
+    lines = printed.stdout.splitlines()
+    epochs = {line.split("--epoch ")[1].split()[0] for line in lines}
+    assert len(lines) == 2 and len(epochs) == 1 and all(f"--keys {tmp_path / 'k'}" in line for line in lines)
+    assert "secret" not in printed.stdout  # the commands name the folder, never a key

@@ -1,7 +1,10 @@
-"""The commands that run a real team: ``abte robot`` (one robot, one process) and ``abte team`` (all of them).
+"""The commands that run a real team: ``abte robot`` (one robot, one process), ``abte team`` (all of them)
+and ``abte team keys`` (the team's keys, for robots started by hand).
 
 A robot's endpoints come from ``--hosts FILE`` (``ROBOT tcp://HOST:PORT`` per line) or from ``--bus`` (its
-own) with ``--peer ROBOT=ADDRESS`` for each other robot; they must be loopback unless ``--remote``.
+own) with ``--peer ROBOT=ADDRESS`` for each other robot; they must be loopback unless ``--remote``. Every
+robot needs ``--keys DIR`` (its secret key and the team's public keys) and the mission's ``--epoch``:
+``abte team`` makes both for the robots it starts, and prints them with ``--print``.
 """
 
 from __future__ import annotations
@@ -55,6 +58,10 @@ def settings_from(runtime, groot_port, tick_delay, **net):
 @click.option("--id", "robot_id", required=True, help="Which robot of the team this process is.")
 @click.option("--bus", "address", help="This robot's endpoint, tcp://HOST:PORT (or take it from --hosts).")
 @click.option("--peer", "peers", multiple=True, metavar="ROBOT=ADDRESS", help="Another robot's endpoint.")
+@click.option("--keys", "keys_dir", type=click.Path(file_okay=False),
+              help="The team's keys: every robot's <id>.key and this robot's <id>.key_secret (abte team keys).")
+@click.option("--epoch", metavar="HEX", help="The mission's epoch (32 hex digits), the same for every robot of "
+                                             "one mission: abte team --print gives one.")
 @click.option("--part", "part_dir", default=".", show_default=True, type=click.Path(file_okay=False),
               help="Folder for <id>.xml (final tree), <id>.json (what it did) and <id>.log.")
 @net_options
@@ -62,13 +69,11 @@ def settings_from(runtime, groot_port, tick_delay, **net):
 @command_option
 @scenario_options
 @palette_option
-def robot_command(scenario_path, robot_id, address, peers, part_dir, hosts_path, remote, runtime, groot_port,
-                  tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
+def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part_dir, hosts_path, remote, runtime,
+                  groot_port, tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
     """One robot of the team as a process: handshake over the bus, evolve, splice, mission, re-auctions."""
-    from ..command.netbus import NetBus
     from ..pipeline import with_seed
     from ..team.launch import read_hosts
-    from ..team.robot import Robot
 
     scenario, project = load_project(scenario_path, command_path, palettes, tasks=tasks, groups=groups, energy=energy)
     scenario = with_seed(scenario, seed)
@@ -78,16 +83,49 @@ def robot_command(scenario_path, robot_id, address, peers, part_dir, hosts_path,
     missing = [r.id for r in scenario.robots if r.id not in addresses]
     if missing:
         raise AbteError(f"no bus address for {' '.join(missing)}", hint="pass --hosts FILE, or --bus and --peer")
-    part = Path(part_dir)
-    part.mkdir(parents=True, exist_ok=True)
+    keys, mission = team_keys(keys_dir, robot_id, scenario), mission_epoch(epoch)
     settings = settings_from(runtime, groot_port, tick_delay, remote=remote, **net)
-    with logged(part / f"{robot_id}.log"), NetBus(robot_id, {r.id: addresses[r.id] for r in scenario.robots},
-                                                  settings.faults, corrupt=settings.corrupt,
-                                                  deadline=settings.deadline, remote=remote) as bus:
+    robot = run_robot(scenario, project, robot_id, {r.id: addresses[r.id] for r in scenario.robots}, keys,
+                      mission, settings, Path(part_dir))
+    click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part_dir}/{robot_id}.json", err=True)
+
+
+def run_robot(scenario, project, robot_id: str, addresses: dict, keys, epoch: bytes, settings, part: Path):
+    """One robot's whole run on its bus, its log in ``part/<id>.log``, its part written there; the robot."""
+    from ..command.netbus import NetBus
+    from ..team.robot import Robot
+
+    part.mkdir(parents=True, exist_ok=True)
+    with logged(part / f"{robot_id}.log"), NetBus(robot_id, addresses, keys, epoch, settings.faults,
+                                                  corrupt=settings.corrupt, remote=settings.remote) as bus:
         robot = Robot(scenario, project, robot_id, bus, settings)
         robot.run()
         robot.write(part)
-    click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part}/{robot_id}.json", err=True)
+    return robot
+
+
+def team_keys(folder: str | None, robot_id: str, scenario):
+    """This robot's key pair and the team's public keys from ``--keys``, or a clear error."""
+    from ..command.keys import HINT, read_keys
+    from ..errors import Position
+
+    if folder is None:
+        raise AbteError("no team keys", Position("--keys"), f"a robot talks only to its team: {HINT}")
+    return read_keys(folder, robot_id, [r.id for r in scenario.robots])
+
+
+def mission_epoch(text: str | None) -> bytes:
+    """``--epoch`` as bytes, or a clear error."""
+    from ..command.wire import EPOCH_BYTES, parse_epoch
+    from ..errors import Position
+
+    hint = "every robot of one mission takes the same epoch: abte team --print gives one"
+    if text is None:
+        raise AbteError("no mission epoch", Position("--epoch"), hint)
+    try:
+        return parse_epoch(text)
+    except ValueError:
+        raise AbteError(f"an epoch is {2 * EPOCH_BYTES} hex digits", Position("--epoch"), hint) from None
 
 
 def parse_peer(text: str) -> tuple[str, str]:
@@ -117,13 +155,51 @@ class logged:
         self.handler.close()
 
 
-@click.command("team")
+@click.command("keys")
+@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False))
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@scenario_options
+def keys_command(folder, scenario_path, tasks, groups, energy) -> None:
+    """A CURVE key pair for every robot of the scenario's team, in DIR (0700; every file 0600)."""
+    from ..command.keys import make_keys
+    from ..world.scenario import read_scenario
+
+    from .project import plugins
+
+    scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy, plugins=plugins())
+    make_keys(folder, [r.id for r in scenario.robots])
+    click.echo(f"{len(scenario.robots)} key pairs in {folder}: copy every <id>.key to every host, and each "
+               "<id>.key_secret to its robot's host alone", err=True)
+
+
+class TeamCommand(click.RichCommand):
+    """``abte team SCENARIO``, and ``abte team keys DIR SCENARIO``: the keys for robots started by hand."""
+
+    KEYS = "abte.team.keys"
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if args[:1] == ["keys"]:
+            ctx.meta[self.KEYS] = keys_command.make_context("keys", args[1:], parent=ctx)
+            return []
+        return super().parse_args(ctx, args)
+
+    def invoke(self, ctx: click.Context):
+        keys = ctx.meta.get(self.KEYS)
+        if keys is None:
+            return super().invoke(ctx)
+        with keys:
+            return keys_command.invoke(keys)
+
+
+@click.command("team", cls=TeamCommand)
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--bus", "bus_kind", type=click.Choice(["zmq"]), default="zmq", show_default=True,
               help="The link between the robot processes.")
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder, as abte run writes it, plus team.log and robots/<id>.log.")
 @click.option("--print", "print_only", is_flag=True, help="Print each robot's command instead of starting it.")
+@click.option("--keys", "keys_dir", type=click.Path(file_okay=False),
+              help="The team's keys (abte team keys); default: fresh ones for this run (with --print: OUT/keys).")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
 @net_options
@@ -131,13 +207,14 @@ class logged:
 @command_option
 @scenario_options
 @palette_option
-def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_json, hosts_path, remote, runtime,
-                 groot_port, tick_delay, command_path, palettes, **given) -> None:
+def team_command(scenario_path, bus_kind, out_dir, print_only, keys_dir, no_images, as_json, hosts_path, remote,
+                 runtime, groot_port, tick_delay, command_path, palettes, **given) -> None:
     """Run the team, one process per robot, over the network bus: same allocation and metrics as abte run."""
     import json
 
     from rich.console import Console
 
+    from ..command.wire import new_epoch
     from ..pipeline import with_seed
     from ..report import metrics_json
     from ..team.launch import free_addresses, read_hosts, write_hosts
@@ -148,17 +225,21 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_jso
     team = [r.id for r in scenario.robots]
     addresses = read_hosts(hosts_path, scenario, remote) if hosts_path else free_addresses(team)
     options = pass_on(given, overrides, command_path, palettes, runtime, tick_delay, remote)
+    options += ["--epoch", new_epoch().hex()]
     ports = {r: ["--groot", str(groot_port + 2 * k)] for k, r in enumerate(team)} if groot_port else {}
     out = Path(out_dir)
     if print_only:
         out.mkdir(parents=True, exist_ok=True)
         write_hosts(out / "hosts", addresses)
-        print_commands(scenario_path, out / "hosts", team, options, ports)
+        keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(out / "keys", team, reuse=True)
+        print_commands(scenario_path, out / "hosts", keys, team, [*options, "--keys", str(keys)], ports)
         return
     parts = out.parent / f".{out.name}.team-{time.time_ns()}"
-    parts.mkdir(parents=True)
+    parts.mkdir(parents=True, mode=0o700)
     try:
         write_hosts(parts / "hosts", addresses)
+        keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(parts / "keys", team)
+        options += ["--keys", str(keys)]
         result, log_lines = run_parts(scenario, project, scenario_path, parts, team, options, ports,
                                       given["timeout"])
         write_outputs(result, out, parts, project, log_lines, not no_images)
@@ -168,6 +249,22 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_jso
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
     Console(width=160).print(summary_table(result, out_dir))
+
+
+def made_keys(folder: Path, team, reuse: bool = False) -> Path:
+    """Fresh keys for ``team`` in ``folder``; with ``reuse``, the keys already there if every robot has one."""
+    from ..command.keys import PUBLIC, SECRET, make_keys
+
+    if reuse and all((folder / f"{r}{end}").exists() for r in team for end in (PUBLIC, SECRET)):
+        return folder
+    return make_keys(folder, team)
+
+
+def given_keys(folder: str, team, scenario) -> Path:
+    """``--keys DIR``, checked now (every robot's key pair there) rather than in every robot."""
+    for robot in team:
+        team_keys(folder, robot, scenario)
+    return Path(folder)
 
 
 def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, tick_delay, remote) -> list[str]:
@@ -182,12 +279,14 @@ def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, tick_
     return line + (["--remote"] if remote else [])
 
 
-def print_commands(scenario_path, hosts: Path, team, options, ports) -> None:
+def print_commands(scenario_path, hosts: Path, keys: Path, team, options, ports) -> None:
     import shlex
 
     from ..team.launch import commands
 
     click.echo(f"# hosts file: {hosts} (copy it to every machine; start each robot on its host)", err=True)
+    click.echo(f"# keys: {keys} (copy every <id>.key to every machine, each <id>.key_secret to its robot's "
+               "machine alone)", err=True)
     for line in commands(scenario_path, hosts, Path("."), team, options, ports, plugin_modules()).values():
         click.echo(shlex.join(["abte", *line[3:]]))
 

@@ -143,11 +143,13 @@ class Mailbox:
                     return
                 self._cond.wait(None if math.isinf(left) else left)
 
-    def deliver(self, data: bytes) -> None:
-        """Called by the bus when bytes reach this robot: screen them, then queue, answer or count the refusal."""
+    def deliver(self, data: bytes, sender: str | None = None) -> None:
+        """Called by the bus when bytes reach this robot: screen them, then queue, answer or count the refusal.
+        ``sender`` is who sent them, when the bus knows it (a network bus: the robot whose key
+        authenticated them); a packet naming another sender is then refused as forged."""
         answer = None
         with self._cond:
-            verdict = self._screen.admit(data, self._bus.now())
+            verdict = self._screen.admit(data, self._bus.now(), sender)
             if isinstance(verdict, Rejection):
                 self._rejected[verdict.reason.value] += 1
                 answer = self._answer_to(verdict)
@@ -156,7 +158,10 @@ class Mailbox:
                 self._arrivals += 1
                 self._cond.notify_all()
         if isinstance(verdict, Rejection):
-            (log.info if verdict.reason in EXPECTED_ON_A_LOSSY_LINK else log.warning)("%s %s", self.robot, verdict)
+            level = logging.INFO if verdict.reason in EXPECTED_ON_A_LOSSY_LINK else logging.WARNING
+            source = f", from {sender}" if sender and sender != verdict.sender else ""
+            self._bus.refusals.note(self.robot, sender or verdict.sender or "?", level,
+                                    f"{self.robot} {verdict} ({len(data)} bytes{source})")
             self._bus.note_rejection(verdict.reason)
         else:
             self._bus.note_delivery()
@@ -169,6 +174,32 @@ class Mailbox:
         return self._answers.get((refusal.kind, refusal.auction, refusal.sender))
 
 
+class RefusalLog:
+    """The log of refused messages, at most one line per receiving robot and peer every ``interval``
+    seconds (wall clock): a peer sending garbage in a loop costs the log a line every few seconds, each
+    saying how many refusals it stands for, never the content of any."""
+
+    MAX_PEERS = 1024  # names a forged packet may claim: beyond this many, the oldest are forgotten
+
+    def __init__(self, interval: float = 5.0, clock=time.monotonic):
+        self.interval, self.clock = interval, clock
+        self._lock = threading.Lock()
+        self._last: dict[tuple[str, str], tuple[float, int]] = {}  # -> (logged at, refusals not logged since)
+
+    def note(self, robot: str, peer: str, level: int, text: str) -> None:
+        now = self.clock()
+        with self._lock:
+            at, skipped = self._last.get((robot, peer), (-math.inf, 0))
+            if now - at < self.interval:
+                self._last[(robot, peer)] = (at, skipped + 1)
+                return
+            if len(self._last) >= self.MAX_PEERS:
+                self._last.pop(next(iter(self._last)))
+            self._last[(robot, peer)] = (now, 0)
+        more = f" (and {skipped} more refused from {peer} since the last line)" if skipped else ""
+        log.log(level, "%s%s", text, more)
+
+
 class Bus:
     """What both buses share: membership, counters and the fault model; subclasses own time and delivery."""
 
@@ -177,6 +208,7 @@ class Bus:
     def __init__(self, faults: Faults = Faults(), latency: float = 0.0):
         self.faults = faults
         self.latency = latency
+        self.refusals = RefusalLog()
         self._lock = threading.Lock()
         self._link = Link(faults)
         self._mailboxes: dict[str, Mailbox] = {}

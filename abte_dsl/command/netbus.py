@@ -1,48 +1,60 @@
-"""The bus over a network: each robot in its own process, at its own ZeroMQ endpoint.
+"""The bus over a network: each robot in its own process, at its own ZeroMQ endpoint, trusting no one
+without a team key.
 
-A :class:`NetBus` is one robot's end of the team's link. It binds a PULL socket at the robot's address and
-connects a PUSH socket to every other robot's; a message is two frames, the channel and the payload:
+A :class:`NetBus` is one robot's end of the team's link. It binds a PULL socket at the robot's address
+and connects a PUSH socket to every other robot's, all of them CURVE-encrypted and authenticated
+(:mod:`.keys`): the PULL socket is a CURVE server whose ZAP handler admits only the team's public keys
+and names the robot each one belongs to, and each PUSH socket is a CURVE client that talks only to the
+peer holding the secret key of that peer's public key. A process without a team key, on another host
+or on this one, cannot deliver a byte to a robot, nor read one. The handshake failures it causes are
+counted (``refused_connections``) and logged a line at most every few seconds.
 
-- ``packet``: a handshake packet, the same JSON bytes the other buses carry (:func:`~.protocol.encode`).
-  The fault model (:class:`~.faults.Faults`: drop, duplicate, delay, mute) is applied at the sender, per
-  recipient, as on the other buses; ``corrupt`` flips one byte of a copy at the sender. On receipt the
-  socket refuses anything over :data:`~.protocol.MAX_PACKET_BYTES` and the robot's mailbox screens the
-  rest (:class:`~.screen.Screen`), so a malformed packet is counted, never raised.
-- ``beat``: a heartbeat, ``{"v": 1, "sender": ..., "seq": n, "phase": ..., "done": [task ids], "late":
-  [task ids]}`` (tasks accomplished, and executed after their time limit), checked
-  by :func:`read_beat`. A robot not heard for ``deadline`` seconds is dead to its peers (:meth:`NetBus.silent`).
+What crosses the connections is :mod:`.wire`'s: channel, envelope (the mission's epoch, the sender's
+sequence number), payload. A message's sender is the robot whose key authenticated it; the
+:class:`~.wire.Guard` refuses replays and floods before anything is parsed, the mailbox's screen
+refuses a handshake packet that names another sender (``forged``) and the rest of what it refuses on
+every bus, and :func:`~.wire.read_beat` checks heartbeats. A refused message is counted (``bus`` in a
+robot's part) and logged once per peer per interval with its size and reason (:class:`~.bus.RefusalLog`),
+never raised and never quoted in full. The fault model (:class:`~.faults.Faults`: drop, duplicate, delay,
+mute) is applied at the sender, per recipient, as on the other buses; ``corrupt`` changes one byte of
+a copy's payload at the sender.
 
 The clock is the wall clock (``time.time``), so the handshake's absolute deadlines mean the same thing in
 every process: on one machine exactly, across machines as far as their clocks agree (NTP). Every address is
 checked by :func:`check_address`: loopback unless the caller allows others. A receiving thread delivers
-packets to the robot's mailbox; it stops, and the sockets close without lingering, on :meth:`NetBus.close`.
+packets to the robot's mailbox and keeps the latest heartbeat of each peer; it stops, and the sockets
+close without lingering, on :meth:`NetBus.close`.
 """
 
 from __future__ import annotations
 
-import json
+import logging
 import random
 import re
 import threading
 import time
 from collections import Counter
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 
 import zmq
+from zmq.auth.thread import ThreadAuthenticator
 
 from ..errors import AbteError
 from .bus import ThreadedBus
 from .faults import Faults
+from .keys import TeamKeys
 from .protocol import MAX_PACKET_BYTES, Reason
+from .wire import BEAT, PACKET, Beat, Guard, Limits, beat_bytes, envelope, read_beat
 
-__all__ = ["Beat", "NetBus", "check_address", "read_beat"]
+__all__ = ["NetBus", "check_address"]
 
-PACKET, BEAT = b"packet", b"beat"
-BEAT_VERSION = 1
-MAX_BEAT_BYTES = 64 * 1024
+log = logging.getLogger(__name__)
+
 LOOPBACK = ("127.0.0.1", "localhost", "::1", "[::1]")
 ADDRESS = re.compile(r"tcp://(?P<host>\[[0-9a-fA-F:]+\]|[A-Za-z0-9.*-]+):(?P<port>\d{1,5})")
 POLL_MS = 50  # how often the receiving thread looks whether it should stop
+ZAP_DOMAIN = "abte"
+HANDSHAKE_FAILED = zmq.EVENT_HANDSHAKE_FAILED_NO_DETAIL | zmq.EVENT_HANDSHAKE_FAILED_PROTOCOL  # (AUTH: ZAP's)
 
 
 def check_address(text: str, remote: bool = False) -> str:
@@ -56,53 +68,64 @@ def check_address(text: str, remote: bool = False) -> str:
     return text
 
 
-class Beat(dict):
-    """A heartbeat as read from the wire: ``sender``, ``seq``, ``phase``, ``done``, ``late`` (see :func:`read_beat`)."""
+class _TeamAuthenticator(ThreadAuthenticator):
+    """ZAP for one robot's endpoint: a CURVE client is admitted when its key is a team robot's, and its
+    ``User-Id`` is that robot's id; every refusal is counted and reported to ``refused(address)``."""
 
+    def __init__(self, context: zmq.Context, keys: TeamKeys, refused):
+        super().__init__(context, log=logging.getLogger("zmq.auth"))
+        self.keys, self.refused, self._address = keys, refused, "?"
+        self.certs[ZAP_DOMAIN] = {key: True for key in keys.team.values()}
 
-def read_beat(data: bytes) -> Beat | str:
-    """A heartbeat, or why these bytes are not one (never raises)."""
-    if len(data) > MAX_BEAT_BYTES:
-        return f"{len(data)} bytes, more than {MAX_BEAT_BYTES}"
-    try:
-        obj = json.loads(data)
-    except (ValueError, RecursionError) as err:
-        return f"not JSON: {err}"
-    if not isinstance(obj, dict) or set(obj) != {"v", "sender", "seq", "phase", "done", "late"}:
-        return "not a heartbeat object (v, sender, seq, phase, done, late)"
-    if obj["v"] != BEAT_VERSION:
-        return f"heartbeat version {obj['v']!r}, this side speaks {BEAT_VERSION}"
-    good = (isinstance(obj["sender"], str) and obj["sender"] and isinstance(obj["phase"], str)
-            and isinstance(obj["seq"], int) and not isinstance(obj["seq"], bool) and obj["seq"] >= 0
-            and all(isinstance(obj[k], list) and all(isinstance(t, str) and t for t in obj[k]) for k in ("done", "late")))
-    return Beat(obj) if good else "a heartbeat field has the wrong type"
+    def curve_user_id(self, client_public_key: bytes) -> str:
+        from zmq.utils import z85
+
+        return self.keys.robot_of(z85.encode(client_public_key)) or ""
+
+    async def handle_zap_message(self, msg: list[bytes]) -> None:
+        self._address = msg[3].decode("ascii", "replace")[:64] if len(msg) > 3 else "?"
+        await super().handle_zap_message(msg)
+
+    def _send_zap_reply(self, request_id, status_code, status_text, user_id="anonymous") -> None:
+        if status_code != b"200":
+            self.refused(self._address, "its key is not one of the team's")
+        super()._send_zap_reply(request_id, status_code, status_text, user_id)
 
 
 class NetBus(ThreadedBus):
     """One robot's end of a ZeroMQ bus: its own mailbox, and every other robot of ``addresses`` reachable.
 
     ``addresses`` maps each robot (team order) to ``tcp://HOST:PORT``; this robot binds its own, which
-    :func:`check_address` accepts only on loopback unless ``remote``. Robots taken off the bus with
-    :meth:`leave` (found dead) are skipped by broadcasts.
+    :func:`check_address` accepts only on loopback unless ``remote``. ``keys`` are this robot's key pair
+    and the team's public keys, ``epoch`` the mission's (every robot of one mission has the same).
+    Robots taken off the bus with :meth:`leave` (found dead) are skipped by broadcasts, and what they
+    send is refused as unexpected; heartbeats still go to them, so that they learn they were left.
     """
 
-    def __init__(self, robot: str, addresses: Mapping[str, str], faults: Faults = Faults(), *,
-                 corrupt: float = 0.0, deadline: float = 2.0, remote: bool = False):
+    def __init__(self, robot: str, addresses: Mapping[str, str], keys: TeamKeys, epoch: bytes,
+                 faults: Faults = Faults(), *, corrupt: float = 0.0, remote: bool = False, limits: Limits = Limits()):
         super().__init__(faults)
         if robot not in addresses:
             raise AbteError(f"robot {robot} has no bus address", hint="give every robot of the team an address")
-        self.robot, self.deadline, self.corrupt = robot, deadline, corrupt
+        missing = [r for r in addresses if r not in keys.team]
+        if missing or keys.robot != robot:
+            raise AbteError(f"no key for {' '.join(missing) or robot}", hint="every robot of the team needs a key")
+        self.robot, self.corrupt, self.keys, self.epoch = robot, corrupt, keys, epoch
         self.addresses = {r: check_address(a, remote) for r, a in addresses.items()}
+        self.refused_connections = 0
         self._gone: set[str] = set()
         self._rng = random.Random(f"{faults.seed}:corrupt:{robot}")
         self._beats: dict[str, tuple[float, Beat]] = {}
-        self._refused: Counter[str] = Counter()
+        self._guard = Guard(epoch, limits)
+        self._seq = 0
         self._sending = threading.Lock()
         self._context = zmq.Context()
-        self._inbox = self._socket(zmq.PULL)
-        self._inbox.setsockopt(zmq.MAXMSGSIZE, MAX_PACKET_BYTES + 2 * len(PACKET))
+        self._auth = _TeamAuthenticator(self._context, keys, self._refuse_connection)
+        self._auth.start()
+        self._inbox = self._server(limits)
+        self._monitor = self._inbox.get_monitor_socket(HANDSHAKE_FAILED)
         self._inbox.bind(self.addresses[robot])
-        self._peers = {r: self._connect(a) for r, a in self.addresses.items() if r != robot}
+        self._peers = {r: self._connect(r, a) for r, a in self.addresses.items() if r != robot}
         self.join(robot)
         self._stop = threading.Event()
         self._receiver = threading.Thread(target=self._receive, daemon=True, name=f"bus-{robot}")
@@ -111,10 +134,21 @@ class NetBus(ThreadedBus):
     def _socket(self, kind: int) -> zmq.Socket:
         sock = self._context.socket(kind)
         sock.setsockopt(zmq.LINGER, 0)
+        sock.curve_publickey, sock.curve_secretkey = self.keys.public, self.keys.secret
         return sock
 
-    def _connect(self, address: str) -> zmq.Socket:
+    def _server(self, limits: Limits) -> zmq.Socket:
+        sock = self._socket(zmq.PULL)
+        sock.curve_server = True
+        sock.zap_domain = ZAP_DOMAIN.encode()
+        sock.setsockopt(zmq.ZAP_ENFORCE_DOMAIN, 1)  # no ZAP handler, no connection: fail closed
+        sock.setsockopt(zmq.MAXMSGSIZE, MAX_PACKET_BYTES + 64)
+        sock.setsockopt(zmq.RCVHWM, limits.queue)
+        return sock
+
+    def _connect(self, robot: str, address: str) -> zmq.Socket:
         sock = self._socket(zmq.PUSH)
+        sock.curve_serverkey = self.keys.team[robot]
         sock.setsockopt(zmq.SNDHWM, 1000)
         sock.connect(address)
         return sock
@@ -150,20 +184,21 @@ class NetBus(ThreadedBus):
         timer.start()
 
     def _push(self, to: str, channel: bytes, data: bytes) -> None:
-        """Hand two frames to ``to``'s socket; a full queue (a peer gone for long) loses them, never blocks."""
+        """Hand a message to ``to``'s socket, with the next sequence number; a full queue (a peer gone
+        for long) loses it, never blocks."""
         with self._sending:
             if self._stop.is_set():
                 return
+            self._seq += 1
             try:
-                self._peers[to].send_multipart((channel, data), zmq.NOBLOCK)
+                self._peers[to].send_multipart((channel, envelope(self.epoch, self._seq), data), zmq.NOBLOCK)
             except zmq.Again:
                 self._count("dropped")
 
-    def beat(self, seq: int, phase: str, done: Iterable[str] = (), late: Iterable[str] = ()) -> None:
-        """Tell every live peer this robot is alive, what it is doing, and which tasks it has finished."""
-        data = json.dumps({"v": BEAT_VERSION, "sender": self.robot, "seq": seq, "phase": phase,
-                           "done": list(done), "late": list(late)}).encode()
-        for to in self.members:
+    def beat(self, fields: Mapping) -> None:
+        """A heartbeat (:func:`~.wire.beat_bytes`) to every other robot, those left too."""
+        data = beat_bytes(fields)
+        for to in self.addresses:
             with self._lock:
                 fate = to != self.robot and self._link.fate(self.robot, to, "Heartbeat")
             if fate:
@@ -171,40 +206,61 @@ class NetBus(ThreadedBus):
 
     # ---- receiving
     def _receive(self) -> None:
+        poller = zmq.Poller()
+        poller.register(self._inbox, zmq.POLLIN)
+        poller.register(self._monitor, zmq.POLLIN)
         while not self._stop.is_set():
             try:
-                if not self._inbox.poll(POLL_MS):
-                    continue
-                frames = self._inbox.recv_multipart(zmq.NOBLOCK)
+                ready = dict(poller.poll(POLL_MS))
+                if self._monitor in ready:
+                    self._monitor.recv_multipart(zmq.NOBLOCK)
+                    self._refuse_connection("?", "the handshake failed (no team key)")
+                if self._inbox in ready:
+                    self._arrive(self._inbox.recv_multipart(zmq.NOBLOCK, copy=False))
             except (zmq.Again, zmq.ContextTerminated, zmq.ZMQError):
                 continue
-            self._arrive(frames)
 
-    def _arrive(self, frames: list[bytes]) -> None:
-        if len(frames) == 2 and frames[0] == PACKET:
-            self.mailbox(self.robot).deliver(frames[1])
+    def _arrive(self, frames: list[zmq.Frame]) -> None:
+        sender = frames[0].get("User-Id")
+        data = [f.bytes for f in frames]
+        size = sum(len(d) for d in data)
+        if sender not in self.addresses or sender == self.robot:
+            self._refuse(sender or "?", Reason.FORGED, "not authenticated as a robot of the team", size)
             return
-        beat = read_beat(frames[1]) if len(frames) == 2 and frames[0] == BEAT else "not a packet or a heartbeat"
+        refusal = self._guard.check(sender, data)
+        if refusal is None and sender in self._gone and data[0] == PACKET:
+            refusal = Reason.UNEXPECTED, f"{sender} was found dead"
+        if refusal is not None:
+            self._refuse(sender, *refusal, size)
+        elif data[0] == PACKET:
+            self.mailbox(self.robot).deliver(data[2], sender)
+        else:
+            self._heartbeat(sender, data[2])
+
+    def _heartbeat(self, sender: str, data: bytes) -> None:
+        beat = read_beat(data)
         if isinstance(beat, str):
-            self._refused["heartbeat"] += 1
-            self.note_rejection(Reason.MALFORMED)
+            self._refuse(sender, Reason.MALFORMED, f"heartbeat: {beat}", len(data))
             return
         with self._lock:
-            self._beats[beat["sender"]] = (self.now(), beat)
+            self._beats[sender] = (self.now(), beat)
+            self._activity += 1
 
-    def heard(self) -> dict[str, Beat]:
-        """The latest heartbeat of every robot heard from."""
-        with self._lock:
-            return {r: beat for r, (_, beat) in self._beats.items()}
+    def _refuse(self, sender: str, reason: Reason, detail: str, size: int) -> None:
+        self.note_rejection(reason)
+        self.refusals.note(self.robot, sender, logging.WARNING,
+                           f"{self.robot} refused a message from {sender}: {reason.value} ({size} bytes): {detail}")
 
-    def silent(self, since: float) -> tuple[str, ...]:
-        """The live peers (team order) not heard for ``deadline`` seconds, counting from ``since`` for
-        those never heard at all."""
-        now = self.now()
+    def _refuse_connection(self, address: str, why: str) -> None:
         with self._lock:
-            last = {r: at for r, (at, _) in self._beats.items()}
-        return tuple(r for r in self.members
-                     if r != self.robot and now - max(last.get(r, since), since) > self.deadline)
+            self.refused_connections += 1
+        self.refusals.note(self.robot, f"connection {address}", logging.WARNING,
+                           f"{self.robot} refused a connection from {address}: {why}")
+
+    def heard(self) -> dict[str, tuple[float, Beat]]:
+        """The latest heartbeat of every robot heard from, with when it arrived (bus clock)."""
+        with self._lock:
+            return dict(self._beats)
 
     def close(self) -> None:
         """Stop receiving, let delayed packets go, close the sockets (nothing lingers)."""
@@ -212,8 +268,10 @@ class NetBus(ThreadedBus):
         self._stop.set()
         self._receiver.join(2 * POLL_MS / 1000 + 1.0)
         with self._sending:
-            for sock in (self._inbox, *self._peers.values()):
+            self._inbox.disable_monitor()
+            for sock in (self._monitor, self._inbox, *self._peers.values()):
                 sock.close(0)
+        self._auth.stop()
         self._context.term()
 
     def __enter__(self) -> NetBus:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import reprlib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import Enum
@@ -29,17 +30,30 @@ from ..errors import PacketError
 
 VERSION = 2
 MAX_PACKET_BYTES = 8 * 1024 * 1024
+MAX_NAME_SHOWN = 64  # of a refused packet's kind, auction and sender, the characters a rejection keeps
+MAX_DETAIL_SHOWN = 160  # of the reason's detail
 
 
 # ----------------------------------------------------------------------------------------------- records
 
+_REPR = reprlib.Repr()  # (Python 3.11's takes no keywords)
+_REPR.maxstring = _REPR.maxother = 40
+_REPR.maxlist = _REPR.maxdict = 4
+_REPR.maxlevel = 2
+
+
+def _shown(value) -> str:
+    """``repr(value)`` cut short: a message quotes what it refuses, never a megabyte of it."""
+    return _REPR.repr(value)
+
+
 def _number(owner: str, name: str, value, *, least: float | None = None, above: float | None = None) -> float:
     """``value`` as a finite float, or a :class:`PacketError` naming the field and what is allowed."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise PacketError(f"{owner}: {name} must be a number, not {value!r}")
+        raise PacketError(f"{owner}: {name} must be a number, not {_shown(value)}")
     value = float(value)
     if not math.isfinite(value):
-        raise PacketError(f"{owner}: {name} must be finite, not {value!r}")
+        raise PacketError(f"{owner}: {name} must be finite, not {_shown(value)}")
     if least is not None and value < least:
         raise PacketError(f"{owner}: {name} must be >= {least:g}, not {value:g}")
     if above is not None and value <= above:
@@ -49,7 +63,7 @@ def _number(owner: str, name: str, value, *, least: float | None = None, above: 
 
 def _name(owner: str, what: str, value) -> str:
     if not isinstance(value, str) or not value or value != value.strip():
-        raise PacketError(f"{owner}: {what} must be a non-empty name without surrounding spaces, not {value!r}")
+        raise PacketError(f"{owner}: {what} must be a non-empty name without surrounding spaces, not {_shown(value)}")
     return value
 
 
@@ -119,7 +133,7 @@ def _capabilities(who: str, value) -> tuple[tuple[str, float], ...]:
     out = []
     for pair in pairs:
         if len(pair) != 2:
-            raise PacketError(f"{who}: a capability is a (task type, value) pair, not {pair!r}")
+            raise PacketError(f"{who}: a capability is a (task type, value) pair, not {_shown(pair)}")
         kind = _name(who, "capability task type", pair[0])
         if kind in seen:
             raise PacketError(f"{who}: capability for {kind} given twice")
@@ -226,11 +240,11 @@ HEAD = ("v", "kind", "auction", "sender", "attempt")
 
 def _header(packet) -> None:
     if packet.version != VERSION:
-        raise PacketError(f"{packet.kind}: version {packet.version!r}, this side speaks {VERSION}")
+        raise PacketError(f"{packet.kind}: version {_shown(packet.version)}, this side speaks {VERSION}")
     _name(packet.kind, "auction", packet.auction)
     _name(packet.kind, "sender", packet.sender)
     if isinstance(packet.attempt, bool) or not isinstance(packet.attempt, int) or packet.attempt < 1:
-        raise PacketError(f"{packet.kind}: attempt must be a whole number >= 1, not {packet.attempt!r}")
+        raise PacketError(f"{packet.kind}: attempt must be a whole number >= 1, not {_shown(packet.attempt)}")
 
 
 # ------------------------------------------------------------------------------------------------- wire
@@ -272,7 +286,7 @@ def _strict(what: str, obj, keys: Iterable[str], optional: Iterable[str] = ()) -
     keys, optional = set(keys), set(optional)
     missing, extra = keys - obj.keys(), obj.keys() - keys - optional
     if missing or extra:
-        raise PacketError(f"{what}: missing {sorted(missing)}, unknown {sorted(extra)}")
+        raise PacketError(f"{what}: missing {sorted(missing)}, unknown {_shown(sorted(extra))}")
     return obj
 
 
@@ -325,6 +339,9 @@ class Reason(str, Enum):
     RETRANSMITTED = "retransmitted"  # a later attempt of a packet already admitted (answered again)
     LATE = "late"              # arrived after this robot stopped waiting for it
     UNEXPECTED = "unexpected"  # a sender or kind this robot is not waiting for
+    FORGED = "forged"          # names a sender other than the robot whose key authenticated it
+    REPLAYED = "replayed"      # another mission's, or a sequence number already past (network bus)
+    FLOOD = "flood"            # its sender is over its rate (network bus)
 
 
 @dataclass(frozen=True, slots=True)
@@ -336,6 +353,15 @@ class Rejection:
     kind: str | None = None
     auction: str | None = None
     sender: str | None = None
+
+    def __post_init__(self) -> None:
+        """Cut a long detail or name short: a packet's content never reaches a log in full."""
+        if len(self.detail) > MAX_DETAIL_SHOWN:
+            _set(self, "detail", f"{self.detail[:MAX_DETAIL_SHOWN]}... ({len(self.detail)} characters)")
+        for name in ("kind", "auction", "sender"):
+            value = getattr(self, name)
+            if value is not None and len(value) > MAX_NAME_SHOWN:
+                _set(self, name, value[:MAX_NAME_SHOWN] + "...")
 
     def __str__(self) -> str:
         parts = [self.kind or "packet", self.sender and f"from {self.sender}",
@@ -361,9 +387,9 @@ def decode(data: bytes | str) -> Packet | Rejection:
         return Rejection(Reason.MALFORMED, "not a JSON object")
     head = _header_of(obj)
     if obj.get("v") != VERSION:
-        return Rejection(Reason.VERSION, f"version {obj.get('v')!r}, this side speaks {VERSION}", *head)
+        return Rejection(Reason.VERSION, f"version {_shown(obj.get('v'))}, this side speaks {VERSION}", *head)
     if obj.get("kind") not in KINDS:
-        return Rejection(Reason.MALFORMED, f"unknown kind {obj.get('kind')!r} (one of {', '.join(KINDS)})", *head)
+        return Rejection(Reason.MALFORMED, f"unknown kind {_shown(obj.get('kind'))} (one of {', '.join(KINDS)})", *head)
     try:
         return _from_wire(obj)
     except PacketError as err:

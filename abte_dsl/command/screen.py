@@ -29,10 +29,11 @@ class Screen:
     """One robot's admission rules: which packets it is waiting for, and which it has already seen.
 
     Not thread-safe on its own; the mailbox calls it under its lock. Checks run in this order, so each
-    refused packet has exactly one reason: decode (malformed, version), duplicate, retransmitted, then the
-    expectation for its kind (foreign auction, unexpected sender, late), then no expectation (late once the
-    robot stopped waiting for that kind in that auction, unexpected for a kind it never waited for there,
-    foreign for an auction it does not take part in).
+    refused packet has exactly one reason: decode (malformed, version), forged (a sender other than the
+    one the bus authenticated), duplicate, retransmitted, then the expectation for its kind (foreign
+    auction, unexpected sender, late), then no expectation (late once the robot stopped waiting for that
+    kind in that auction, unexpected for a kind it never waited for there, foreign for an auction it does
+    not take part in).
     """
 
     expected: dict[str, Expectation] = field(default_factory=dict)
@@ -51,10 +52,13 @@ class Screen:
         if exp is not None and exp.auction is not None:
             self.closed.add((kind, exp.auction))
 
-    def admit(self, data: bytes | str, now: float) -> Packet | Rejection:
+    def admit(self, data: bytes | str, now: float, sender: str | None = None) -> Packet | Rejection:
+        """The packet, or the one reason to refuse it; ``sender``, when known, is who really sent it."""
         packet = decode(data)
         if isinstance(packet, Rejection):
             return packet
+        if sender is not None and packet.sender != sender:
+            return Rejection(Reason.FORGED, f"it came from {sender}", packet.kind, packet.auction, packet.sender)
         refusal = self._refusal(packet, now)
         if refusal is not None:
             return Rejection(refusal[0], refusal[1], packet.kind, packet.auction, packet.sender)

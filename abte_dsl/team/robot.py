@@ -77,16 +77,16 @@ class NetRobot(CommandRobot):
         return super()._finish_evolving() if self._job.done() else Status.RUNNING
 
     def wake_at(self) -> float:
-        evolving = self._job is not None and not self._job.done()
+        evolving = self._job is not None and self.evolved is None  # done or not: collected at the next tick
         return min(super().wake_at(), self.mailbox.now() + EVOLVING_POLL if evolving else math.inf)
 
 
 class Pulse:
-    """The robot's heartbeat: every ``deadline / 4`` seconds its phase and the tasks it finished."""
+    """The robot's heartbeat: every ``deadline / 4`` seconds its phase, the tasks it holds and those it finished."""
 
-    def __init__(self, bus: NetBus):
-        self.bus, self.phase, self.done, self.late = bus, "joining", [], []
-        self.seq, self._lock = 0, threading.Lock()
+    def __init__(self, bus: NetBus, deadline: float):
+        self.bus, self.deadline, self.phase, self.held, self.done, self.late = bus, deadline, "joining", [], [], []
+        self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name=f"pulse-{bus.robot}")
         self._thread.start()
@@ -94,12 +94,12 @@ class Pulse:
     def _run(self) -> None:
         while not self._stop.is_set():
             self.beat()
-            self._stop.wait(self.bus.deadline / 4)
+            self._stop.wait(self.deadline / 4)
 
     def beat(self) -> None:
         with self._lock:
-            self.seq += 1
-            self.bus.beat(self.seq, self.phase, self.done, self.late)
+            self.bus.beat({"at": self.bus.now(), "phase": self.phase, "held": self.held, "done": self.done,
+                           "late": self.late, "acks": {}, "dead": [], "auction": 1})
 
     def announce(self, task: str, state: str) -> bool:
         """Add a finished task and beat at once, so the team hears it before anything else can happen."""
@@ -113,7 +113,7 @@ class Pulse:
     def stop(self, farewells: int = 3) -> None:
         """Stop beating, after a few last beats (one may be lost) with the final phase."""
         self._stop.set()
-        self._thread.join(self.bus.deadline)
+        self._thread.join(self.deadline)
         for _ in range(farewells):
             self.beat()
 
@@ -154,7 +154,7 @@ class Robot:
         box = self.bus.mailbox(self.id)
         listen = self.started + self.settings.join_timeout + self.scenario.auction.reply_timeout
         bidder = Bidder(box, self.state_at_start(), listen)
-        self.pulse = Pulse(self.bus)
+        self.pulse = Pulse(self.bus, self.settings.deadline)
         try:
             boss = self.wait_for_team() if self.id == self.chief else None
             self.pulse.phase = "auction"
@@ -164,6 +164,7 @@ class Robot:
             self.learn(bidder)
             self.allocation = boss.confirmed() if boss else None
             self.tasks, self.evolved = tuple(t.id for t in bidder.tasks or ()), robot.evolved
+            self.pulse.held = list(self.tasks)
             self.mission()
             self.standby()
         finally:
@@ -246,14 +247,21 @@ class Robot:
         """Until every live peer's mission is done too: re-auction the unfinished tasks of each peer found dead."""
         self.pulse.phase = STANDBY
         while self.bus.now() < self.deadline:
-            heard = self.bus.heard()
-            dead = [r for r in self.bus.silent(self.started) if heard.get(r, {}).get("phase") not in DONE]
+            heard = {r: beat for r, (_, beat) in self.bus.heard().items()}
+            dead = [r for r in self.silent() if heard.get(r, {}).get("phase") not in DONE]
             for robot in dead:
                 self.bury(robot, heard.get(robot))
             if all(heard.get(r, {}).get("phase") in DONE for r in self.bus.members if r != self.id):
                 return
             time.sleep(EVOLVING_POLL)
         log.warning("%s: the team did not finish within %s s", self.id, self.settings.timeout)
+
+    def silent(self) -> list[str]:
+        """The live peers (team order) not heard for the heartbeat deadline (counting from this robot's
+        start for those never heard)."""
+        now, last = self.bus.now(), {r: at for r, (at, _) in self.bus.heard().items()}
+        return [r for r in self.bus.members
+                if r != self.id and now - max(last.get(r, self.started), self.started) > self.settings.deadline]
 
     def bury(self, robot: str, beat) -> None:
         """``robot`` is dead: take it off the bus and re-auction its tasks it did not announce done."""
@@ -269,7 +277,7 @@ class Robot:
     def reauction(self, auction: str, left: list[str]) -> None:
         """The command tree again among the live robots, bidding from where their missions leave them."""
         heard = self.bus.heard()  # who bids: the robots in standby (one still on its mission is busy)
-        live = [r for r in self.team if r == self.id or (r in self.bus.members and heard[r]["phase"] == STANDBY)]
+        live = [r for r in self.team if r == self.id or (r in self.bus.members and heard[r][1]["phase"] == STANDBY)]
         box, chief = self.bus.mailbox(self.id), live[0]
         config = self.config(slack=self.settings.deadline)
         bidder = Bidder(box, self.state_now(), self.bus.now() + config.reply_timeout + config.appoint_timeout)
@@ -283,6 +291,7 @@ class Robot:
             self.taken[auction] = won
             before = self.world.metrics.makespan if self.world else 0.0
             self.tasks = self.tasks + tuple(won)
+            self.pulse.held = list(self.tasks)
             self.evolved = evolve_robot(self.scenario, self.grammar, self.id, self.tasks)
             self.mission(since=before)
         self.pulse.phase = STANDBY
