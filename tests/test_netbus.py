@@ -21,7 +21,7 @@ from abte_dsl.command.netbus import NetBus, check_address  # noqa: E402
 from abte_dsl.command.wire import new_epoch, read_beat  # noqa: E402
 from abte_dsl.errors import AbteError  # noqa: E402
 from abte_dsl.team.launch import free_addresses  # noqa: E402
-from abte_dsl.team.robot import NetRobot  # noqa: E402
+from abte_dsl.team.roles import NetRobot  # noqa: E402
 from abte_dsl.world.scenario import read_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -162,3 +163,155 @@ def test_team_keys_makes_private_keys_for_robots_started_by_hand(tmp_path):
     epochs = {line.split("--epoch ")[1].split()[0] for line in lines}
     assert len(lines) == 2 and len(epochs) == 1 and all(f"--keys {tmp_path / 'k'}" in line for line in lines)
     assert "secret" not in printed.stdout  # the commands name the folder, never a key
+
+
+# ------------------------------------------------------------------- robots paused, auctioneers killed
+
+QUARTET = str(ROOT / "tests" / "data" / "quartet.xml")
+EXECUTED = ("accomplished", "timed_out")
+
+
+def run_team(tmp_path, scenario, options=(), extra=None, meanwhile=lambda procs: None):
+    """Every robot of ``scenario`` as a process (``extra``: per-robot options); their exit codes and parts."""
+    team = [r.id for r in read_scenario(scenario).robots]
+    write_hosts(tmp_path / "hosts", free_addresses(team))
+    lines = commands(scenario, tmp_path / "hosts", tmp_path, team,
+                     ["--timeout", "60", *mission(tmp_path, scenario), *options], extra)
+    procs = start(lines, tmp_path)
+    try:
+        meanwhile(procs)
+        codes = reap(procs, 90.0)
+    finally:
+        reap(procs, 0.0)
+    return codes, read_parts(tmp_path, read_scenario(scenario))
+
+
+def every_task_once(scenario_path, tmp_path, records):
+    """What is compared when a robot is killed or paused: the gathered allocation holds every task once
+    (a robot's, or unaffordable), and every allocated task was executed by exactly one robot (a dead
+    one counts with what it announced). The gathered run."""
+    scenario = read_scenario(scenario_path)
+    project = read_project((str(ROOT / "trees" / "nodes.xml"),), str(ROOT / "trees" / "command.xml"))
+    result = gather(scenario, project, tmp_path, records)
+    allocated = [t.id for a in result.allocation.assignments for t in a.tasks]
+    unsold = [t.id for t in result.allocation.unallocated]
+    assert sorted(allocated + unsold) == sorted(t.id for t in scenario.tasks), result.allocation.plan()
+    done_by: dict[str, set[str]] = {}
+    for robot, record in records.items():
+        for task, state in record["task_states"].items():
+            if state in EXECUTED:
+                done_by.setdefault(task, set()).add(robot)
+        for dead, what in record["deaths"].items():
+            if dead not in records or records[dead]["buried"]:
+                for task in what["finished"]:
+                    done_by.setdefault(task, set()).add(dead)
+    assert {t: by for t, by in done_by.items() if len(by) > 1} == {}  # none done twice
+    assert set(done_by) == set(allocated)  # none lost
+    states = dict(result.simulation.tasks)
+    assert all(states[t] in EXECUTED for t in allocated)
+    return result
+
+
+def test_a_robot_paused_past_the_deadline_finds_its_tasks_taken_over_and_does_not_redo_them(tmp_path):
+    def pause(procs):
+        wait_for(tmp_path / "R1-1.log", "accomplished", procs)
+        os.kill(procs["R1-1"].pid, signal.SIGSTOP)
+        time.sleep(5.0)  # R4-1 finds it dead after 1 s, takes its tasks over and carries them out
+        os.kill(procs["R1-1"].pid, signal.SIGCONT)
+
+    codes, records = run_team(tmp_path, TINY, ["--deadline", "1"], {"R1-1": ["--pace", "0.5"]}, pause)
+    assert codes == {"R1-1": 0, "R4-1": 0}, (tmp_path / "R1-1.out").read_text()
+    paused, taker = records["R1-1"], records["R4-1"]
+    assert paused["buried"] and paused["abandoned"] and taker["deaths"]["R1-1"]["left"] == paused["abandoned"]
+    assert taker["taken"] == {"A2": paused["abandoned"]} and taker["sold"]["A2"] == {"R4-1": paused["abandoned"]}
+    result = every_task_once(TINY, tmp_path, records)
+    stop = {r.id: r.stop for r in result.simulation.robots}
+    assert stop == {"R1-1": "failed", "R4-1": "done"}  # R1-1 stopped where its last announced task left it
+
+
+def test_a_pause_shorter_than_the_deadline_changes_nothing(tmp_path):
+    def pause(procs):
+        wait_for(tmp_path / "R1-1.log", "accomplished", procs)
+        os.kill(procs["R1-1"].pid, signal.SIGSTOP)
+        time.sleep(0.3)
+        os.kill(procs["R1-1"].pid, signal.SIGCONT)
+
+    codes, records = run_team(tmp_path, TINY, ["--deadline", "3"], {"R1-1": ["--pace", "0.3"]}, pause)
+    assert codes == {"R1-1": 0, "R4-1": 0}
+    assert not any(r["buried"] or r["deaths"] or r["taken"] for r in records.values())
+    run = CliRunner().invoke(main, ["run", TINY, "--out", str(tmp_path / "run"), "--no-images", "--json"])
+    result = every_task_once(TINY, tmp_path, records)
+    assert dataclasses.asdict(result.simulation.metrics) == {k: v for k, v in json.loads(run.stdout).items()
+                                                             if k in dataclasses.asdict(result.simulation.metrics)}
+
+
+@pytest.mark.parametrize("point", ["joined", "instruction", "appointment", "mission"])
+def test_an_auctioneer_killed_at_any_point_is_replaced_by_the_next_robot(tmp_path, point):
+    from abte_dsl.command.auction import auction
+    from abte_dsl.command.layer import task_specs, team_states
+
+    codes, records = run_team(tmp_path, QUARTET, ["--deadline", "1", "--join-timeout", "15"],
+                              {"R1-1": ["--crash-at", point]})
+    assert codes == {"R1-1": -signal.SIGKILL, "R2-1": 0, "R3-1": 0, "R4-1": 0}, (tmp_path / "R2-1.out").read_text()
+    assert set(records) == {"R2-1", "R3-1", "R4-1"} and "A2" in records["R2-1"]["sold"]  # R2-1 took over
+    result = every_task_once(QUARTET, tmp_path, records)
+    if point in ("joined", "instruction"):  # nothing was appointed: A2 is A1 without R1-1
+        scenario = read_scenario(QUARTET)
+        expected = auction(team_states(scenario)[1:], task_specs(scenario), scenario.auction.order).plan()
+        assert {r: ts for r, ts in result.allocation.plan().items() if ts} == {r: ts for r, ts in expected.items() if ts}
+
+
+# ---------------------------------------------------------------------------------- a hostile process
+
+ATTACKS = ["appointment", "bid", "auction", "heartbeats", "flood", "replay"]
+MAX_LOG_BYTES = 16 * 1024  # what a robot's log may grow to under any attack (it is ~2 KB without one)
+
+
+@pytest.fixture(scope="module")
+def abte_run(tmp_path_factory):
+    """``abte run`` of tiny.xml: its folder and its JSON."""
+    out = tmp_path_factory.mktemp("run") / "run"
+    result = CliRunner().invoke(main, ["run", TINY, "--out", str(out), "--no-images", "--json"])
+    return out, json.loads(result.stdout)
+
+
+@pytest.mark.parametrize("attack", ATTACKS)
+def test_an_attack_leaves_the_team_s_results_those_of_abte_run(tmp_path, attack, abte_run):
+    import subprocess
+    import sys
+
+    robots = [r.id for r in read_scenario(TINY).robots]
+    write_hosts(tmp_path / "hosts", free_addresses(robots))
+    keys = mission(tmp_path)[1]
+    attacker = subprocess.Popen([sys.executable, str(ROOT / "tests" / "attacker.py"), attack,
+                                 str(tmp_path / "hosts"), keys], stdout=subprocess.DEVNULL,
+                                stderr=open(tmp_path / "attacker.err", "wb"))
+    try:
+        time.sleep(1.0)  # at the door before the robots
+        pace = "0.7" if attack == "flood" else "0.3"  # the flood goes on for the whole run, 8 s or more
+        team = CliRunner().invoke(main, ["team", TINY, "--hosts", str(tmp_path / "hosts"), "--keys", keys,
+                                         "--out", str(tmp_path / "team"), "--no-images", "--json",
+                                         "--timeout", "60", "--pace", pace])
+    finally:
+        alive = attacker.poll() is None
+        attacker.terminate()
+        attacker.wait(10)
+    assert alive, (tmp_path / "attacker.err").read_text()
+    assert team.exit_code == 0, team.output
+    run_folder, run_json = abte_run
+    assert json.loads(team.stdout) == run_json
+    for name in ("allocation.json", "metrics.json"):
+        assert (tmp_path / "team" / name).read_text() == (run_folder / name).read_text(), name
+    logs = {robot: (tmp_path / "team" / "robots" / f"{robot}.log").stat().st_size for robot in robots}
+    assert all(size < MAX_LOG_BYTES for size in logs.values()), logs
+    told = (tmp_path / "team" / "team.log").read_text()
+    attacked = [r for r in robots if r != "R4-1"] if attack == "replay" else robots  # R4-1 of old is the attacker
+    reason = "replayed" if attack == "replay" else "connections without a team key"
+    assert all(f"{robot}: refused" in told for robot in attacked) and reason in told, told
+
+
+def test_the_command_line_offers_every_crash_point():
+    from abte_dsl.cli.team import CRASH_POINTS as offered
+    from abte_dsl.team.roles import CRASH_POINTS
+
+    assert offered == CRASH_POINTS

@@ -9,6 +9,7 @@ robot needs ``--keys DIR`` (its secret key and the team's public keys) and the m
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import shutil
 import sys
@@ -20,6 +21,8 @@ import rich_click as click
 from ..errors import AbteError
 from .project import command_option, load_project, palette_option, plugin_modules, scenario_options
 from .runs import runtime_options, simulation_options, summary_table
+
+CRASH_POINTS = ("joined", "instruction", "appointment", "mission")  # abte_dsl.team.roles's, without importing it
 
 # (option, help) of every option ``abte team`` hands on to its robots as it was given
 NET_OPTIONS = [
@@ -64,13 +67,16 @@ def settings_from(runtime, groot_port, tick_delay, **net):
                                              "one mission: abte team --print gives one.")
 @click.option("--part", "part_dir", default=".", show_default=True, type=click.Path(file_okay=False),
               help="Folder for <id>.xml (final tree), <id>.json (what it did) and <id>.log.")
+@click.option("--crash-at", type=click.Choice(CRASH_POINTS), help="Fault injection: this robot kills itself "
+              "(SIGKILL) on reaching this point: the team joined, the instruction or half the appointment sent "
+              "(as auctioneer), its first task of the mission announced.")
 @net_options
 @runtime_options
 @command_option
 @scenario_options
 @palette_option
-def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part_dir, hosts_path, remote, runtime,
-                  groot_port, tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
+def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part_dir, crash_at, hosts_path, remote,
+                  runtime, groot_port, tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
     """One robot of the team as a process: handshake over the bus, evolve, splice, mission, re-auctions."""
     from ..pipeline import with_seed
     from ..team.launch import read_hosts
@@ -84,7 +90,8 @@ def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part
     if missing:
         raise AbteError(f"no bus address for {' '.join(missing)}", hint="pass --hosts FILE, or --bus and --peer")
     keys, mission = team_keys(keys_dir, robot_id, scenario), mission_epoch(epoch)
-    settings = settings_from(runtime, groot_port, tick_delay, remote=remote, **net)
+    settings = dataclasses.replace(settings_from(runtime, groot_port, tick_delay, remote=remote, **net),
+                                   crash_at=crash_at)
     robot = run_robot(scenario, project, robot_id, {r.id: addresses[r.id] for r in scenario.robots}, keys,
                       mission, settings, Path(part_dir))
     click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part_dir}/{robot_id}.json", err=True)
@@ -325,6 +332,12 @@ def team_log(procs, codes, records, seconds: float) -> list[str]:
                          f"re-auctioned {' '.join(what['left']) or 'nothing'}")
         for auction, won in record["taken"].items():
             lines.append(f"{robot}: won {' '.join(won)} in {auction}")
+        if record.get("buried"):
+            lines.append(f"{robot}: found dead by its peers; gave up {' '.join(record['abandoned']) or 'nothing'}")
+        if record["bus"].get("refused_connections") or record["bus"]["rejected"]:
+            refused = ", ".join(f"{reason} {n}" for reason, n in sorted(record["bus"]["rejected"].items()))
+            lines.append(f"{robot}: refused {record['bus'].get('refused_connections', 0)} connections without a "
+                         f"team key; messages refused: {refused or 'none'}")
     return lines
 
 

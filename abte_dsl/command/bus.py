@@ -115,6 +115,11 @@ class Mailbox:
             self._bus.note_activity()
         return packet
 
+    def waiting(self, kind: str) -> int:
+        """How many admitted ``kind`` packets wait to be taken."""
+        with self._cond:
+            return len(self._queues.get(kind, ()))
+
     def take_all(self, kind: str) -> list[Packet]:
         out = []
         while (packet := self.take(kind)) is not None:

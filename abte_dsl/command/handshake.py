@@ -249,8 +249,13 @@ class Bidder:
             return Status.FAILURE
         self.appointment = packet
         self.tasks = self._resolve(packet.tasks_of(self.mailbox.robot))
+        self.appointed(packet)
         self.mailbox.reply(packet, AppointmentAck(packet.auction, self.mailbox.robot))
         return Status.SUCCESS
+
+    def appointed(self, packet: TaskAppointment) -> None:
+        """Called once the appointment arrived (``tasks`` set) and before it is acknowledged, so that
+        whatever this robot tells others afterwards already counts the tasks as its own."""
 
     def _resolve(self, ids: Sequence[str]) -> tuple[TaskSpec, ...]:
         known = {t.id: t for t in self.instruction.tasks}

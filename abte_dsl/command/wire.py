@@ -108,18 +108,17 @@ class Guard:
     def check(self, sender: str, frames: list[bytes]) -> tuple[Reason, str] | None:
         """Why this message from ``sender`` is refused, or None to admit it (its sequence number is then
         the last one seen from ``sender``)."""
-        size = sum(len(f) for f in frames)
-        if not self._afford(sender, size):
-            return Reason.FLOOD, f"over the rate of {self.limits.rate:g} messages or " \
-                                 f"{self.limits.byte_rate / 2 ** 20:g} MiB a second"
         if len(frames) != 3 or frames[0] not in CHANNELS:
             return Reason.MALFORMED, "not a packet or a heartbeat (channel, envelope, payload)"
         head = read_envelope(frames[1])
         if head is None:
             return Reason.MALFORMED, f"an envelope of {len(frames[1])} bytes, not {HEAD_BYTES}"
         epoch, seq = head
-        if epoch != self.epoch:
+        if epoch != self.epoch:  # before the rate: a robot left over from another mission spends nothing of this one's
             return Reason.REPLAYED, "from another mission (epoch)"
+        if not self._afford(sender, sum(len(f) for f in frames)):
+            return Reason.FLOOD, f"over the rate of {self.limits.rate:g} messages or " \
+                                 f"{self.limits.byte_rate / 2 ** 20:g} MiB a second"
         if seq <= self.last.get(sender, 0):
             return Reason.REPLAYED, f"sequence number {seq}, already past {self.last[sender]}"
         self.last[sender] = seq

@@ -129,14 +129,17 @@ def read_parts(parts: Path, scenario: Scenario) -> dict[str, dict]:
 
 
 def gather(scenario: Scenario, project: Project, parts: Path, records: Mapping[str, dict]) -> RunResult:
-    """The run ``abte run`` would write, from the robots' parts."""
+    """The run ``abte run`` would write, from the robots' parts: A1's allocation (the auctioneer's, or as a
+    bidder heard it, or nothing when the auctioneer died before appointing), then every re-auction's."""
     chief = next((r for r in records.values() if r["allocation"]), None)
     heard = next((r["appointed"] for r in records.values() if r["appointed"]), None)
-    if chief is None and heard is None:
+    again = sorted(reauctions(scenario, records).items(), key=lambda kv: int(kv[0][1:]))
+    if chief is None and heard is None and not again:
         raise AbteError("no robot reported the allocation", hint="the auctioneer's process failed: see its log")
-    allocation = allocation_from_json(scenario, chief["allocation"]) if chief else appointed(scenario, heard)
-    for _, again in sorted(reauctions(scenario, records).items(), key=lambda kv: int(kv[0][1:])):
-        allocation = allocation.extended(again)
+    first = allocation_from_json(scenario, chief["allocation"]) if chief else appointed(scenario, heard or {})
+    allocation = everyone(scenario, first)
+    for _, more in again:
+        allocation = allocation.extended(more)
     evolved = {rid: evolved_from_json(rid, r["evolved"]) for rid, r in records.items() if r["evolved"]}
     trees = {rid: btxml.read_tree(parts / f"{rid}.xml", project.palette) for rid in evolved}
     return RunResult(scenario, Method.ABTE, allocation, evolved, trees, world_from(scenario, records))
@@ -162,11 +165,23 @@ def allocation_from_json(scenario: Scenario, obj: dict) -> Allocation:
 
 
 def appointed(scenario: Scenario, heard: dict) -> Allocation:
-    """The allocation as a bidder heard it in the appointment (the auctioneer died: no bids are known)."""
+    """The allocation as a bidder heard it in the appointment (the auctioneer died: no bids are known);
+    with nothing heard, no task allocated."""
     specs = {t.id: t for t in task_specs(scenario)}
-    assignments = tuple(Assignment(r.id, r.type.name, tuple(specs[t] for t in heard["assignments"].get(r.id, ())))
+    plan = heard.get("assignments", {})
+    assignments = tuple(Assignment(r.id, r.type.name, tuple(specs[t] for t in plan.get(r.id, ())))
                         for r in scenario.robots)
-    return Allocation(scenario.auction.order, assignments, tuple(specs[t] for t in heard["unallocated"]))
+    return Allocation(scenario.auction.order, assignments, tuple(specs[t] for t in heard.get("unallocated", ())))
+
+
+def everyone(scenario: Scenario, allocation: Allocation) -> Allocation:
+    """``allocation`` with a row for every robot of the team, in team order, so that a re-auction won by a
+    robot absent from A1 extends it too. A1 without absent robots is left as it is."""
+    rows = {a.robot: a for a in allocation.assignments}
+    if [r.id for r in scenario.robots] == list(rows):
+        return allocation
+    assignments = tuple(rows.get(r.id, Assignment(r.id, r.type.name, ())) for r in scenario.robots)
+    return Allocation(allocation.order, assignments, allocation.unallocated, allocation.rounds)
 
 
 def evolved_from_json(robot: str, obj: dict) -> Evolved:

@@ -1,19 +1,23 @@
-"""One robot of a team as a process: handshake, evolution, splice, mission, standby, part.
+"""One robot of a team as a process: join, auction, evolve, mission, standby, part.
 
-    join:     bind the robot's endpoint, start listening for the task list, start heartbeats
+    join:     bind the robot's endpoint, start listening for the task list, start its watch (heartbeats,
+              failure detector, lease: :mod:`.watch`)
     auction:  tick the command tree on the network bus until it completes; the robot that received the
               task list (the team's first, unless told otherwise) is the auctioneer, and first waits for
-              every peer's heartbeat until the join deadline (who stays silent is absent from the auction)
+              every peer's heartbeat until the join deadline (who stays silent is absent from the auction);
+              a bidder whose auctioneer is found dead stops waiting for it
     evolve:   EvolveBehaviors runs the GE for the robot's tasks in a thread, so the tree keeps answering
               the bus while it evolves; the seed is the run's and the robot id, as in ``abte run``
     mission:  the spliced tree runs in the robot's own copy of the world (with only its own tasks, as the
               allocation gives them: robots with disjoint tasks do not meet in the world), then the
               mission is carried out in wall-clock time, ``pace`` seconds per simulated second, each
-              finished task announced in the heartbeats
-    standby:  until every peer has finished or died; a peer silent for the heartbeat deadline before it
-              finished is dead, and its tasks not announced done are re-auctioned among the live robots
-              through their command trees (the first live robot is the auctioneer); a winner evolves a tree
-              for all its tasks and runs its world copy again with them
+              finished task announced in the heartbeats, and only under the robot's lease; a robot found
+              dead (a pause, a cut link) keeps what it announced and gives the rest up
+    standby:  until every live peer is done and no task is orphaned (held by no live robot, finished by
+              nobody): the first live robot in team order re-auctions the orphans among the robots in
+              standby through their command trees, the others take part when an instruction comes; a
+              winner evolves a tree for all its tasks and carries its mission on. An auctioneer that dies
+              before, during or after an auction leaves orphans, and so is replaced by the next robot
     part:     ``<id>.xml`` (final tree), ``<id>.json`` (what it did), ``<id>.log``, each written whole
 """
 
@@ -23,7 +27,6 @@ import dataclasses
 import json
 import logging
 import math
-import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -34,24 +37,21 @@ from ..bt import xml as btxml
 from ..bt.splice import SLOT, splice
 from ..command.auction import Allocation
 from ..command.faults import Faults
-from ..command.handshake import Auctioneer, Bidder, HandshakeConfig
-from ..command.layer import CommandRobot, task_specs, team_states
+from ..command.handshake import Bidder, HandshakeConfig
+from ..command.layer import task_specs, team_states
 from ..command.netbus import NetBus
-from ..command.protocol import RobotState, TaskSpec
+from ..command.protocol import RobotState, TaskInstruction, TaskSpec
 from ..errors import AbteError
 from ..ge.grammar import read_grammar
 from ..pipeline import Evolved, Project, evolve_robot
-from ..runtime import Status
 from ..world.events import EXECUTED, Event, Kind, TraceRecord, kind_named
 from ..world.options import SimulationOptions
 from ..world.scenario import Scenario
 from ..world.simulate import SimulationResult, simulate
+from .roles import EVOLVING_POLL, NetAuctioneer, NetBidder, NetRobot, crash
+from .watch import AUCTION, DONE, EVOLVING, FINISHED, JOINING, MISSION, STANDBY, Watch
 
 log = logging.getLogger(__name__)
-
-EVOLVING_POLL = 0.05  # seconds between looks at an evolution running in its thread
-FINISHED, STANDBY = "finished", "standby"
-DONE = (STANDBY, FINISHED)  # phases of a robot with nothing left to do: the team ends when all are in one
 
 
 @dataclass(frozen=True)
@@ -67,55 +67,7 @@ class RobotSettings:
     pace: float = 0.0  # wall seconds per simulated second of the mission
     remote: bool = False  # let endpoints bind beyond loopback
     simulation: SimulationOptions = SimulationOptions()
-
-
-class NetRobot(CommandRobot):
-    """The command tree on a network bus: EvolveBehaviors stays RUNNING while its evolution's thread works,
-    so the auctioneer's branch keeps retransmitting and confirming in real time."""
-
-    def _finish_evolving(self) -> Status:
-        return super()._finish_evolving() if self._job.done() else Status.RUNNING
-
-    def wake_at(self) -> float:
-        evolving = self._job is not None and self.evolved is None  # done or not: collected at the next tick
-        return min(super().wake_at(), self.mailbox.now() + EVOLVING_POLL if evolving else math.inf)
-
-
-class Pulse:
-    """The robot's heartbeat: every ``deadline / 4`` seconds its phase, the tasks it holds and those it finished."""
-
-    def __init__(self, bus: NetBus, deadline: float):
-        self.bus, self.deadline, self.phase, self.held, self.done, self.late = bus, deadline, "joining", [], [], []
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True, name=f"pulse-{bus.robot}")
-        self._thread.start()
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            self.beat()
-            self._stop.wait(self.deadline / 4)
-
-    def beat(self) -> None:
-        with self._lock:
-            self.bus.beat({"at": self.bus.now(), "phase": self.phase, "held": self.held, "done": self.done,
-                           "late": self.late, "acks": {}, "dead": [], "auction": 1})
-
-    def announce(self, task: str, state: str) -> bool:
-        """Add a finished task and beat at once, so the team hears it before anything else can happen."""
-        announced = self.done if state == "accomplished" else self.late
-        if task in announced:
-            return False
-        announced.append(task)
-        self.beat()
-        return True
-
-    def stop(self, farewells: int = 3) -> None:
-        """Stop beating, after a few last beats (one may be lost) with the final phase."""
-        self._stop.set()
-        self._thread.join(self.deadline)
-        for _ in range(farewells):
-            self.beat()
+    crash_at: str | None = None  # fault injection: die (SIGKILL) at this point (roles.CRASH_POINTS)
 
 
 @dataclass
@@ -127,14 +79,15 @@ class Robot:
     id: str
     bus: NetBus
     settings: RobotSettings = RobotSettings()
-    tasks: tuple[str, ...] = ()
+    tasks: tuple[str, ...] = ()  # the tasks this robot holds, in the order it won them, less those given up
     evolved: Evolved | None = None
     allocation: Allocation | None = None  # the auctioneer's confirmed allocation of A1
     absent: tuple[str, ...] = ()
-    held: dict[str, list[str]] = field(default_factory=dict)  # every robot's appointed tasks, as heard
     appointed: dict = field(default_factory=dict)  # the appointment of A1 as this robot received it
-    deaths: dict[str, dict] = field(default_factory=dict)  # dead robot -> what it finished, what was re-auctioned
-    taken: dict[str, list[str]] = field(default_factory=dict)  # auction id -> the tasks this robot won
+    taken: dict[str, list[str]] = field(default_factory=dict)  # re-auction id -> the tasks this robot won
+    abandoned: list[str] = field(default_factory=list)  # held, not done, given up when found dead
+    unsold: set[str] = field(default_factory=set)  # tasks an auction found nobody could afford
+    sold: dict[str, dict] = field(default_factory=dict)  # re-auction this robot ran -> its plan
     world: SimulationResult | None = None
 
     def __post_init__(self) -> None:
@@ -143,38 +96,60 @@ class Robot:
         self.grammar = read_grammar(self.scenario.grammar)
         self.chief = self.settings.auctioneer or self.team[0]
         self.started = self.bus.now()
-        self.pulse: Pulse | None = None
+        self.watch: Watch | None = None
+        self._promised: dict[str, tuple[str, float]] = {}  # task sold here -> (winner, until when)
 
     @property
     def deadline(self) -> float:
         return self.started + self.settings.timeout
 
+    @property
+    def box(self):
+        return self.bus.mailbox(self.id)
+
     # ---- the steps
     def run(self) -> None:
-        box = self.bus.mailbox(self.id)
-        listen = self.started + self.settings.join_timeout + self.scenario.auction.reply_timeout
-        bidder = Bidder(box, self.state_at_start(), listen)
-        self.pulse = Pulse(self.bus, self.settings.deadline)
+        self.watch = Watch(self.bus, self.team, self.settings.deadline)
         try:
-            boss = self.wait_for_team() if self.id == self.chief else None
-            self.pulse.phase = "auction"
-            with ThreadPoolExecutor(1) as pool:
-                robot = self.tick(NetRobot(self.project.command, self.project.palette, box, bidder, boss,
-                                           lambda rid, tasks: self._evolve(pool, tasks)))
-            self.learn(bidder)
-            self.allocation = boss.confirmed() if boss else None
-            self.tasks, self.evolved = tuple(t.id for t in bidder.tasks or ()), robot.evolved
-            self.pulse.held = list(self.tasks)
-            self.mission()
-            self.standby()
+            self.first_auction()
+            if self.mission():
+                self.standby()
         finally:
-            self.pulse.phase = FINISHED
-            self.pulse.stop()
+            self.watch.phase = FINISHED
+            self.watch.stop()
+
+    def first_auction(self) -> None:
+        """A1: as auctioneer and bidder, or as bidder alone; then this robot's tasks and evolved tree."""
+        listen = self.started + self.settings.join_timeout + self.scenario.auction.reply_timeout
+        bidder = self.bidder(listen, self.chief)
+        boss = self.wait_for_team() if self.id == self.chief else None
+        self.watch.set_phase(AUCTION)
+        with ThreadPoolExecutor(1) as pool:
+            robot = self.tick(NetRobot(self.project.command, self.project.palette, self.box, bidder, boss,
+                                       lambda rid, tasks: self._evolve(pool, tasks)))
+        self.allocation = boss.confirmed() if boss else None
+        self.evolved = robot.evolved
+
+    def bidder(self, until: float, chief: str | None) -> NetBidder:
+        """A bidder listening until ``until``; it gives up when ``chief`` (the expected auctioneer) is dead."""
+        return NetBidder(self.box, self.state_now, until, self.watch, chief, self.appointed_to)
+
+    def appointed_to(self, bidder: Bidder, packet) -> None:
+        """An appointment arrived: hold its tasks (before the acknowledgement goes), remember the unsold."""
+        won = [t.id for t in bidder.tasks or ()]
+        self.watch.auction = max(self.watch.auction, auction_number(packet.auction))
+        self.unsold |= set(packet.unallocated)
+        if packet.auction == "A1" and not self.appointed:
+            self.appointed = {"assignments": dict(packet.assignments), "unallocated": list(packet.unallocated)}
+        elif won:
+            self.taken[packet.auction] = won
+        self.tasks += tuple(t for t in won if t not in self.tasks)
+        self.watch.hold(won)
 
     def state_at_start(self) -> RobotState:
         return next(s for s in team_states(self.scenario) if s.id == self.id)
 
-    def wait_for_team(self) -> Auctioneer:
+    def wait_for_team(self) -> NetAuctioneer:
         """The auctioneer's join: every peer heard, or the join deadline; who is silent is absent."""
         until = self.started + self.settings.join_timeout
         while self.bus.now() < until and len(self.bus.heard()) < len(self.team) - 1:
@@ -184,12 +159,16 @@ class Robot:
         if self.absent:
             log.warning("%s: absent from the auction (no heartbeat by the join deadline): %s", self.id,
                         " ".join(self.absent))
+        crash("joined", self.settings.crash_at)
         bidders = [r for r in self.team if r not in self.absent]
-        return Auctioneer(self.bus.mailbox(self.id), "A1", bidders, list(self.specs.values()), self.config())
+        return self.auctioneer("A1", bidders, list(self.specs), self.config())
+
+    def auctioneer(self, auction: str, bidders, tasks, config: HandshakeConfig) -> NetAuctioneer:
+        return NetAuctioneer(self.box, auction, bidders, [self.specs[t] for t in tasks], config, self.watch,
+                             self.deadline, self.settings.crash_at)
 
     def config(self, slack: float = 0.0) -> HandshakeConfig:
-        """The scenario's handshake; ``slack`` more to reply in a re-auction, since each robot finds the
-        death on its own, up to a heartbeat interval apart."""
+        """The scenario's handshake; ``slack`` more to reply in a re-auction."""
         wait = self.scenario.auction.reply_timeout
         return HandshakeConfig(self.scenario.auction.order, wait + slack, wait)
 
@@ -201,40 +180,49 @@ class Robot:
         return robot
 
     def _evolve(self, pool: ThreadPoolExecutor, tasks: tuple[TaskSpec, ...]) -> Future:
-        self.pulse.phase = "evolving"
+        self.watch.set_phase(EVOLVING)
         log.info("%s: evolving for %s", self.id, " ".join(t.id for t in tasks))
         return pool.submit(evolve_robot, self.scenario, self.grammar, self.id, tuple(t.id for t in tasks))
-
-    def learn(self, bidder: Bidder) -> None:
-        """Who holds what, from the appointment this robot received (every robot hears all of it)."""
-        if bidder.appointment is None:
-            return
-        if not self.appointed:
-            self.appointed = {"assignments": dict(bidder.appointment.assignments),
-                              "unallocated": list(bidder.appointment.unallocated)}
-        for robot, ids in bidder.appointment.assignments:
-            self.held.setdefault(robot, []).extend(ids)
-        for robot in self.deaths:
-            self.held.pop(robot, None)
 
     def final_tree(self):
         doc = self.project.command
         return splice(doc, self.evolved.subtree(self.project.palette), self.project.palette) if self.evolved else doc
 
-    def mission(self, since: float = 0.0) -> None:
-        """Run the tree in this robot's world copy, then carry the mission out at ``pace`` from ``since``."""
-        self.pulse.phase = "mission"
-        trees = {self.id: self.final_tree().tree(SLOT)} if self.evolved else {}
-        self.world = simulate(self.scenario, trees, {self.id: self.tasks}, palette=self.project.palette,
-                              options=self.simulation_options())
+    def mission(self, since: float = 0.0) -> bool:
+        """Run the tree in this robot's world copy, then carry the mission out at ``pace`` from ``since``,
+        announcing each task under the lease; False when the robot was found dead and gave the rest up."""
+        self.watch.set_phase(MISSION)
+        self.world = self.simulate(self.simulation_options())
         begun = self.bus.now()
         log.info("%s: mission starts: %s", self.id, " ".join(self.tasks) or "nothing to do")
         for at, task, state in finished_tasks(self.world, self.id):
             if at >= since:
                 time.sleep(max(0.0, begun + (at - since) * self.settings.pace - self.bus.now()))
-            if self.pulse.announce(task, state):
+            if not self.watch.hold_lease(self.deadline):
+                self.give_up()
+                return False
+            if self.watch.announce(task, state):
                 log.info("%s: %s %s at %.6g", self.id, state, task, at)
-        log.info("%s: mission done, finished %s", self.id, " ".join(self.pulse.done) or "nothing")
+                crash("mission", self.settings.crash_at)
+        log.info("%s: mission done, finished %s", self.id, " ".join(self.watch.done) or "nothing")
+        return True
+
+    def simulate(self, options: SimulationOptions) -> SimulationResult:
+        trees = {self.id: self.final_tree().tree(SLOT)} if self.evolved else {}
+        return simulate(self.scenario, trees, {self.id: self.tasks}, palette=self.project.palette, options=options)
+
+    def give_up(self) -> None:
+        """Found dead: keep the tasks announced, give the rest up to the peers that re-auction them, and
+        stop where the last announced task left this robot (its world copy run again to that time)."""
+        done = {t for t in (*self.watch.done, *self.watch.late)}
+        last = max((at for at, task, _ in finished_tasks(self.world, self.id) if task in done), default=0.0)
+        lost = self.watch.give_up()
+        options = dataclasses.replace(self.settings.simulation, groot_port=None, tick_delay=0.0,
+                                      failures=((self.id, last),))
+        self.world = self.simulate(options)
+        self.abandoned += lost
+        self.tasks = tuple(t for t in self.tasks if t not in lost)
+        log.warning("%s: found dead by its peers: stops at %.6g, gives up %s", self.id, last, " ".join(lost) or "nothing")
 
     def simulation_options(self) -> SimulationOptions:
         """The run's options, with Groot2's port made this robot's own: ``--groot PORT`` is this robot's port."""
@@ -244,57 +232,67 @@ class Robot:
         return dataclasses.replace(options, groot_port=options.groot_port - 2 * self.team.index(self.id))
 
     def standby(self) -> None:
-        """Until every live peer's mission is done too: re-auction the unfinished tasks of each peer found dead."""
-        self.pulse.phase = STANDBY
-        while self.bus.now() < self.deadline:
-            heard = {r: beat for r, (_, beat) in self.bus.heard().items()}
-            dead = [r for r in self.silent() if heard.get(r, {}).get("phase") not in DONE]
-            for robot in dead:
-                self.bury(robot, heard.get(robot))
-            if all(heard.get(r, {}).get("phase") in DONE for r in self.bus.members if r != self.id):
+        """Until every live peer is done and no task is orphaned: the chief re-auctions orphans, the others
+        take part when an instruction comes (module docstring)."""
+        self.watch.set_phase(STANDBY)
+        bidder = self.bidder(math.inf, None)
+        while self.bus.now() < self.deadline and not self.watch.buried:
+            if self.box.waiting(TaskInstruction.kind):
+                self.take_part(bidder)
+                bidder = self.bidder(math.inf, None)
+            elif orphans := self.orphans():
+                if self.may_sell():
+                    self.reauction(orphans, bidder)
+                    bidder = self.bidder(math.inf, None)
+            elif all(beat["phase"] in DONE for beat in self.watch.live().values()):
                 return
             time.sleep(EVOLVING_POLL)
-        log.warning("%s: the team did not finish within %s s", self.id, self.settings.timeout)
+        if not self.watch.buried:
+            log.warning("%s: the team did not finish within %s s", self.id, self.settings.timeout)
 
-    def silent(self) -> list[str]:
-        """The live peers (team order) not heard for the heartbeat deadline (counting from this robot's
-        start for those never heard)."""
-        now, last = self.bus.now(), {r: at for r, (at, _) in self.bus.heard().items()}
-        return [r for r in self.bus.members
-                if r != self.id and now - max(last.get(r, self.started), self.started) > self.settings.deadline]
+    def orphans(self) -> list[str]:
+        """The tasks to re-auction; none for a robot that has heard no one (started after the mission, it
+        cannot tell what the others did)."""
+        if not self.bus.heard():
+            return []
+        now = self.bus.now()
+        promised = {t for t, (winner, until) in self._promised.items() if now < until and winner not in self.watch.deaths}
+        return self.watch.orphans(list(self.specs), self.unsold | promised)
 
-    def bury(self, robot: str, beat) -> None:
-        """``robot`` is dead: take it off the bus and re-auction its tasks it did not announce done."""
-        self.bus.leave(robot)
-        finished = {t: "accomplished" for t in beat["done"]} | {t: "timed_out" for t in beat["late"]} if beat else {}
-        left = [t for t in self.held.pop(robot, []) if t not in finished]
-        self.deaths[robot] = {"finished": finished, "left": left}
-        log.warning("%s: %s is silent (dead); finished %s; re-auctioning %s", self.id, robot,
-                    " ".join(finished) or "nothing", " ".join(left) or "nothing")
-        if left:
-            self.reauction(f"A{len(self.deaths) + 1}", left)
+    def may_sell(self) -> bool:
+        """Whether this robot re-auctions now: the chief, under its lease, no auction going on."""
+        live = self.watch.live().values()
+        return self.watch.chief() == self.id and not any(b["phase"] == AUCTION for b in live) and self.watch.leased()
 
-    def reauction(self, auction: str, left: list[str]) -> None:
-        """The command tree again among the live robots, bidding from where their missions leave them."""
-        heard = self.bus.heard()  # who bids: the robots in standby (one still on its mission is busy)
-        live = [r for r in self.team if r == self.id or (r in self.bus.members and heard[r][1]["phase"] == STANDBY)]
-        box, chief = self.bus.mailbox(self.id), live[0]
-        config = self.config(slack=self.settings.deadline)
-        bidder = Bidder(box, self.state_now(), self.bus.now() + config.reply_timeout + config.appoint_timeout)
-        boss = (Auctioneer(box, auction, live, [self.specs[t] for t in left], config)
-                if chief == self.id else None)
-        self.pulse.phase = "auction"
-        self.tick(NetRobot(self.project.command, self.project.palette, box, bidder, boss, None))
-        self.learn(bidder)
-        won = [t.id for t in bidder.tasks or ()]
-        if won:
-            self.taken[auction] = won
+    def reauction(self, orphans: list[str], bidder: NetBidder) -> None:
+        """The command tree as auctioneer and bidder: the orphans for sale to the robots in standby."""
+        number = self.watch.highest_auction() + 1
+        live = self.watch.live()
+        bidders = [r for r in self.team if r == self.id or live.get(r, {}).get("phase") in (STANDBY, JOINING)]
+        log.warning("%s: re-auctioning %s among %s (A%d)", self.id, " ".join(orphans), " ".join(bidders), number)
+        self.watch.auction = number
+        self.take_part(bidder, self.auctioneer(f"A{number}", bidders, orphans, self.config()))
+
+    def promise(self, boss: NetAuctioneer) -> None:
+        """What this robot just sold counts as held by the winners until their heartbeats say so."""
+        plan = {robot: list(ids) for robot, ids in boss.allocation.plan().items()} if boss.allocation else {}
+        self.sold[boss.auction_id] = plan
+        until = self.bus.now() + 2 * self.settings.deadline
+        self._promised |= {t: (robot, until) for robot, ids in plan.items() for t in ids}
+
+    def take_part(self, bidder: NetBidder, boss: NetAuctioneer | None = None) -> None:
+        """One auction through the command tree; with tasks won, a new tree for all of them, and on."""
+        self.watch.set_phase(AUCTION)
+        self.tick(NetRobot(self.project.command, self.project.palette, self.box, bidder, boss, None))
+        if boss is not None:
+            self.promise(boss)
+        if bidder.tasks:
             before = self.world.metrics.makespan if self.world else 0.0
-            self.tasks = self.tasks + tuple(won)
-            self.pulse.held = list(self.tasks)
+            self.watch.set_phase(EVOLVING)
             self.evolved = evolve_robot(self.scenario, self.grammar, self.id, self.tasks)
-            self.mission(since=before)
-        self.pulse.phase = STANDBY
+            if not self.mission(since=before):
+                return
+        self.watch.set_phase(STANDBY)
 
     def state_now(self) -> RobotState:
         """This robot's report ``S_i`` where its mission so far leaves it."""
@@ -321,7 +319,14 @@ class Robot:
                 "outcome": dataclasses.asdict(outcome) if outcome else None,
                 "task_states": {t: states[t] for t in self.tasks if t in states},
                 "trace": [record_json(r) for r in world.trace if r.robot == self.id] if world else [],
-                "deaths": self.deaths, "taken": self.taken, "bus": dataclasses.asdict(stats)}
+                "deaths": self.watch.deaths if self.watch else {}, "taken": self.taken, "sold": self.sold,
+                "buried": bool(self.watch and self.watch.buried), "abandoned": self.abandoned,
+                "bus": dataclasses.asdict(stats) | {"refused_connections": self.bus.refused_connections}}
+
+
+def auction_number(auction: str) -> int:
+    """``A3`` -> 3 (0 for an id of another form)."""
+    return int(auction[1:]) if auction[:1] == "A" and auction[1:].isdigit() else 0
 
 
 def finished_tasks(world: SimulationResult, robot: str) -> list[tuple[float, str, str]]:
