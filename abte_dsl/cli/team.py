@@ -67,7 +67,8 @@ def settings_from(runtime, groot_port, tick_delay, **net):
                                              "one mission: abte team --print gives one.")
 @click.option("--part", "part_dir", default=".", show_default=True, type=click.Path(file_okay=False),
               help="Folder for <id>.xml (final tree), <id>.json (what it did) and <id>.log.")
-@click.option("--crash-at", type=click.Choice(CRASH_POINTS), help="Fault injection: this robot kills itself "
+@click.option("--crash-at", metavar="POINT", callback=lambda ctx, param, value: crash_point(value),
+              help="Fault injection: this robot kills itself "
               "(SIGKILL) on reaching this point: the team joined, the instruction or half the appointment sent "
               "(as auctioneer), its first task of the mission announced.")
 @net_options
@@ -95,6 +96,13 @@ def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part
     robot = run_robot(scenario, project, robot_id, {r.id: addresses[r.id] for r in scenario.robots}, keys,
                       mission, settings, Path(part_dir))
     click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part_dir}/{robot_id}.json", err=True)
+
+
+def crash_point(value: str | None) -> str | None:
+    """``--crash-at``: one of :data:`CRASH_POINTS` (a fault to inject, not a choice of the API's vocabulary)."""
+    if value is not None and value not in CRASH_POINTS:
+        raise click.BadParameter(f"{value!r} is not one of {', '.join(CRASH_POINTS)}", param_hint="'--crash-at'")
+    return value
 
 
 def run_robot(scenario, project, robot_id: str, addresses: dict, keys, epoch: bytes, settings, part: Path):
