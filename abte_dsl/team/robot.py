@@ -190,8 +190,10 @@ class Robot:
 
     def mission(self, since: float = 0.0) -> bool:
         """Run the tree in this robot's world copy, then carry the mission out at ``pace`` from ``since``,
-        announcing each task under the lease; False when the robot was found dead and gave the rest up."""
-        self.watch.set_phase(MISSION)
+        announcing each task under the lease; False when the robot was found dead and gave the rest up.
+        A robot with nothing to do stays in the phase it was in: a chief must not take it for busy."""
+        if self.tasks:
+            self.watch.set_phase(MISSION)
         self.world = self.simulate(self.simulation_options())
         begun = self.bus.now()
         log.info("%s: mission starts: %s", self.id, " ".join(self.tasks) or "nothing to do")
