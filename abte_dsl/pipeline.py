@@ -149,13 +149,18 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
         scenario, grammar, palette, rid, tasks, evolved), options.order)
     with clock("simulation"):
         notify(progress, "simulation", f"{len(trees)} robots")
-        result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
+        result = simulate(scenario, {rid: execution(doc) for rid, doc in trees.items()}, handshake.allocation.plan(),
                           palette=palette, options=options.simulation, reassign=reauction)
     trees |= {rid: final(rid) for _, again in reauction.results for rid, won in again.received.items() if won}
     allocation = handshake.allocation
     for _, again in reauction.results:
         allocation = allocation.extended(again.allocation)
     return RunResult(scenario, Method.ABTE, allocation, evolved, trees, result, clock.laps, handshake)
+
+
+def execution(final: Document) -> Document:
+    """The tree of a final document that runs in the world, under its own ID (as Groot2 shows it)."""
+    return btxml.document(final.tree(SLOT), SLOT)
 
 
 def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot: str, tasks: tuple[str, ...],

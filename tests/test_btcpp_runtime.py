@@ -32,6 +32,7 @@ from abte_dsl.world.options import Runtime, SimulationOptions
 from abte_dsl.world.rescue import World, leaves
 from abte_dsl.world.scenario import read_scenario
 from abte_dsl.world.simulate import simulate
+from ports import free_ports  # tests/ports.py
 
 BTCPP = SimulationOptions(Runtime.BTCPP)
 
@@ -132,7 +133,6 @@ def test_untraced_btcpp_run_gives_the_same_metrics(tiny, fixed, palette):
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"runtime": "btcp"}, "unknown runtime 'btcp' (did you mean 'btcpp'?)"),
-    ({"groot_port": 40000}, "publishing to Groot2 needs the BT.CPP runtime (use runtime 'btcpp')"),
     ({"runtime": "btcpp", "groot_port": 65533}, "Groot2 port 65533 leaves no room for 2 robots"),
 ])
 def test_bad_runtime_choices(tiny, fixed, palette, kwargs, message):
@@ -142,27 +142,6 @@ def test_bad_runtime_choices(tiny, fixed, palette, kwargs, message):
 
 
 # ------------------------------------------------------------------------------------------- Groot2
-
-def free_ports(count: int) -> int:
-    """A port ``p`` with ``p`` … ``p + count - 1`` free on every interface, as the publisher binds."""
-    for _ in range(50):
-        probe = socket.socket()
-        probe.bind(("", 0))
-        first = probe.getsockname()[1]
-        held = [probe]
-        try:
-            for port in range(first + 1, first + count):
-                s = socket.socket()
-                held.append(s)
-                s.bind(("", port))
-            return first
-        except OSError:
-            continue
-        finally:
-            for s in held:
-                s.close()
-    pytest.skip("no run of free ports")
-
 
 @pytest.fixture()
 def ask():
@@ -286,17 +265,19 @@ def test_cli_runtimes_agree(cli_inputs, tmp_path, palette):
     assert rows["btcpp"] == leaf_rows and len(leaf_rows) < len(rows["ours"])
 
 
-def test_cli_groot_implies_btcpp_and_names_the_ports(cli_inputs):
+def test_cli_groot_names_the_ports(cli_inputs):
     port = free_ports(4)
     result = CliRunner().invoke(main, ["simulate", *cli_inputs, "--groot", str(port)])
     assert result.exit_code == 0, result.output
     assert f"Groot2: R1-1 on port {port}\nGroot2: R4-1 on port {port + 2}\n" in result.stderr
+    assert "every network interface" not in result.stderr  # our runtime's publisher: loopback
 
 
-def test_cli_groot_with_our_runtime_is_refused(cli_inputs):
-    result = CliRunner().invoke(main, ["simulate", *cli_inputs, "--runtime", "ours", "--groot", "40000"])
-    assert result.exit_code == 2
-    assert "--groot publishes from BT.CPP: use --runtime btcpp, or leave out --groot" in result.stderr
+def test_cli_groot_with_btcpp_says_it_listens_everywhere(cli_inputs):
+    port = free_ports(4)
+    result = CliRunner().invoke(main, ["simulate", *cli_inputs, "--runtime", "btcpp", "--groot", str(port)])
+    assert result.exit_code == 0, result.output
+    assert "--groot with --runtime btcpp: BT.CPP's publisher listens on every network interface" in result.stderr
 
 
 def doc_commands(root) -> list[tuple[list[str], list[str]]]:

@@ -234,7 +234,6 @@ def test_an_unknown_method_is_refused_before_any_work(tmp_path):
     (lambda o: o.RunOptions(order="random"), "unknown auction order 'random' (one of priority, listed, global, insertion)"),
     (lambda o: o.RunOptions(workers=0), "0 workers (evolve robots in 1 process or more)"),
     (lambda o: o.SimulationOptions(runtime="btcp"), "unknown runtime 'btcp' (did you mean 'btcpp'?)"),
-    (lambda o: o.SimulationOptions(groot_port=1667), "publishing to Groot2 needs the BT.CPP runtime"),
     (lambda o: o.SimulationOptions(tick_delay=-1), "tick delay -1 is negative (pause 0 seconds or more)"),
 ])
 def test_bad_options_are_refused_when_made(make, message):

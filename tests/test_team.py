@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import shutil
 import signal
 import time
 from pathlib import Path
@@ -315,3 +316,40 @@ def test_the_command_line_offers_every_crash_point():
     from abte_dsl.team.roles import CRASH_POINTS
 
     assert offered == CRASH_POINTS
+
+
+@pytest.mark.skipif(shutil.which("ss") is None, reason="needs ss (iproute2)")
+def test_without_remote_a_team_listens_on_loopback_alone_groot2_included(tmp_path):
+    """``ss -ltn`` while a team runs with ``--groot``: every bus endpoint and every Groot2 port is 127.0.0.1."""
+    import subprocess
+    import threading
+
+    from ports import free_ports  # tests/ports.py
+
+    robots = [r.id for r in read_scenario(TINY).robots]
+    write_hosts(tmp_path / "hosts", free_addresses(robots))
+    bus = {int(line.rsplit(":", 1)[1]) for line in (tmp_path / "hosts").read_text().split()[1::2]}
+    groot = free_ports(4)
+    watched, seen, done = bus | set(range(groot, groot + 4)), set(), threading.Event()
+
+    def watch() -> None:
+        while not done.is_set():
+            for line in subprocess.run(["ss", "-ltn"], capture_output=True, text=True).stdout.splitlines()[1:]:
+                local = line.split()[3]
+                host, port = local.rsplit(":", 1)
+                if int(port) in watched:
+                    seen.add((host, int(port)))
+            time.sleep(0.05)
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        team = CliRunner().invoke(main, ["team", TINY, "--hosts", str(tmp_path / "hosts"), "--out", str(tmp_path / "t"),
+                                         "--no-images", "--json", "--timeout", "60", "--groot", str(groot),
+                                         "--tick-delay", "0.1"])
+    finally:
+        done.set()
+        watcher.join(5)
+    assert team.exit_code == 0, team.output
+    assert {host for host, _ in seen} == {"127.0.0.1"}, seen
+    assert {port for _, port in seen} >= bus | {groot, groot + 1, groot + 2, groot + 3}, seen

@@ -41,21 +41,18 @@ def runtime_options(command):
                            help="Pause after each root tick, so Groot2 can follow the run.")(command)
     command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
                            help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
-                                "(and the port after it). Implies --runtime btcpp.")(command)
+                                "(and the port after it), on 127.0.0.1.")(command)
     return click.option("--runtime", type=choice(Runtime),
                         help="Tick the trees in our runtime (default) or in the real BehaviorTree.CPP.")(command)
 
 
 def simulation_options(runtime: str | None, groot_port: int | None, tick_delay: float, trace: bool = True,
                        failures: tuple[tuple[str, float], ...] = ()) -> SimulationOptions:
-    """``--runtime/--groot/--tick-delay`` as one record, where ``--groot`` implies ``btcpp``: only BT.CPP
-    can publish to Groot2, so asking for it says which runtime is wanted; an explicit ``--runtime ours``
-    with it is a contradiction."""
-    if groot_port is not None and runtime not in (None, Runtime.BTCPP):
-        raise click.UsageError(f"--groot publishes from BT.CPP: use --runtime {Runtime.BTCPP}, or leave out --groot")
-    if runtime is None:
-        runtime = Runtime.OURS if groot_port is None else Runtime.BTCPP
-    return SimulationOptions(runtime=runtime, trace=trace, failures=failures, groot_port=groot_port,
+    """``--runtime/--groot/--tick-delay`` as one record. BT.CPP's own Groot2 publisher listens on every
+    interface, and is told so."""
+    if groot_port is not None and runtime == Runtime.BTCPP:
+        click.echo("--groot with --runtime btcpp: BT.CPP's publisher listens on every network interface", err=True)
+    return SimulationOptions(runtime=runtime or Runtime.OURS, trace=trace, failures=failures, groot_port=groot_port,
                              tick_delay=tick_delay)
 
 

@@ -50,10 +50,11 @@ def settings_from(runtime, groot_port, tick_delay, **net):
     from ..command.faults import Faults
     from ..team.robot import RobotSettings
 
+    simulation = simulation_options(runtime, groot_port, tick_delay)
     return RobotSettings(join_timeout=net["join_timeout"], deadline=net["deadline"], timeout=net["timeout"],
                          faults=Faults(net["drop"], net["duplicate"], net["fault_seed"]), corrupt=net["corrupt"],
                          pace=net["pace"], remote=net["remote"],
-                         simulation=simulation_options(runtime, groot_port, tick_delay))
+                         simulation=dataclasses.replace(simulation, groot_host="*" if net["remote"] else "127.0.0.1"))
 
 
 @click.command("robot")

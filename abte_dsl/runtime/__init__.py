@@ -31,6 +31,7 @@ from .compiler import (
                        SUPPORTED,
                        Loader,
                        OnTick,
+                       PreTick,
                        load,
 )
 from .leaves import Leaf, PerNode, SimpleDecorator, StatefulLeaf, check_leaves
@@ -38,5 +39,5 @@ from .status import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Status, TickError
 from .tree import MAX_SETTLE, Tree
 
 __all__ = ["Blackboard", "CONSTANTS", "CONTROLS", "DECORATORS", "FAILURE", "IDLE", "Leaf", "Loader", "MAX_SETTLE",
-           "OnTick", "PerNode", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "SimpleDecorator",
+           "OnTick", "PerNode", "PreTick", "RUNNING", "SCRIPT_ATTRIBUTES", "SKIPPED", "SUCCESS", "SUPPORTED", "SimpleDecorator",
            "StatefulLeaf", "Status", "TickError", "Tree", "check_leaves", "load"]

@@ -62,20 +62,30 @@ from .tree import Tree
 
 
 OnTick = Callable[[Path, Node, Status], None]
+# Before a node's tick, while it is IDLE or RUNNING (BT.CPP's pre-tick callback, as Groot2's hooks use it):
+# None to tick it, or SUCCESS/FAILURE to return instead of ticking it.
+PreTick = Callable[[Path, Node], Status | None]
 
 
 class _Traced(_Wrapper):
-    """Wraps a compiled node to report each tick; only built when ``on_tick`` is given, so an untraced
-    tree pays nothing for the feature."""
+    """Wraps a compiled node to report each tick (``hook``) and to let ``before`` decide a tick's status in
+    its place; only built when ``on_tick`` or ``pre_tick`` is given, so an untraced tree pays nothing.
+    ``before`` runs outside the node's pre- and post-condition scripts, which a replaced tick skips."""
 
-    __slots__ = ("path", "node", "hook")
+    __slots__ = ("path", "node", "hook", "before")
 
-    def __init__(self, inner, path: Path, node: Node, hook: OnTick):
-        self.inner, self.path, self.node, self.hook = inner, path, node, hook
+    def __init__(self, inner, path: Path, node: Node, hook: OnTick | None, before: PreTick | None = None):
+        self.inner, self.path, self.node, self.hook, self.before = inner, path, node, hook, before
 
     def tick(self) -> int:
-        s = self.inner.tick()
-        self.hook(self.path, self.node, _STATUS[s])
+        inner = self.inner
+        forced = self.before(self.path, self.node) if self.before and inner.status <= RUNNING else None
+        if forced is None:
+            s = inner.tick()
+        else:
+            s = inner.status = int(forced)
+        if self.hook is not None:
+            self.hook(self.path, self.node, _STATUS[s])
         return s
 
 
@@ -104,10 +114,12 @@ class _Build:
     trees: Mapping[str, Node]
     on_tick: OnTick | None
     kinds: dict[str, _Kind] = field(default_factory=dict)
+    pre_tick: PreTick | None = None
     enums: Mapping[str, int] = field(default_factory=dict)
     clock: Clock = time.monotonic
     wake: _Wake = field(default_factory=_Wake)
     nodes: list = field(default_factory=list)
+    boards: dict = field(default_factory=dict)  # the path of each SubTree node to its tree's board
 
 
 def _controls(node: Node, kids: list, board: Blackboard, b: _Build):
@@ -194,7 +206,7 @@ def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
             built = _conditioned(built, node, board, b)
     elif kind.leaf:
         built = kind.make(node) if not node.attrs else _conditioned(kind.make(node), node, board, b)
-    elif b.on_tick is None:
+    elif b.on_tick is None and b.pre_tick is None:
         kids = []
         for c in children:  # a loop, not a comprehension: this is the GE's compile path
             kids.append(_compile(c, path, board, b))
@@ -204,7 +216,7 @@ def _compile(node: Node, path: Path, board: Blackboard, b: _Build):
     if node.attrs and kind.make is not None and not kind.leaf:
         built = _conditioned(built, node, board, b)
     nodes[slot] = built
-    return built if b.on_tick is None else _Traced(built, path, node, b.on_tick)
+    return built if b.on_tick is None and b.pre_tick is None else _Traced(built, path, node, b.on_tick, b.pre_tick)
 
 
 def _conditioned(built, node: Node, board: Blackboard, b: _Build):
@@ -305,7 +317,7 @@ def _subtree(node: Node, path: Path, parent: Blackboard, b: _Build):
         else:
             remap[key] = key if target == "=" else target
     auto = to_bool(node.get("_autoremap", "false"))
-    board = Blackboard(parent, remap, auto, literals)
+    board = b.boards[path] = Blackboard(parent, remap, auto, literals)
     return _compile(b.trees[tree_id], path + (0,), board, b)
 
 
@@ -329,7 +341,8 @@ class Loader:
 
 def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = BUILTINS,
          tree_id: str | None = None, on_tick: OnTick | None = None, clock: Clock = time.monotonic,
-         enums: Mapping[str, int] | None = None, blackboard: Blackboard | None = None) -> Tree:
+         enums: Mapping[str, int] | None = None, blackboard: Blackboard | None = None,
+         pre_tick: PreTick | None = None) -> Tree:
     """Compile ``tree`` (a document's main tree, or ``tree_id``) with ``leaves`` bound by name.
 
     Every custom leaf must be bound; a node this runtime cannot run is an :class:`AbteError` here, with
@@ -337,17 +350,20 @@ def load(tree: Document | Node, leaves: Mapping[str, Leaf], palette: Palette = B
     indices from the tree's root, and a SubTree's tree hangs below its ``<SubTree>`` as child 0.
     ``clock`` gives the time in seconds to Sleep, Timeout and Delay (the simulation's clock in the
     world); ``enums`` are the names scripts may use for integers (BT.CPP's ``registerScriptingEnum``);
-    ``blackboard`` is the root board to use (default: a new one)."""
+    ``blackboard`` is the root board to use (default: a new one); ``pre_tick(path, node)``, called before
+    each tick of a node that is IDLE or RUNNING, may return SUCCESS or FAILURE for the node to take
+    instead of being ticked (Groot2's hooks)."""
     check_leaves(leaves)
     if isinstance(tree, Document):
         trees = tree.all_trees()
         root, palette = tree.tree(tree_id), tree.palette(palette)
     else:
         trees, root = {}, tree
-    return _tree(root, _Build(leaves, palette, trees, on_tick, enums=dict(enums or {}), clock=clock), blackboard)
+    build = _Build(leaves, palette, trees, on_tick, enums=dict(enums or {}), clock=clock, pre_tick=pre_tick)
+    return _tree(root, build, blackboard)
 
 
 def _tree(root: Node, b: _Build, board: Blackboard | None = None) -> Tree:
     board = Blackboard() if board is None else board
     compiled = _compile(root, (), board, b)
-    return Tree(compiled, board, b.nodes, b.wake)
+    return Tree(compiled, board, b.nodes, b.wake, {(): board, **b.boards})

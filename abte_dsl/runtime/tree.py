@@ -19,12 +19,14 @@ _MEMORYLESS = frozenset({_Sequence, _Fallback, _Constant, _SyncLeaf})
 
 
 class Tree:
-    """A compiled tree: tick it, halt it, reset it for a new run. ``blackboard`` is its root board."""
+    """A compiled tree: tick it, halt it, reset it for a new run. ``blackboard`` is its root board,
+    ``boards`` every subtree's (by the path of its SubTree node; the root board at ``()``)."""
 
-    __slots__ = ("root", "blackboard", "_nodes", "_wake", "_halts", "_idles", "_restarts", "_memoryless")
+    __slots__ = ("root", "blackboard", "boards", "_nodes", "_wake", "_halts", "_idles", "_restarts", "_memoryless")
 
-    def __init__(self, root, blackboard: Blackboard, nodes: list, wake: _Wake):
+    def __init__(self, root, blackboard: Blackboard, nodes: list, wake: _Wake, boards: dict | None = None):
         self.root, self.blackboard, self._nodes, self._wake = root, blackboard, tuple(nodes), wake
+        self.boards = boards or {(): blackboard}  # the board of each subtree, by its SubTree node's path
         self._halts = self._idles = self._restarts = None  # bound on the first halt: most trees never halt
         self._memoryless: bool | None = None
 

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from .. import atomic
 from ..bt import xml as btxml
-from ..bt.splice import SLOT, splice
+from ..bt.splice import splice
 from ..command.auction import Allocation
 from ..command.faults import Faults
 from ..command.handshake import Bidder, HandshakeConfig
@@ -43,7 +43,7 @@ from ..command.netbus import NetBus
 from ..command.protocol import RobotState, TaskInstruction, TaskSpec
 from ..errors import AbteError
 from ..ge.grammar import read_grammar
-from ..pipeline import Evolved, Project, evolve_robot
+from ..pipeline import Evolved, Project, evolve_robot, execution
 from ..world.events import EXECUTED, Event, Kind, TraceRecord, kind_named
 from ..world.options import SimulationOptions
 from ..world.scenario import Scenario
@@ -210,7 +210,7 @@ class Robot:
         return True
 
     def simulate(self, options: SimulationOptions) -> SimulationResult:
-        trees = {self.id: self.final_tree().tree(SLOT)} if self.evolved else {}
+        trees = {self.id: execution(self.final_tree())} if self.evolved else {}
         return simulate(self.scenario, trees, {self.id: self.tasks}, palette=self.project.palette, options=options)
 
     def give_up(self) -> None:

@@ -27,20 +27,20 @@ class Runtime(StrEnum):
 @dataclass(frozen=True)
 class SimulationOptions:
     """``trace=False`` records no per-node trace (faster); ``failures`` injects faults, (robot id, time on
-    its clock at which it fails) pairs; ``groot_port`` (BT.CPP only) publishes team robot ``k``'s tree to
-    Groot2 on ``groot_port + 2k``; ``tick_delay`` pauses after each root tick, in wall-clock seconds, so a
-    watcher can follow a run that would otherwise end in milliseconds. A runtime given by its name is
-    stored as its :class:`Runtime`."""
+    its clock at which it fails) pairs; ``groot_port`` publishes team robot ``k``'s tree to Groot2 on
+    ``groot_port + 2k``, from our runtime on ``groot_host`` (loopback by default; ``*`` is every interface),
+    from BT.CPP through its own publisher, which listens on every interface; ``tick_delay`` pauses after
+    each root tick, in wall-clock seconds, so a watcher can follow a run that would otherwise end in
+    milliseconds. A runtime given by its name is stored as its :class:`Runtime`."""
 
     runtime: Runtime = Runtime.OURS
     trace: bool = True
     failures: tuple[tuple[str, float], ...] = ()
     groot_port: int | None = None
     tick_delay: float = 0.0
+    groot_host: str = "127.0.0.1"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "runtime", check_choice(self.runtime, Runtime, "runtime"))
-        if self.groot_port is not None and self.runtime != Runtime.BTCPP:
-            raise AbteError("publishing to Groot2 needs the BT.CPP runtime", hint=f"use runtime '{Runtime.BTCPP}'")
         if self.tick_delay < 0:
             raise AbteError(f"tick delay {self.tick_delay} is negative", hint="pause 0 seconds or more")

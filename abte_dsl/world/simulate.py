@@ -20,9 +20,11 @@ ticks to Python, so under it the trace holds only the records of the world's lea
 leaf is called; ours also records every control and decorator tick. The leaf records, and the robots'
 stop records, are the same in both.
 
-With BT.CPP each running tree can be published to Groot2 (``groot_port``): team robot ``k`` (from 0) on
-``groot_port + 2k``, since Groot2 uses a port and the one after it. ``tick_delay`` pauses after each root
-tick, in wall-clock seconds, so a watcher can follow a run that would otherwise end in milliseconds.
+Each running tree can be published to Groot2 (``groot_port``): team robot ``k`` (from 0) on
+``groot_port + 2k``, since Groot2 uses a port and the one after it; ours through
+:mod:`abte_dsl.runtime.groot2` on ``groot_host`` (loopback unless told otherwise), BT.CPP's through its own
+publisher (every interface). ``tick_delay`` pauses after each root tick, in wall-clock seconds, so a
+watcher can follow a run that would otherwise end in milliseconds.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from ..bt.nodes import BUILTINS, Palette
 from ..bt.tree import Node
 from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
-from ..runtime import Status, btcpp
+from ..runtime import Status, btcpp, groot2
 from .events import FIELDS, Event, TraceRecord, columns
 from .loop import Adopt, Reassign, clock_of, run
 from .options import SimulationOptions
@@ -106,10 +108,13 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
     world = world_for(scenario, allocation=allocation, claiming=claiming)
     records: list[TraceRecord] | None = [] if trace else None
     load = _load if runtime == "ours" else _load_btcpp
-    compiled = {rid: load(world, rid, tree, palette, records) for rid, tree in trees.items()}
+    ports = groot_ports(scenario, trees, groot_port)
+    monitors = {rid: groot2.monitor(tree, palette) for rid, tree in trees.items() if rid in ports and load is _load}
+    compiled = {rid: load(world, rid, tree, palette, records, monitors.get(rid)) for rid, tree in trees.items()}
     with ExitStack() as published:
-        for rid, port in groot_ports(scenario, compiled, groot_port).items():
-            published.enter_context(btcpp.groot2(compiled[rid], port))
+        for rid, port in ports.items():
+            published.enter_context(groot2.Publisher(monitors[rid], port, options.groot_host) if rid in monitors
+                                    else btcpp.groot2(compiled[rid], port))
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
         reload = lambda rid, tree: load(world, rid, tree, palette, records)
@@ -152,22 +157,32 @@ class _Paced:
 
 
 def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-          records: list[TraceRecord] | None) -> runtime.Tree:
+          records: list[TraceRecord] | None, monitor: groot2.Monitor | None = None) -> runtime.Tree:
+    """The tree in our runtime with the world's leaves; tracing, and shown to Groot2 through ``monitor``."""
     agent = world.agent(robot_id)
     clock = clock_of(agent)
-    if records is None:
+    if records is None and monitor is None:
         return runtime.load(tree, leaves(world, robot_id), palette, clock=clock)
     agent.notes = []
 
-    def on_tick(path, node: Node, status: Status) -> None:
+    def traced(path, node: Node, status: Status) -> None:
         records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
         agent.notes.clear()
 
-    return runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock)
+    def shown(path, node: Node, status: Status) -> None:
+        if records is not None:
+            traced(path, node, status)
+        monitor.on_tick(path, node, status)
+
+    on_tick, pre_tick = (traced, None) if monitor is None else (shown, monitor.pre_tick)
+    compiled = runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock, pre_tick=pre_tick)
+    if monitor is not None:
+        monitor.attach(compiled)
+    return compiled
 
 
 def _load_btcpp(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-                records: list[TraceRecord] | None) -> btcpp.BtcppTree:
+                records: list[TraceRecord] | None, monitor=None) -> btcpp.BtcppTree:
     """The tree in BT.CPP with the world's leaves; when tracing, each leaf records its own tick, since
     BT.CPP has no per-node tick hook that reaches Python."""
     table = leaves(world, robot_id)

@@ -1,0 +1,54 @@
+"""Ports for tests that listen: free ones to bind, and what listens where (``ss -ltn``'s view)."""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+
+LOOPBACK = {"127.0.0.1", "[::1]"}
+
+
+def free_ports(count: int = 2) -> int:
+    """A port ``p`` with ``p`` … ``p + count - 1`` free on every interface (Groot2 uses a port and the next)."""
+    for _ in range(50):
+        probe = socket.socket()
+        probe.bind(("", 0))
+        first, held = probe.getsockname()[1], [probe]
+        try:
+            for port in range(first + 1, first + count):
+                held.append(socket.socket())
+                held[-1].bind(("", port))
+            return first
+        except OSError:
+            continue
+        finally:
+            for s in held:
+                s.close()
+    pytest.skip("no run of free ports")
+
+
+def listening(port: int) -> set[str]:
+    """The local addresses TCP sockets listen on at ``port``, as ``ss -ltn`` shows them (``127.0.0.1``,
+    ``0.0.0.0``, ``[::1]``, ``[::]``), read from /proc/net/tcp and tcp6."""
+    found = set()
+    for name, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
+        try:
+            with open(name) as table:
+                rows = table.read().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            local, state = row.split()[1], row.split()[3]
+            host, hexport = local.rsplit(":", 1)
+            if state == "0A" and int(hexport, 16) == port:
+                found.add(_address(host, width))
+    return found
+
+
+def _address(hexed: str, width: int) -> str:
+    raw = bytes.fromhex(hexed)
+    if width == 8:
+        return ".".join(str(b) for b in raw[::-1])
+    words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
+    return f"[{socket.inet_ntop(socket.AF_INET6, b''.join(words))}]"
