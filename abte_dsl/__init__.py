@@ -26,7 +26,8 @@ __version__ = "0.1.0"
 _MODULES = {
     "abte_dsl.errors": ("AbteError", "AbteErrors", "GrammarError", "PacketError", "PluginError", "Position",
                         "ScenarioError", "ScriptError", "TreeError"),
-    "abte_dsl.bt.nodes": ("BUILTINS", "NodeModel", "Palette", "Port", "read_palette"),
+    "abte_dsl.bt.nodes": ("BUILTINS", "NodeModel", "Palette", "Port"),
+    "abte_dsl.bt.palettes": ("read_palette",),
     "abte_dsl.bt.tree": ("Node",),
     "abte_dsl.bt.xml": ("Document", "parse_fragment", "parse_tree", "read_tree", "to_xml", "write_tree"),
     "abte_dsl.bt.splice": ("SLOT", "splice"),
@@ -43,7 +44,7 @@ _MODULES = {
     "abte_dsl.world.events": ("Event", "EventKind", "Kind"),
     "abte_dsl.world.options": ("Runtime", "SimulationOptions"),
     "abte_dsl.world.simulate": ("Metrics", "SimulationResult", "read_allocation", "read_trees", "simulate"),
-    "abte_dsl.baselines": ("Method",),
+    "abte_dsl.methods": ("Method",),
     "abte_dsl.pipeline": ("Evolved", "Project", "RunOptions", "RunResult", "evolve_robot", "read_project", "run"),
     "abte_dsl.report": ("write_run",),
     "abte_dsl.experiment": ("EXPERIMENTS",),
@@ -57,8 +58,8 @@ if TYPE_CHECKING:  # _MODULES as imports, which type checkers follow; "X as X" m
     from .errors import (AbteError as AbteError, AbteErrors as AbteErrors, GrammarError as GrammarError,
                          PacketError as PacketError, PluginError as PluginError, Position as Position,
                          ScenarioError as ScenarioError, ScriptError as ScriptError, TreeError as TreeError)
-    from .bt.nodes import (BUILTINS as BUILTINS, NodeModel as NodeModel, Palette as Palette, Port as Port,
-                           read_palette as read_palette)
+    from .bt.nodes import BUILTINS as BUILTINS, NodeModel as NodeModel, Palette as Palette, Port as Port
+    from .bt.palettes import read_palette as read_palette
     from .bt.tree import Node as Node
     from .bt.xml import (Document as Document, parse_fragment as parse_fragment, parse_tree as parse_tree,
                          read_tree as read_tree, to_xml as to_xml, write_tree as write_tree)
@@ -79,7 +80,7 @@ if TYPE_CHECKING:  # _MODULES as imports, which type checkers follow; "X as X" m
     from .world.simulate import (Metrics as Metrics, SimulationResult as SimulationResult,
                                  read_allocation as read_allocation, read_trees as read_trees,
                                  simulate as simulate)
-    from .baselines import Method as Method
+    from .methods import Method as Method
     from .pipeline import (Evolved as Evolved, Project as Project, RunOptions as RunOptions,
                            RunResult as RunResult, evolve_robot as evolve_robot, read_project as read_project,
                            run as run)

@@ -24,10 +24,10 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 from . import atomic
-from .baselines import Method
 from .errors import AbteError, Position
 from .executors import NO_WORKER_DEADLINE, executor
 from .plugins import Plugins
+from .methods import BOUND_METHODS, Method
 from .world.simulate import Metrics
 
 METRICS = tuple(f.name for f in fields(Metrics))
@@ -36,7 +36,6 @@ LABELS = {"energy_mean_pct": "energy consumed, mean over robots (%)",
           "dissipation_pct": "resource dissipation (% of E0 per task)",
           "coverage_pct": "high-priority coverage (%)"}
 TASK_COUNTS = tuple(range(12, 121, 4))
-BOUND_METHODS = ("bound", "ssi", "insertion")  # abte_dsl.bound.METHODS, named here so this module stays light
 GROUP_COUNTS = tuple(range(1, 16))
 CONFIGS = ("auction", "evolution", "fitness", "simulation", "geese")  # the scenario's settings a cell depends on
 
@@ -299,12 +298,7 @@ def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path, paper: bool 
     """``<name>.png`` and ``<name>.svg``: one panel per metric, mean with a band per method, the paper's
     points marked when ``paper`` (the run used the paper's scenario and settings) and the plotted cells
     hold the paper's fixed value. The SVG is byte-stable (fixed hash salt, no date)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    plt.rcParams["svg.hashsalt"] = "abte"
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(exp.metrics), figsize=(6.4 * len(exp.metrics), 4.2), squeeze=False)
     for i, (ax, metric) in enumerate(zip(axes[0], exp.metrics)):
         colours = draw(ax, rows, exp, metric)
@@ -315,13 +309,30 @@ def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path, paper: bool 
         if ax.get_legend_handles_labels()[0]:
             ax.legend()
     fig.suptitle(f"{exp.figure}: {exp.name}" if exp.figure else exp.name)
+    return save(fig, out_dir, exp.name)
+
+
+def pyplot():
+    """matplotlib's pyplot, drawing off screen, its SVGs byte-stable (a fixed hash salt)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams["svg.hashsalt"] = "abte"
+    return plt
+
+
+def save(fig, out_dir: Path, name: str) -> list[Path]:
+    """``name.png`` and ``name.svg`` (no date in it), each written whole; the figure closed."""
     fig.tight_layout()
-    paths = [out_dir / f"{exp.name}{suffix}" for suffix in (".png", ".svg")]
+    paths = [out_dir / f"{name}{suffix}" for suffix in (".png", ".svg")]
     for path in paths:
         buf = io.BytesIO()
         fig.savefig(buf, format=path.suffix[1:], dpi=120, metadata={"Date": None} if path.suffix == ".svg" else None)
         atomic.write_bytes(path, buf.getvalue())
-    plt.close(fig)
+    fig.clf()
+    pyplot().close(fig)
     return paths
 
 

@@ -7,7 +7,8 @@ tree -> simulate all robots in the world -> metrics.
 Each robot's GE has its own seed, derived from the run's seed and the robot id, so a run gives the same
 trees and metrics serial or with any number of workers. The baselines (``greedy``, ``geese``) give the same
 :class:`RunResult`, so every method writes the same outputs; their "allocation" is what each robot ended
-up executing.
+up executing. ``random-search`` and ``generation-0`` are ABTE with another search in the GE's place
+(:mod:`abte_dsl.ge.search`): the baselines of what evolution adds.
 """
 
 from __future__ import annotations
@@ -18,11 +19,13 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
+from functools import partial
+from pathlib import Path
 
 from . import baselines
-from .baselines import Method
 from .bt import xml as btxml
 from .bt.nodes import Palette
+from .bt.phenotype import compact
 from .bt.splice import SLOT, splice
 from .bt.tree import Node
 from .bt.xml import Document
@@ -30,24 +33,32 @@ from .command.auction import Allocation, Assignment, Order
 from .command.layer import HandshakeResult, Reauction, auction_scenario, task_specs
 from .command.protocol import TaskSpec
 from .errors import AbteError, check_choice
-from .plugins import Plugins
-from .ge.evolution import GenerationStats, evolve
+from .ge.evolution import GenerationStats, Run, evolve
 from .ge.grammar import Grammar, read_grammar
+from .ge.search import generation_zero, hand_written, random_search
+from .methods import Method
+from .plugins import Plugins
 from .world.events import EXECUTED
 from .world.fitness import Fitness
 from .world.options import SimulationOptions
+from .world.rescue import world_tasks
 from .world.scenario import Scenario
 from .world.simulate import SimulationResult, simulate
+
+EXPERT_FILE = "expert.xml"  # the expert method's tree, beside the command tree
+Search = Callable[..., Run]  # a robot's search, with evolve's signature: (grammar, fitness, config, *, rng) -> Run
 
 
 @dataclass(frozen=True)
 class Project:
-    """The editable files a run uses besides the scenario: the palette, the command tree, and the
-    greedy baseline's tree."""
+    """The editable files a run uses besides the scenario: the palette, the command tree, the greedy
+    baseline's tree, and the hand-written tree of the ``expert`` method (read when that method runs:
+    it may use a plugin's leaves)."""
 
     palette: Palette
     command: Document
     greedy: Document | None = None
+    expert: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -60,7 +71,7 @@ class RunOptions:
     seed: int | None = None  # overrides the scenario's evolution seed
     workers: int = 1
     order: Order | None = None  # overrides the scenario's auction order
-    simulation: SimulationOptions = SimulationOptions()
+    simulation: SimulationOptions = SimulationOptions(btlog=True)  # a run's folder holds the robots' .btlog
 
     def __post_init__(self) -> None:
         """A built-in method or an order given by its name is stored as its enum member; another name
@@ -121,7 +132,9 @@ def run(scenario: Scenario, project: Project, options: RunOptions = RunOptions()
 
 def method_runner(name: str, plugins: Plugins) -> Callable:
     """The function that runs the method ``name``: one of :class:`Method`, or a plugin's."""
-    runners = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese, Method.TEAM_GE: run_team_ge}
+    runners = {Method.ABTE: run_abte, Method.GREEDY: run_greedy, Method.GEESE: run_geese, Method.TEAM_GE: run_team_ge,
+               Method.RANDOM_SEARCH: partial(run_abte, search=random_search),
+               Method.GENERATION_0: partial(run_abte, search=generation_zero), Method.EXPERT: run_expert}
     for method in plugins.methods.values():
         if method.name in runners:
             raise AbteError(f"plugin {plugins.owner('method', method.name)} defines the method '{method.name}', "
@@ -130,32 +143,37 @@ def method_runner(name: str, plugins: Plugins) -> Callable:
     return runners[check_choice(name, tuple(runners), "method")]
 
 
-def method_names(plugins: Plugins) -> tuple[str, ...]:
-    """Every method a run may name: the built-ins, then the plugins'."""
-    return (*(str(m) for m in Method), *plugins.methods)
-
-
-def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
-    """Auction, evolve, splice, simulate."""
+def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress=None, search: Search = evolve
+             ) -> RunResult:
+    """Auction, evolve (with ``search``: the GE, or a baseline of the search), splice, simulate."""
     clock, palette, command = Stopwatch(), project.palette, project.command
     grammar = read_grammar(scenario.grammar)
-    with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress) as evolver:
+    with clock("auction + evolution"), evolvers(scenario, grammar, options.workers, progress, search) as evolver:
         handshake = auction_scenario(scenario, command, palette, options.order, evolver)
     evolved = handshake.evolved
     final = lambda rid: splice(command, evolved[rid].subtree(palette), palette)
     with clock("splice"):
         trees = {rid: final(rid) for rid in evolved}
     reauction = Reauction(scenario, command, palette, lambda rid, tasks: evolve_subtree(
-        scenario, grammar, palette, rid, tasks, evolved), options.order)
+        scenario, grammar, palette, rid, tasks, evolved, search), options.order)
     with clock("simulation"):
         notify(progress, "simulation", f"{len(trees)} robots")
         result = simulate(scenario, {rid: execution(doc) for rid, doc in trees.items()}, handshake.allocation.plan(),
-                          palette=palette, options=options.simulation, reassign=reauction)
+                          palette=palette, options=options.simulation, reassign=reauction,
+                          discover=reauction.discover)
     trees |= {rid: final(rid) for _, again in reauction.results for rid, won in again.received.items() if won}
     allocation = handshake.allocation
     for _, again in reauction.results:
         allocation = allocation.extended(again.allocation)
-    return RunResult(scenario, Method.ABTE, allocation, evolved, trees, result, clock.laps, handshake)
+    return RunResult(scenario, options.method, allocation, evolved, trees, result, clock.laps, handshake)
+
+
+def run_expert(scenario: Scenario, project: Project, options: RunOptions, progress=None) -> RunResult:
+    """ABTE with the project's hand-written tree (``trees/expert.xml``) as every robot's subtree."""
+    if project.expert is None:
+        raise AbteError("the expert method needs its tree", hint=f"keep trees/{EXPERT_FILE} beside trees/command.xml")
+    tree = btxml.read_tree(project.expert, project.palette).main_tree
+    return run_abte(scenario, project, options, progress, partial(hand_written, phenotype=compact(tree)))
 
 
 def execution(final: Document) -> Document:
@@ -164,12 +182,12 @@ def execution(final: Document) -> Document:
 
 
 def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot: str, tasks: tuple[str, ...],
-                   evolved: dict[str, Evolved]):
+                   evolved: dict[str, Evolved], search: Search = evolve):
     """A new execution tree for ``robot`` on ``tasks`` after a re-auction (kept in ``evolved``).
 
     Its fitness runs the robot from the scenario's start, not from where it stands: the tree's shape is
     what is evolved, and the world run afterwards takes it from where the robot really is."""
-    evolved[robot] = evolve_robot(scenario, grammar, robot, tasks)
+    evolved[robot] = evolve_robot(scenario, grammar, robot, tasks, search)
     return evolved[robot].subtree(palette)
 
 
@@ -219,7 +237,7 @@ def run_team_ge(scenario: Scenario, project: Project, options: RunOptions, progr
 
 def executed(scenario: Scenario, result: SimulationResult) -> Allocation:
     """What each robot executed, in order, read from the trace's events: the baselines' allocation."""
-    specs = {t.id: t for t in task_specs(scenario)}
+    specs = {t.id: t for t in task_specs(scenario, world_tasks(scenario))}
     done: dict[str, list[TaskSpec]] = {r.id: [] for r in scenario.robots}
     for event in result.events():
         if event.kind in EXECUTED:
@@ -231,12 +249,15 @@ def executed(scenario: Scenario, result: SimulationResult) -> Allocation:
 
 def read_project(palettes: tuple[str, ...], command: str, greedy: str | None = None) -> Project:
     """The project's files by path (how a worker process, local or remote, gets them)."""
-    from .bt.nodes import BUILTINS, read_palette
+    from .bt.nodes import BUILTINS
+    from .bt.palettes import read_palette
 
     palette = BUILTINS
     for path in palettes:
         palette = palette | read_palette(path)
-    return Project(palette, btxml.read_tree(command, palette), btxml.read_tree(greedy, palette) if greedy else None)
+    expert = Path(command).parent / EXPERT_FILE
+    return Project(palette, btxml.read_tree(command, palette), btxml.read_tree(greedy, palette) if greedy else None,
+                   expert if expert.is_file() else None)
 
 
 def with_seed(scenario: Scenario, seed: int | None) -> Scenario:
@@ -245,16 +266,18 @@ def with_seed(scenario: Scenario, seed: int | None) -> Scenario:
 
 # ---------------------------------------------------------------------------------------------- evolution
 
-def evolve_robot(scenario: Scenario, grammar: Grammar, robot: str, tasks: tuple[str, ...]) -> Evolved:
-    """The GE for one robot on its appointed tasks (run in a worker process when there are several)."""
+def evolve_robot(scenario: Scenario, grammar: Grammar, robot: str, tasks: tuple[str, ...],
+                 search: Search = evolve) -> Evolved:
+    """The GE for one robot on its appointed tasks (run in a worker process when there are several);
+    ``search`` is another search with the GE's signature (:mod:`abte_dsl.ge.search`)."""
     rng = random.Random(f"{scenario.evolution.seed}:{robot}")
-    best = evolve(grammar, Fitness(scenario, robot, tasks), scenario.evolution, rng=rng)
+    best = search(grammar, Fitness(scenario, robot, tasks), scenario.evolution, rng=rng)
     return Evolved(robot, best.best.phenotype, best.best.fitness, best.history)
 
 
 @contextmanager
-def evolvers(scenario: Scenario, grammar: Grammar, workers: int,
-             progress: Callable[[str, str], None] | None = None) -> Iterator[Callable[[str, tuple[TaskSpec, ...]], Future]]:
+def evolvers(scenario: Scenario, grammar: Grammar, workers: int, progress: Callable[[str, str], None] | None = None,
+             search: Search = evolve) -> Iterator[Callable[[str, tuple[TaskSpec, ...]], Future]]:
     """``evolver(robot, tasks) -> Future[Evolved]`` for EvolveBehaviors: inline for one worker, else processes."""
     def report(future: Future) -> None:
         if not future.cancelled() and future.exception() is None:
@@ -263,14 +286,14 @@ def evolvers(scenario: Scenario, grammar: Grammar, workers: int,
     if workers <= 1:
         def inline(robot: str, tasks: tuple[TaskSpec, ...]) -> Future:
             future: Future = Future()
-            future.set_result(evolve_robot(scenario, grammar, robot, tuple(t.id for t in tasks)))
+            future.set_result(evolve_robot(scenario, grammar, robot, tuple(t.id for t in tasks), search))
             report(future)
             return future
         yield inline
         return
     with ProcessPoolExecutor(workers) as pool:
         def submit(robot: str, tasks: tuple[TaskSpec, ...]) -> Future:
-            future = pool.submit(evolve_robot, scenario, grammar, robot, tuple(t.id for t in tasks))
+            future = pool.submit(evolve_robot, scenario, grammar, robot, tuple(t.id for t in tasks), search)
             future.add_done_callback(report)
             return future
         yield submit

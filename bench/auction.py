@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from abte_dsl.bt import xml as btxml
-from abte_dsl.bt.nodes import read_palette
+from abte_dsl.bt.palettes import read_palette
 from abte_dsl.command import cost
 from abte_dsl.command.auction import auction
 from abte_dsl.command.bus import SimulatedBus

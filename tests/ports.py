@@ -1,31 +1,10 @@
-"""Ports for tests that listen: free ones to bind, and what listens where (``ss -ltn``'s view)."""
+"""What listens where, as ``ss -ltn`` shows it (free ports to bind are conftest's :func:`free_ports`)."""
 
 from __future__ import annotations
 
 import socket
 
-import pytest
-
 LOOPBACK = {"127.0.0.1", "[::1]"}
-
-
-def free_ports(count: int = 2) -> int:
-    """A port ``p`` with ``p`` … ``p + count - 1`` free on every interface (Groot2 uses a port and the next)."""
-    for _ in range(50):
-        probe = socket.socket()
-        probe.bind(("", 0))
-        first, held = probe.getsockname()[1], [probe]
-        try:
-            for port in range(first + 1, first + count):
-                held.append(socket.socket())
-                held[-1].bind(("", port))
-            return first
-        except OSError:
-            continue
-        finally:
-            for s in held:
-                s.close()
-    pytest.skip("no run of free ports")
 
 
 def listening(port: int) -> set[str]:

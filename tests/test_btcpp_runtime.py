@@ -32,7 +32,7 @@ from abte_dsl.world.options import Runtime, SimulationOptions
 from abte_dsl.world.rescue import World, leaves
 from abte_dsl.world.scenario import read_scenario
 from abte_dsl.world.simulate import simulate
-from ports import free_ports  # tests/ports.py
+from conftest import free_ports
 
 BTCPP = SimulationOptions(Runtime.BTCPP)
 

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from test_auction import paper_tasks, states_st, tasks_st, team
 
 from abte_dsl.bt import xml as btxml
-from abte_dsl.bt.nodes import read_palette
+from abte_dsl.bt.palettes import read_palette
 from abte_dsl.command.auction import Order, advance, auction, reauction
 from abte_dsl.command.bus import Faults, Rule, SimulatedBus, ThreadedBus
 from abte_dsl.command.handshake import Auctioneer, Bidder, HandshakeConfig

@@ -10,6 +10,7 @@ import pytest
 from click.testing import CliRunner
 from test_btxml import load_in_btcpp
 
+from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +39,8 @@ def test_shipped_trees_are_canonical_and_load_in_btcpp(path, palette):
     result = run("fmt", str(path))
     assert result.exit_code == 0, result.stderr
     assert result.stdout == path.read_text(), "run `abte fmt FILE -o FILE` on it"
-    load_in_btcpp(result.stdout, palette) if "BehaviorTree" in result.stdout else None
+    own = btxml.parse_tree(result.stdout, palette=palette).palette(palette)  # a tree's own models too (expert.xml)
+    load_in_btcpp(result.stdout, own) if "BehaviorTree" in result.stdout else None
 
 
 def test_fmt_writes_atomically_and_output_loads_in_btcpp(tmp_path, palette):

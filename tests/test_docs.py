@@ -160,9 +160,9 @@ def ticked(cell: str) -> list[str]:
 
 
 def vocabulary() -> dict[str, tuple[str, ...]]:
-    from abte_dsl.baselines import Method
     from abte_dsl.command.auction import Order
     from abte_dsl.experiment import EXPERIMENTS
+    from abte_dsl.methods import Method
     from abte_dsl.world.options import Runtime
 
     return {"Method": tuple(Method), "Order": tuple(Order), "Runtime": tuple(Runtime), "EXPERIMENTS": tuple(EXPERIMENTS)}
@@ -177,7 +177,7 @@ def test_cli_doc_and_readme_list_exactly_the_choices():
     words = vocabulary()
     cli = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
     for option, name in (("--method", "Method"), ("--order", "Order"), ("--runtime", "Runtime")):
-        shown = set(re.findall(rf"^\| `{option} ([a-z|\\-]+)`", cli, re.M))
+        shown = set(re.findall(rf"^\| `{option} ([a-z0-9|\\-]+)`", cli, re.M))
         assert shown == {"\\|".join(words[name])}, option
     assert re.search(r"`--methods LIST` \| `[^`]*` \| comma-separated methods \((.*?)\)", cli)[1] == ", ".join(
         f"`{m}`" for m in words["Method"])
@@ -185,11 +185,11 @@ def test_cli_doc_and_readme_list_exactly_the_choices():
     assert tuple(re.findall(r"`([a-z-]+)`", figures)) == words["EXPERIMENTS"]
     text = (ROOT / "docs" / "experiments.md").read_text(encoding="utf-8")
     assert tuple(n for n, cells in table_rows(text).items() if cells[0].startswith("Fig.")) == words["EXPERIMENTS"]
-    assert re.search(r"\(any of (`[a-z-]+`(?:, `[a-z-]+`)*)\)", text)[1] == ", ".join(f"`{m}`" for m in words["Method"])
+    assert re.search(r"\(any of (`[a-z0-9-]+`(?:, `[a-z0-9-]+`)*)\)", text)[1] == ", ".join(f"`{m}`" for m in words["Method"])
     assert re.search(r"`--order`\s+\(`([a-z`/]+)`\)", text)[1] == "`/`".join(words["Order"])
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     for option, name in (("--method", "Method"), ("--order", "Order"), ("--runtime", "Runtime")):
-        assert set(re.findall(rf"\[{option} ([a-z-]+(?:/[a-z-]+)+)\]", readme)) == {"/".join(words[name])}, option
+        assert set(re.findall(rf"\[{option} ([a-z0-9-]+(?:/[a-z0-9-]+)+)\]", readme)) == {"/".join(words[name])}, option
 
 
 def test_the_cli_choices_and_the_scenario_schema_are_the_enums():
@@ -197,14 +197,16 @@ def test_the_cli_choices_and_the_scenario_schema_are_the_enums():
     from lxml import etree
 
     from abte_dsl.cli import main
+    from abte_dsl.comparison import COMPARISONS
     from abte_dsl.experiment import SUITES
 
     words = vocabulary()
-    choices = {p.name: tuple(p.type.choices) for c in main.commands.values() for p in c.params
-               if isinstance(p.type, click.Choice)}
+    ctx = click.Context(main)
+    choices = {p.name: tuple(p.type.choices) for name in main.list_commands(ctx)
+               for p in main.get_command(ctx, name).params if isinstance(p.type, click.Choice)}
     # --method is open to plugins' methods (tests/test_plugins.py): no fixed choice
     assert choices == {"order": words["Order"], "runtime": words["Runtime"],
-                       "name": (*words["EXPERIMENTS"], *SUITES), "bus_kind": ("zmq",)}
+                       "name": (*words["EXPERIMENTS"], *SUITES, *COMPARISONS), "bus_kind": ("zmq",)}
     xsd = etree.parse(str(ROOT / "abte_dsl" / "world" / "scenario" / "scenario.xsd"))
     ns = {"xs": "http://www.w3.org/2001/XMLSchema"}
     orders = xsd.xpath("//xs:attribute[@name='order']//xs:enumeration/@value", namespaces=ns)

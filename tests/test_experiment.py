@@ -395,7 +395,7 @@ ROW = "abte,12,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100"
     ("abte,12,3,1,nan,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:13", "energy_mean_pct is 'nan', not a finite number"),
     ("abte,twelve,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:6", "tasks is 'twelve', not a whole number >= 1"),
     ("abte,12,0,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:9", "groups is '0', not a whole number >= 1"),
-    ("abtee,12,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:1", "method is 'abtee', not one of abte, greedy, geese, team-ge, bound, ssi, insertion"),
+    ("abtee,12,3,1,1.0,2.0,3.0,100.0,4,0,12,5.0,6.0,0.100", "2:1", "method is 'abtee', not one of abte, greedy, geese, team-ge, random-search, generation-0, expert, bound, ssi, insertion"),
     ("abte,12,3,1,1.0\n" + ROW, "2:1", "row has 5 fields, expected 14"),  # cut, with a whole row after it
 ])
 def test_a_bad_row_in_results_is_an_error_with_its_position(row, where, message, tmp_path):
@@ -458,6 +458,21 @@ def test_a_sweep_with_no_live_worker_fails_after_its_deadline(tmp_path):
     assert str(err.value).startswith("--scheduler: no Dask worker alive for 1 s, 1 cells still to run (start workers")
     assert 1.0 <= time.monotonic() - start < 8
     assert list(read_results(results)) == cells[:1]  # the finished cell is kept
+
+
+def test_the_coverage_bound_methods_are_the_bounds():
+    """The sweeps and the command line name the bound's methods without importing it; they are its."""
+    from abte_dsl import bound
+    from abte_dsl.methods import BOUND_METHODS
+
+    assert BOUND_METHODS == bound.METHODS
+
+
+def test_a_dask_task_is_named_for_its_cell():
+    """The dashboard shows which cell a task runs, though the executors know nothing of cells' fields."""
+    from abte_dsl.executors import label
+
+    assert label(Cell("team-ge", 12, 3, 7)) == "team-ge-12-3-7"
 
 
 def test_ctrl_c_stops_the_sweep_with_exit_130(tmp_path):

@@ -11,7 +11,7 @@ from click.testing import CliRunner
 from abte_dsl.bt import xml as btxml
 from abte_dsl.cli import main
 from abte_dsl.errors import AbteError
-from abte_dsl.ge.grammar import check_file, check_grammar, parse_grammar, read_grammar
+from abte_dsl.ge.grammar import NOT_XML, check_file, check_grammar, parse_grammar, read_grammar
 from abte_dsl.ge.mapping import Mapper
 from abte_dsl.ge.recogniser import recogniser
 
@@ -111,7 +111,7 @@ def test_unknown_nodes_are_checked_only_against_a_palette():
     g = parse_grammar('<a> ::= "<Sequence><Moveto/></Sequence>"', "n.bnf")
     check_grammar(g)
     with pytest.raises(AbteError, match=r"n.bnf:1:20: unknown node <Moveto> \(did you mean <MoveToTask>\?\)"):
-        from abte_dsl.bt.nodes import read_palette
+        from abte_dsl.bt.palettes import read_palette
         check_grammar(g, read_palette(ROOT / "trees" / "nodes.xml"))
 
 
@@ -133,17 +133,34 @@ def test_the_paper_grammar_is_eq_5_to_13_with_fallback():
                       "ExecuteCommunication", "ExecuteTransportation", "ExecuteSearch"}
 
 
+# The plugins a shipped grammar's leaves come from (dynamic_rescue.bnf: Scan, and the example's charging)
+NEEDS = {"dynamic_rescue.bnf": ("abte_dsl.dynamic", "abte_charging")}
+
+
+def with_plugins(path: Path, monkeypatch) -> list[str]:
+    """``--plugin`` for each plugin the grammar's leaves come from, the example's on the path."""
+    monkeypatch.syspath_prepend(str(ROOT / "examples" / "charging"))
+    return [arg for module in NEEDS.get(path.name, ()) for arg in ("--plugin", module)]
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
-def test_shipped_grammars_pass_grammar_check(path: Path):
-    result = CliRunner().invoke(main, ["grammar", "check", str(path), "--samples", "50"])
+def test_shipped_grammars_pass_grammar_check(path: Path, monkeypatch):
+    result = CliRunner().invoke(main, [*with_plugins(path, monkeypatch), "grammar", "check", str(path),
+                                       "--samples", "50"])
     assert result.exit_code == 0, result.output
     assert f"{path}: ok" in result.stdout and "50 samples parse back" in result.stdout
 
 
 @pytest.mark.parametrize("path", SHIPPED + PONYGE, ids=lambda p: p.name)
-def test_every_grammar_passes_abte_check(path: Path):
-    result = CliRunner().invoke(main, ["check", str(path)])
+def test_every_grammar_passes_abte_check(path: Path, monkeypatch):
+    result = CliRunner().invoke(main, [*with_plugins(path, monkeypatch), "check", str(path)])
     assert result.exit_code == 0 and result.stdout == f"{path}: ok\n", result.output
+
+
+def test_a_grammar_of_plugin_leaves_needs_its_plugins():
+    path = ROOT / "grammars" / "dynamic_rescue.bnf"
+    result = CliRunner().invoke(main, ["check", str(path)])
+    assert result.exit_code == 2 and "unknown node <BatteryLow>" in result.output
 
 
 REFERENCE = ("<Sequence><CheckState/><GetTasks/><Fallback><MoveToTask/><Sequence><IsBlocked/><AvoidObstacle/>"
@@ -233,3 +250,12 @@ def test_docs_python_example_runs_and_prints_what_it_says(monkeypatch, capsys):
     exec(compile(example, "docs/grammars.md", "exec"), {})
     shown = example.rsplit("# ", 1)[1].strip()
     assert capsys.readouterr().out.strip() == shown
+
+
+def test_not_xml_is_every_character_outside_xml_text():
+    """XML 1.0's Char is #x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | [#x10000-#x10FFFF]; NOT_XML
+    finds exactly the code points outside it."""
+    char = [(0x9, 0x9), (0xA, 0xA), (0xD, 0xD), (0x20, 0xD7FF), (0xE000, 0xFFFD), (0x10000, 0x10FFFF)]
+    outside = set(range(0x110000)).difference(*(range(low, high + 1) for low, high in char))
+    every = "".join(map(chr, range(0x110000)))
+    assert {ord(m) for m in NOT_XML.findall(every)} == outside

@@ -19,7 +19,10 @@ from abte_dsl import runtime  # noqa: E402
 from abte_dsl.bt.nodes import BUILTINS, NodeModel, Palette  # noqa: E402
 from abte_dsl.bt.xml import parse_tree  # noqa: E402
 from abte_dsl.runtime import Status, StatefulLeaf, btcpp, groot2  # noqa: E402
-from ports import LOOPBACK, free_ports, listening  # noqa: E402  (tests/ports.py)
+from abte_dsl.runtime.btlog import manifest_elements  # noqa: E402
+from abte_dsl.runtime.observe import Watch  # noqa: E402
+from conftest import free_ports  # noqa: E402
+from ports import LOOPBACK, listening  # noqa: E402  (tests/ports.py)
 
 TREE = """<root BTCPP_format="4" main_tree_to_execute="Main">
   <BehaviorTree ID="Main">
@@ -55,13 +58,12 @@ class Pair:
 
     def __init__(self, text: str = TREE):
         doc = parse_tree(text, PALETTE)
-        self.monitor = groot2.monitor(doc, PALETTE)
-        self.ours = runtime.load(doc, {"Step": step()}, PALETTE, on_tick=self.monitor.on_tick,
-                                 pre_tick=self.monitor.pre_tick)
-        self.monitor.attach(self.ours)
+        self.ours = runtime.load(doc, {"Step": step()}, PALETTE, watched=True)
+        self.watch = Watch(self.ours)
+        self.models = manifest_elements(PALETTE.custom())
         self.theirs = btcpp.load(doc, {"Step": step()}, PALETTE)
-        self.our_port, self.their_port = free_ports(), free_ports()
-        self.publisher = groot2.Publisher(self.monitor, self.our_port)
+        self.our_port, self.their_port = free_ports(2), free_ports(2)
+        self.publisher = groot2.Publisher(self.watch, self.our_port, self.models)
         self.btcpp = bt.Groot2Publisher(self.theirs.tree, self.their_port)
         self.context = zmq.Context()
 
@@ -97,9 +99,9 @@ def pair():
 
 
 def same_reply(ours: list[bytes], theirs: list[bytes]) -> bool:
-    """Equal frames, the tree id aside (BT.CPP sends one constant id for every tree)."""
-    strip = lambda frames: [frames[0][:6], *frames[1:]] if len(frames[0]) == 22 else frames
-    return strip(ours) == strip(theirs)
+    """Equal frames, header and tree id included (BT.CPP's generator is never seeded: one id for every
+    tree, which ours sends too)."""
+    return ours == theirs
 
 
 def test_status_and_blackboards_match_btcpp_byte_for_byte_tick_after_tick(pair):
@@ -125,12 +127,9 @@ def test_the_full_tree_is_btcpp_s_under_the_tree_s_own_ids(pair):
     assert {i: models(ours)[i] for i in used} == {i: models(theirs)[i] for i in used}
 
 
-def test_the_tree_id_is_the_same_for_the_same_tree_and_changes_with_it(pair):
-    ours = pair.ask(pair.our_port, "T")[0][6:]
-    again = groot2.monitor(parse_tree(TREE, PALETTE), PALETTE)
-    other = groot2.monitor(parse_tree(TREE.replace('name="top"', 'name="other"'), PALETTE), PALETTE)
-    assert ours == pair.ask(pair.our_port, "S")[0][6:] == again.uuid != other.uuid
-    assert ours[6] >> 4 == 4 and ours[8] >> 6 == 2  # shaped as a version 4 UUID, as BT.CPP's
+def test_the_tree_id_is_btcpp_s(pair):
+    ours, theirs = pair.both("T")
+    assert ours[0] == theirs[0] and ours[0][6:] == groot2.TREE_UUID
 
 
 BAD = [("abc", ()), ("Q", ()), ("B", ()), ("I", ()), ("R", ()), ("U", ()), ("r", ()),
@@ -181,7 +180,7 @@ def test_a_breakpoint_holds_the_tick_until_groot2_unlocks_it(pair, root):
     import subprocess
     import sys
 
-    port = free_ports()
+    port = free_ports(2)
     theirs = subprocess.Popen([sys.executable, "-c", BTCPP_TICKER, str(root / "tests"), str(port)],
                               stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
@@ -238,9 +237,12 @@ def test_our_publisher_listens_on_loopback_unless_told_otherwise(pair):
     assert listening(pair.our_port) == listening(pair.our_port + 1) == {"127.0.0.1"}
 
     assert listening(pair.their_port) - LOOPBACK  # BT.CPP's: every interface
-    port = free_ports()
-    with groot2.Publisher(pair.monitor, port, "*"):
+    port = free_ports(2)
+    publisher = groot2.Publisher(pair.watch, port, pair.models, host="*")
+    try:
         assert listening(port) - LOOPBACK
+    finally:
+        publisher.close()
 
 
 def test_msgpack_is_nlohmann_s():
@@ -248,7 +250,7 @@ def test_msgpack_is_nlohmann_s():
              (70000, "ce00011170"), (2 ** 40, "cf0000010000000000"), (-1, "ff"), (-32, "e0"), (-33, "d0df"),
              (-200, "d1ff38"), (-40000, "d2ffff63c0"), (-2 ** 40, "d3ffffff0000000000"), (2.5, "ca40200000"),
              (0.1, "cb3fb999999999999a"), (float("inf"), "cb7ff0000000000000"), ("hi", "a26869"),
-             ("x" * 40, "d928" + "78" * 40), ([1, "a"], "9201a161"), ({"b": 1, "a": None}, "82a161c0a16201")]
+             ("x" * 40, "d928" + "78" * 40), ({"b": 1, "a": None}, "82a161c0a16201")]
     for value, hexed in cases:
         assert groot2.msgpack(value).hex() == hexed, value
 

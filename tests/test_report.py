@@ -7,6 +7,7 @@ import io
 import json
 import re
 
+import click
 import pytest
 from click.testing import CliRunner
 from rich.console import Console
@@ -20,8 +21,9 @@ ESCAPE = "\x1b["
 def commands(group=main, path=()):
     """Every command's argument path, the group's own included."""
     yield path
-    for name, command in getattr(group, "commands", {}).items():
-        yield from commands(command, (*path, name))
+    ctx = click.Context(group)
+    for name in group.list_commands(ctx) if isinstance(group, click.Group) else ():
+        yield from commands(group.get_command(ctx, name), (*path, name))
 
 
 @pytest.mark.parametrize("path", list(commands()), ids=lambda p: " ".join(p) or "abte")
@@ -37,7 +39,7 @@ def test_the_summary_groups_every_command_as_a_user_thinks():
     text = CliRunner().invoke(main, ["--help"], prog_name="abte").output
     groups = [text.index(title) for title in ("Run and study", "Edit and check files", "Inspect one stage")]
     assert groups == sorted(groups)
-    for name in main.commands:
+    for name in main.list_commands(click.Context(main)):
         assert re.search(rf"│ {name} ", text), name
     assert text.index("│ run ") < text.index("Edit and check files")
 

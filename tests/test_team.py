@@ -324,7 +324,7 @@ def test_without_remote_a_team_listens_on_loopback_alone_groot2_included(tmp_pat
     import subprocess
     import threading
 
-    from ports import free_ports  # tests/ports.py
+    from conftest import free_ports
 
     robots = [r.id for r in read_scenario(TINY).robots]
     write_hosts(tmp_path / "hosts", free_addresses(robots))

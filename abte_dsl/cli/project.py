@@ -8,13 +8,16 @@ Shared by the command modules, so it imports none of them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
+from functools import cached_property
 from pathlib import Path
 
 import rich_click as click
 
-from ..bt.nodes import BUILTINS, Palette, read_palette
+from ..bt.nodes import BUILTINS, Palette
 from ..errors import AbteError, Position
 from ..plugins import Plugins
+from .plugins import command_plugins
 
 PALETTE_FILE = "trees/nodes.xml"
 COMMAND_FILE = "trees/command.xml"
@@ -24,6 +27,18 @@ GREEDY_FILE = "trees/greedy.xml"
 def choice(names) -> click.Choice:
     """A click choice of an enum's values (click would match an enum's member names)."""
     return click.Choice([str(name) for name in names])
+
+
+class LazyChoice(click.Choice):
+    """A click choice among names that a heavier module defines, asked of ``names`` the first time they
+    are needed (to check a value, or to list them): defining the option imports nothing of that module."""
+
+    def __init__(self, names: Callable[[], Iterable[str]]):
+        self.names, self.case_sensitive = names, True
+
+    @cached_property
+    def choices(self) -> tuple[str, ...]:
+        return tuple(self.names())
 
 
 palette_option = click.option(
@@ -68,40 +83,22 @@ def find_upwards(start: str | Path, relative: str) -> Path | None:
     return None
 
 
-class CommandPlugins:
-    """The plugins of this command line: the installed ones, ``ABTE_PLUGINS``'s and ``--plugin``'s,
-    loaded when a command first needs them (``abte --help`` never does)."""
-
-    def __init__(self, modules: tuple[str, ...] = ()):
-        self.modules = modules
-        self._plugins: Plugins | None = None
-
-    def get(self) -> Plugins:
-        if self._plugins is None:
-            self._plugins = Plugins.installed(self.modules)
-        return self._plugins
-
-
 def plugins() -> Plugins:
-    """The plugins the running command uses (:class:`CommandPlugins` of its group)."""
-    return _command_plugins().get()
+    """The plugins the running command uses (:class:`~.plugins.CommandPlugins` of its group)."""
+    return command_plugins().get()
 
 
 def plugin_modules() -> tuple[str, ...]:
     """The modules ``--plugin`` names, for the ``abte`` processes a command starts (the environment,
     ``ABTE_PLUGINS`` included, they inherit)."""
-    return _command_plugins().modules
-
-
-def _command_plugins() -> CommandPlugins:
-    ctx = click.get_current_context(silent=True)
-    found = ctx.find_object(CommandPlugins) if ctx is not None else None
-    return found or CommandPlugins()
+    return command_plugins().modules
 
 
 def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> Palette:
     """Built-ins, the nearest project palette (``trees/nodes.xml`` above ``near``), then ``--palette``
     files, then the plugins' leaves."""
+    from ..bt.palettes import read_palette  # it reads Groot2 projects too: trees, which a scenario's check needs not
+
     palette = BUILTINS
     found = find_upwards(near, PALETTE_FILE) if near is not None and not palettes else None
     for path in ([found] if found else []) + [Path(p) for p in palettes]:

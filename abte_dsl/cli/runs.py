@@ -1,7 +1,9 @@
 """The commands that run a scenario: simulate, auction, evolve, run (the whole pipeline) and experiment.
 
 Each reads a scenario, finds the project files it runs with (:mod:`.project`), and hands them to the
-stage that does the work; what is here is option parsing and the tables and progress shown.
+stage that does the work; what is here is option parsing and the tables and progress shown. The stages
+are imported by the commands that run them, so defining the options imports only the names they offer
+(``abte run --help`` imports no pipeline, ``abte experiment --help`` no sweep).
 """
 
 from __future__ import annotations
@@ -14,14 +16,13 @@ from pathlib import Path
 
 import rich_click as click
 
-from .. import experiment
-from ..baselines import Method
-from ..bt import xml as btxml
 from ..command.auction import Order
 from ..errors import AbteError, Position, check_choice
+from ..methods import BOUND_METHODS, Method, method_names
 from ..world.options import Runtime, SimulationOptions
 from .project import (
     Finite,
+    LazyChoice,
     choice,
     command_option,
     find_upwards,
@@ -167,6 +168,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_path, palettes, **overrides) -> None:
     """Allocate by auction, then evolve one robot's execution subtree; fitness on stderr."""
     from .. import atomic
+    from ..bt import xml as btxml
     from ..command.layer import auction_scenario
     from ..ge.evolution import write_stats
     from ..ge.grammar import read_grammar
@@ -206,6 +208,7 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               tuple(failure_option(text) for text in value),
               help="Fault injection: ROBOT fails when its clock reaches TIME; its unfinished tasks are re-auctioned.")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
+@click.option("--no-btlog", is_flag=True, help="Skip the robots' .btlog replays (BT.CPP's FileLogger2 files).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
 @click.option("--compare", default="", metavar="METHODS",
               callback=lambda ctx, param, value: methods_option(ctx, param, value) if value else (),
@@ -216,8 +219,9 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
 @scenario_options
 @palette_option
 def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_port, tick_delay, fail, no_images,
-                as_json, compare, order, command_path, palettes, **overrides) -> None:
+                no_btlog, as_json, compare, order, command_path, palettes, **overrides) -> None:
     """The whole pipeline: auction, evolve, splice, draw, simulate, report."""
+    import dataclasses
     import json
 
     from .. import atomic
@@ -230,13 +234,16 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     if not no_images and shutil.which("dot") is None:
         click.echo("graphviz's `dot` is not installed: writing robots/<id>.dot instead of .svg/.png "
                    "(apt-get install graphviz)", err=True)
+    simulation = simulation_options(runtime, groot_port, tick_delay, failures=failures)
     options = RunOptions(method=method, seed=seed, workers=workers, order=order,
-                         simulation=simulation_options(runtime, groot_port, tick_delay, failures=failures))
+                         simulation=dataclasses.replace(simulation, btlog=not no_btlog))
     err = console(stderr=True)
     try:
         # the folder is checked (or refused) before any work, swapped in on success, removed on any failure
         with terminated_as_interrupt(), atomic.OutputFolder(out_dir, inputs) as staging:
-            with run_progress(err, {Method.ABTE: len(scenario.robots), Method.TEAM_GE: 1}.get(method, 0)) as progress:
+            evolving = {Method.ABTE: len(scenario.robots), Method.RANDOM_SEARCH: len(scenario.robots),
+                        Method.GENERATION_0: len(scenario.robots), Method.TEAM_GE: 1}.get(method, 0)
+            with run_progress(err, evolving) as progress:
                 result = run(scenario, project, options, progress)
             others = {m: compared(scenario, project, options, m, err) for m in compare if m != method}
             write_files(result, staging, project.command, project.palette, images=not no_images, compare=others)
@@ -319,8 +326,10 @@ def failure_option(text: str) -> tuple[str, float]:
 
 def range_option(ctx, param, value):
     """``--tasks-range``/``--groups-range`` parsed at the command line, so a bad range fails before any cell."""
+    from ..experiment import parse_range
+
     try:
-        return experiment.parse_range(value) if value else None
+        return parse_range(value) if value else None
     except AbteError as err:
         raise click.BadParameter(f"{err.message} ({err.hint})") from None
 
@@ -332,10 +341,8 @@ def methods_option(ctx, param, value):
         return None
     methods = tuple(dict.fromkeys(m.strip() for m in value.split(",") if m.strip()))
     for m in methods:
-        if m in experiment.BOUND_METHODS or m in tuple(Method):
+        if m in BOUND_METHODS or m in tuple(Method):
             continue
-        from ..pipeline import method_names
-
         try:
             check_choice(m, method_names(plugins()), "method", str)
         except AbteError as err:
@@ -345,15 +352,23 @@ def methods_option(ctx, param, value):
     return methods
 
 
+def experiment_names() -> list[str]:
+    """What ``abte experiment NAME`` may name: a figure's sweep, a suite of them, or a comparison."""
+    from ..comparison import COMPARISONS
+    from ..experiment import EXPERIMENTS, SUITES
+
+    return [*EXPERIMENTS, *SUITES, *COMPARISONS]
+
+
 @click.command("experiment")
-@click.argument("name", metavar="NAME", type=click.Choice([*experiment.EXPERIMENTS, *experiment.SUITES]))
+@click.argument("name", metavar="NAME", type=LazyChoice(experiment_names))
 @click.option("--out", "out_dir", default="experiments", show_default=True, type=click.Path(file_okay=False),
               help="Folder for results.csv and the plots; a rerun resumes from its results.csv.")
 @click.option("--scenario", "scenario_path", type=click.Path(dir_okay=False),
               help="Scenario (default: the nearest scenarios/paper_tasks.xml).")
 @click.option("--methods", callback=methods_option,
               help=f"Comma-separated methods (default: the figure's; {Method.ABTE},{Method.GREEDY} for the paper's, "
-                   f"{','.join(experiment.BOUND_METHODS)} for coverage-bound).")
+                   f"{','.join(BOUND_METHODS)} for coverage-bound).")
 @click.option("--seeds", type=click.IntRange(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
               help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
@@ -374,11 +389,16 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
                        workers, time_limit, scheduler, order, command_path, palettes) -> None:
     """Reproduce the paper's sweeps, Figures 6-9: results.csv (one row per cell) and PNG/SVG plots.
 
-    NAME is a figure's sweep or a suite of them (docs/cli.md lists them all)."""
+    NAME is a figure's sweep, a suite of them, or a comparison of methods (docs/cli.md lists them all)."""
     from dataclasses import replace
 
+    from .. import experiment
+    from ..comparison import COMPARISONS
     from ..world.scenario import read_scenario
 
+    if name in COMPARISONS:
+        return compare_command(COMPARISONS[name], out_dir, scenario_path, methods, seeds, workers, scheduler, order,
+                               command_path, palettes)
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:
         raise AbteError("no scenarios/paper_tasks.xml here", hint="pass --scenario FILE")
@@ -412,3 +432,37 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
     except KeyboardInterrupt:
         click.echo(f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes", err=True)
         sys.exit(130)
+
+
+def compare_command(comparison, out_dir, scenario_path, methods, seeds, workers, scheduler, order, command_path,
+                    palettes) -> None:
+    """``abte experiment NAME`` for a comparison: every scenario's cells, then the summary and the plot.
+    Its scenarios are the nearest ``scenarios/`` folder's (or ``--scenario``'s folder's)."""
+    from .. import comparison as compare
+    from ..experiment import CellJob
+    from ..world.scenario import read_scenario
+
+    folder = Path(scenario_path).parent if scenario_path else find_upwards(".", "scenarios")
+    if folder is None:
+        raise AbteError("no scenarios folder here", hint="pass --scenario FILE in the folder of the comparison's")
+    absolute = lambda p: str(Path(p).resolve())
+    jobs, cells = {}, {}
+    for name, own in comparison.scenarios:
+        path = Path(folder) / name
+        scenario = read_scenario(path, plugins=plugins())  # bad input shows here, once, as exit 2
+        if scenario.groups is None:
+            raise AbteError("a comparison's scenario generates its team", Position(str(path)),
+                            'write <team groups="G"/>: each cell reads the scenario with its tasks and groups')
+        palette_files, command, greedy = project_paths(str(path), command_path, palettes)
+        jobs[name] = CellJob(absolute(path), tuple(map(absolute, palette_files)), absolute(command),
+                             absolute(greedy) if greedy else None, order, plugins=plugins())
+        cells[name] = compare.cells_of(methods or own, len(scenario.tasks), scenario.groups, seeds)
+    out = Path(out_dir)
+    try:
+        with sweep_progress(console(stderr=True), sum(map(len, cells.values()))) as progress:
+            rows = compare.run_comparison(comparison, jobs, cells, out, workers, scheduler, progress)
+    except KeyboardInterrupt:
+        click.echo(f"interrupted: finished cells are in {out}/*/results.csv; the same command resumes", err=True)
+        sys.exit(130)
+    for path in compare.write_summary(comparison, compare.summary(comparison, rows), out):
+        click.echo(str(path))

@@ -35,7 +35,7 @@ INITIALISERS = ("sensible", "pi_grow", "random")
 CROSSOVERS = ("variable_onepoint", "fixed_onepoint", "subtree")
 MUTATIONS = ("int_flip_per_codon", "int_flip_per_ind")
 REPLACEMENTS = ("generational", "steady_state")
-DUPLICATES = ("keep", "replace")
+DUPLICATES = ("keep", "replace", "replace-seen")
 NEIGHBOUR_TRIES = 10  # one-codon mutants tried for a repeat (``neighbours``) before a new derivation
 MAX_REPLACE_DEPTH = 15  # against 17: every robot works, the sweeps' cells unchanged, x1.16 (docs/evolution.md §5)
 
@@ -75,6 +75,7 @@ class EvolutionConfig:
     duplicates: str = "replace"
     neighbours: float = 0.0
     seed: int = 1
+    futures: int = 1  # the draws of a stochastic world each tree is scored in (the fitness reads it)
 
     def __post_init__(self) -> None:
         for name, allowed in (("init", INITIALISERS), ("crossover", CROSSOVERS),
@@ -89,6 +90,8 @@ class EvolutionConfig:
                             hint="the share of the replaced repeats that a neighbour replaces")
         if self.neighbours and self.duplicates == "keep":
             raise AbteError("neighbours needs duplicates 'replace'", hint="with duplicates 'keep' no repeat is replaced")
+        if self.futures < 1:
+            raise AbteError(f"futures must be at least 1, got {self.futures}", hint="the futures each tree is scored in")
         if self.tournament_size < 1 or not 2 <= self.codon_size <= CODON_SIZE_LIMIT:
             raise AbteError(f"tournament_size must be at least 1 and codon_size between 2 and {CODON_SIZE_LIMIT}")
 
@@ -356,6 +359,8 @@ class _Engine:
         children = self.breed(population, len(population) - len(elite))
         if self.config.duplicates == "replace":
             children = self.distinct(children, {i.phenotype for i in elite})
+        elif self.config.duplicates == "replace-seen":  # a tree of an earlier generation is a repeat too
+            children = self.distinct(children, {*self.cache, *(i.phenotype for i in elite)})
         return elite + self.evaluate(children)
 
     def distinct(self, children, seen: set) -> list[tuple[tuple[int, ...], tuple]]:

@@ -31,7 +31,9 @@ class SimulationOptions:
     ``groot_port + 2k``, from our runtime on ``groot_host`` (loopback by default; ``*`` is every interface),
     from BT.CPP through its own publisher, which listens on every interface; ``tick_delay`` pauses after
     each root tick, in wall-clock seconds, so a watcher can follow a run that would otherwise end in
-    milliseconds. A runtime given by its name is stored as its :class:`Runtime`."""
+    milliseconds; ``btlog`` records each robot's tree as BT.CPP's FileLogger2 does (the ``.btlog`` Groot2
+    replays: the tree a robot starts with, on its clock with our runtime, on wall time with BT.CPP's). A
+    runtime given by its name is stored as its :class:`Runtime`."""
 
     runtime: Runtime = Runtime.OURS
     trace: bool = True
@@ -39,6 +41,8 @@ class SimulationOptions:
     groot_port: int | None = None
     tick_delay: float = 0.0
     groot_host: str = "127.0.0.1"
+    btlog: bool = False
+    future: object = None  # the draw of a stochastic world (a plugin's) the run is in; None: the scenario's seed
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "runtime", check_choice(self.runtime, Runtime, "runtime"))

@@ -43,9 +43,9 @@ from ..bt.nodes import BUILTINS, Palette
 from ..bt.tree import Node
 from ..bt.xml import Document
 from ..errors import AbteError, Position, did_you_mean
-from ..runtime import Status, btcpp, groot2
+from ..runtime import Status, btcpp
 from .events import FIELDS, Event, TraceRecord, columns
-from .loop import Adopt, Reassign, clock_of, run
+from .loop import Adopt, Discover, Reassign, clock_of, run
 from .options import SimulationOptions
 from .rescue import Agent, TaskState, World, leaves, world_for
 from .scenario import Scenario, SimulationConfig
@@ -86,6 +86,7 @@ class SimulationResult:
     robots: tuple[RobotOutcome, ...]
     tasks: tuple[tuple[str, str], ...]  # (task id, final state)
     trace: tuple[TraceRecord, ...]
+    btlogs: tuple[tuple[str, bytes], ...] = ()  # (robot id, its .btlog), with SimulationOptions.btlog
 
     def events(self) -> Iterator[Event]:
         """Every event of the trace, in order (none when run with ``trace=False``)."""
@@ -95,36 +96,44 @@ class SimulationResult:
 def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
              allocation: Mapping[str, Sequence[str]] | None = None, *, palette: Palette = BUILTINS,
              config: SimulationConfig | None = None, options: SimulationOptions = SimulationOptions(),
-             reassign: Reassign | None = None, adopt: Adopt | None = None) -> SimulationResult:
+             reassign: Reassign | None = None, adopt: Adopt | None = None,
+             discover: Discover | None = None) -> SimulationResult:
     """Run ``trees`` (robot id to its executing tree) with ``allocation`` (robot id to task ids, in
     execution order), or, without one, with nearest-task claiming. ``config`` overrides the scenario's
     stopping rules; ``options`` say how to run (runtime, trace, faults, Groot2, pacing: see
     :class:`~abte_dsl.world.options.SimulationOptions`); ``reassign`` re-auctions a failed robot's
-    unfinished tasks among the live ones; ``adopt`` may give a robot a new tree before any of its ticks."""
+    unfinished tasks among the live ones; ``adopt`` may give a robot a new tree before any of its ticks;
+    ``discover`` auctions the tasks a plugin's leaves reveal on the way among the live robots (without it,
+    a revealed task is left to robots that claim). A stochastic world runs in the draw
+    ``options.future``, by default the scenario's seed."""
     claiming, trace, runtime, tick_delay = allocation is None, options.trace, options.runtime, options.tick_delay
     groot_port, failures = options.groot_port, dict(options.failures)
     config = config or scenario.simulation
     palette = palette | scenario.plugins.models()
-    world = world_for(scenario, allocation=allocation, claiming=claiming)
+    future = scenario.evolution.seed if options.future is None else options.future
+    world = world_for(scenario, allocation=allocation, claiming=claiming, future=future)
     records: list[TraceRecord] | None = [] if trace else None
     load = _load if runtime == "ours" else _load_btcpp
+    logs: dict[str, object] = {}
     ports = groot_ports(scenario, trees, groot_port)
-    monitors = {rid: groot2.monitor(tree, palette) for rid, tree in trees.items() if rid in ports and load is _load}
-    compiled = {rid: load(world, rid, tree, palette, records, monitors.get(rid)) for rid, tree in trees.items()}
+    shown: dict | None = {} if load is _load and ports else None  # robot -> the watch our publisher serves
+    compiled = {rid: load(world, rid, tree, palette, records, logs if options.btlog else None,
+                          shown if rid in ports else None)
+                for rid, tree in trees.items()}
     with ExitStack() as published:
         for rid, port in ports.items():
-            published.enter_context(groot2.Publisher(monitors[rid], port, options.groot_host) if rid in monitors
+            published.enter_context(_publisher(shown[rid], port, palette, options.groot_host) if shown is not None
                                     else btcpp.groot2(compiled[rid], port))
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
         reload = lambda rid, tree: load(world, rid, tree, palette, records)
         tally = run(world, compiled, config, records, failures, reassign and (reassign, reload),
-                    adopt and (adopt, reload))
+                    adopt and (adopt, reload), discover)
     outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *tally[a.index])
                      for a in world.agents)
     return SimulationResult(metrics(world), outcomes,
                             tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)),
-                            tuple(records or ()))
+                            tuple(records or ()), tuple((rid, log.data()) for rid, log in logs.items()))
 
 
 def groot_ports(scenario: Scenario, trees: Mapping[str, object], port: int | None) -> dict[str, int]:
@@ -157,40 +166,69 @@ class _Paced:
 
 
 def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-          records: list[TraceRecord] | None, monitor: groot2.Monitor | None = None) -> runtime.Tree:
-    """The tree in our runtime with the world's leaves; tracing, and shown to Groot2 through ``monitor``."""
+          records: list[TraceRecord] | None, logs: dict | None = None, shown: dict | None = None) -> runtime.Tree:
+    """The tree in our runtime with the world's leaves, tracing each node's tick into ``records``; with
+    ``logs``, recorded for a ``.btlog`` into ``logs[robot_id]``, on the robot's clock; with ``shown``, its
+    watch (hooks on) kept in ``shown[robot_id]`` for a Groot2 publisher."""
     agent = world.agent(robot_id)
     clock = clock_of(agent)
-    if records is None and monitor is None:
-        return runtime.load(tree, leaves(world, robot_id), palette, clock=clock)
-    agent.notes = []
+    on_tick = None
+    if records is not None:
+        agent.notes = []
 
-    def traced(path, node: Node, status: Status) -> None:
-        records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
-        agent.notes.clear()
+        def on_tick(path, node: Node, status: Status) -> None:
+            records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
+            agent.notes.clear()
 
-    def shown(path, node: Node, status: Status) -> None:
-        if records is not None:
-            traced(path, node, status)
-        monitor.on_tick(path, node, status)
+    watched = logs is not None or shown is not None
+    compiled = runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock, watched=watched)
+    if watched:  # one watch a tree, which both the .btlog and Groot2 follow
+        from ..runtime.observe import Watch
 
-    on_tick, pre_tick = (traced, None) if monitor is None else (shown, monitor.pre_tick)
-    compiled = runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock, pre_tick=pre_tick)
-    if monitor is not None:
-        monitor.attach(compiled)
+        watch = Watch(compiled, clock if logs is not None else time.time, hooks=shown is not None)
+        if logs is not None:
+            logs[robot_id] = _recording(watch, palette)
+        if shown is not None:
+            shown[robot_id] = watch
     return compiled
 
 
+def _models(compiled: runtime.Tree, palette: Palette) -> dict:
+    """The palette's models of the custom nodes ``compiled`` uses, as BT.CPP's factory writes them."""
+    from ..runtime.btlog import manifest_elements
+
+    used = {n.tag for root in (compiled.layout.root, *compiled.layout.trees.values()) for n in root.walk()}
+    return manifest_elements(m for m in palette.custom() if m.id in used)
+
+
+def _recording(watch, palette: Palette):
+    """FileLogger2's record of a watched tree, its custom nodes modelled as the palette declares them."""
+    from ..runtime.loggers import Recording
+
+    return Recording(watch, _models(watch.tree, palette), canonical=True)
+
+
+def _publisher(watch, port: int, palette: Palette, host: str):
+    """Our Groot2 publisher of a watched tree, on ``host`` (``*``: every interface)."""
+    from ..runtime.groot2 import Publisher
+
+    return Publisher(watch, port, _models(watch.tree, palette), host=host)
+
+
 def _load_btcpp(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-                records: list[TraceRecord] | None, monitor=None) -> btcpp.BtcppTree:
+                records: list[TraceRecord] | None, logs: dict | None = None, shown=None) -> btcpp.BtcppTree:
     """The tree in BT.CPP with the world's leaves; when tracing, each leaf records its own tick, since
-    BT.CPP has no per-node tick hook that reaches Python."""
+    BT.CPP has no per-node tick hook that reaches Python; with ``logs``, BT.CPP's own FileLogger2
+    records it."""
     table = leaves(world, robot_id)
     if records is not None:
         agent = world.agent(robot_id)
         agent.notes = []
         table = {name: _traced_leaf(records, agent, name, leaf) for name, leaf in table.items()}
-    return btcpp.load(tree, table, palette)
+    created = btcpp.load(tree, table, palette)
+    if logs is not None:
+        logs[robot_id] = btcpp.FileRecording(created)
+    return created
 
 
 def _traced_leaf(records: list[TraceRecord], agent: Agent, name: str, leaf: runtime.Leaf) -> runtime.Leaf:
