@@ -107,15 +107,17 @@ def crash_point(value: str | None) -> str | None:
     return value
 
 
-def run_robot(scenario, project, robot_id: str, addresses: dict, keys, epoch: bytes, settings, part: Path):
-    """One robot's whole run on its bus, its log in ``part/<id>.log``, its part written there; the robot."""
+def run_robot(scenario, project, robot_id: str, addresses: dict, keys, epoch: bytes, settings, part: Path,
+              grammar=None):
+    """One robot's whole run on its bus, its log in ``part/<id>.log``, its part written there; the robot
+    (``grammar``: the scenario's, if already read)."""
     from ..command.netbus import NetBus
     from ..team.robot import Robot
 
     part.mkdir(parents=True, exist_ok=True)
     with logged(part / f"{robot_id}.log"), NetBus(robot_id, addresses, keys, epoch, settings.faults,
                                                   corrupt=settings.corrupt, remote=settings.remote) as bus:
-        robot = Robot(scenario, project, robot_id, bus, settings)
+        robot = Robot(scenario, project, robot_id, bus, settings, grammar=grammar)
         robot.run()
         robot.write(part)
     return robot
@@ -196,7 +198,7 @@ class TeamCommand(click.RichCommand):
 
     def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
         if args[:1] == ["keys"]:
-            ctx.meta[self.KEYS] = keys_command.make_context("keys", args[1:], parent=ctx)
+            ctx.meta[self.KEYS] = keys_command.make_context(f"{ctx.info_name} keys", args[1:], parent=ctx.parent)
             return []
         return super().parse_args(ctx, args)
 
@@ -232,6 +234,7 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, keys_dir, no_imag
     from rich.console import Console
 
     from ..command.wire import new_epoch
+    from ..ge.grammar import read_grammar
     from ..pipeline import with_seed
     from ..report import metrics_json
     from ..team.launch import free_addresses, read_hosts, write_hosts
@@ -242,7 +245,8 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, keys_dir, no_imag
     team = [r.id for r in scenario.robots]
     addresses = read_hosts(hosts_path, scenario, remote) if hosts_path else free_addresses(team)
     options = pass_on(given, overrides, command_path, palettes, runtime, tick_delay, remote)
-    options += ["--epoch", new_epoch().hex()]
+    epoch = new_epoch()
+    options += ["--epoch", epoch.hex()]
     ports = {r: ["--groot", str(groot_port + 2 * k)] for k, r in enumerate(team)} if groot_port else {}
     out = Path(out_dir)
     if print_only:
@@ -251,14 +255,14 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, keys_dir, no_imag
         keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(out / "keys", team, reuse=True)
         print_commands(scenario_path, out / "hosts", keys, team, [*options, "--keys", str(keys)], ports)
         return
+    settings = {r: settings_from(runtime, groot_port and groot_port + 2 * k, tick_delay, remote=remote, **given)
+                for k, r in enumerate(team)}
     parts = out.parent / f".{out.name}.team-{time.time_ns()}"
     parts.mkdir(parents=True, mode=0o700)
     try:
-        write_hosts(parts / "hosts", addresses)
         keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(parts / "keys", team)
-        options += ["--keys", str(keys)]
-        result, log_lines = run_parts(scenario, project, scenario_path, parts, team, options, ports,
-                                      given["timeout"])
+        mission = Mission(scenario, project, addresses, keys, epoch, settings, read_grammar(scenario.grammar))
+        result, log_lines = run_parts(mission, parts, given["timeout"])
         write_outputs(result, out, parts, project, log_lines, not no_images)
     finally:
         shutil.rmtree(parts, ignore_errors=True)
@@ -308,12 +312,32 @@ def print_commands(scenario_path, hosts: Path, keys: Path, team, options, ports)
         click.echo(shlex.join(["abte", *line[3:]]))
 
 
-def run_parts(scenario, project, scenario_path, parts: Path, team, options, ports, timeout: float):
-    """Start every robot, reap them all (at the robots' own deadline and a grace period), gather the parts."""
-    from ..team.launch import commands, gather, read_parts, reap, start
+@dataclasses.dataclass(frozen=True)
+class Mission:
+    """What every robot of a team started here shares: the project as read once, the endpoints, the
+    keys' folder, the mission's epoch; and each robot's settings (its own Groot2 port)."""
 
-    began = time.monotonic()
-    procs = start(commands(scenario_path, parts / "hosts", parts, team, options, ports, plugin_modules()), parts)
+    scenario: object
+    project: object
+    addresses: dict
+    keys: Path
+    epoch: bytes
+    settings: dict
+    grammar: object
+
+    def run(self, robot: str, part: Path) -> None:
+        """One robot's run, as ``abte robot`` runs it: in a process forked from the team's."""
+        run_robot(self.scenario, self.project, robot, self.addresses, team_keys(str(self.keys), robot, self.scenario),
+                  self.epoch, self.settings[robot], part, self.grammar)
+
+
+def run_parts(mission: Mission, parts: Path, timeout: float):
+    """Start every robot (forked from this process: the project is read once and nothing starts twice),
+    reap them all (at the robots' own deadline and a grace period), gather the parts."""
+    from ..team.launch import fork, gather, read_parts, reap
+
+    began, scenario = time.monotonic(), mission.scenario
+    procs = fork(list(mission.addresses), lambda robot: mission.run(robot, parts), parts)
     try:
         codes = reap(procs, timeout + 30.0)
     finally:
@@ -324,7 +348,7 @@ def run_parts(scenario, project, scenario_path, parts: Path, team, options, port
     if failed:
         last = (parts / f"{failed[0]}.out").read_text().strip().splitlines()[-1:] or ["no output"]
         raise AbteError(f"robot {' '.join(failed)} failed", hint=f"{failed[0]} said: {last[0]}")
-    return gather(scenario, project, parts, records), log_lines
+    return gather(scenario, mission.project, parts, records), log_lines
 
 
 def team_log(procs, codes, records, seconds: float) -> list[str]:
@@ -344,8 +368,9 @@ def team_log(procs, codes, records, seconds: float) -> list[str]:
             lines.append(f"{robot}: won {' '.join(won)} in {auction}")
         if record.get("buried"):
             lines.append(f"{robot}: found dead by its peers; gave up {' '.join(record['abandoned']) or 'nothing'}")
-        if record["bus"].get("refused_connections") or record["bus"]["rejected"]:
-            refused = ", ".join(f"{reason} {n}" for reason, n in sorted(record["bus"]["rejected"].items()))
+        rejected = {r: n for r, n in record["bus"]["rejected"].items() if r not in ("duplicate", "retransmitted")}
+        if record["bus"].get("refused_connections") or rejected:  # (a lossy link's doubles are no news)
+            refused = ", ".join(f"{reason} {n}" for reason, n in sorted(rejected.items()))
             lines.append(f"{robot}: refused {record['bus'].get('refused_connections', 0)} connections without a "
                          f"team key; messages refused: {refused or 'none'}")
     return lines

@@ -1,7 +1,9 @@
 """The team: one ``abte robot`` process per robot, waited for with a deadline, their parts gathered.
 
-:func:`start` runs the processes on this machine (:func:`commands` are the same command lines, for
-starting robots elsewhere); :func:`reap` waits for them until a deadline, then kills what is left, and is
+:func:`fork` runs the robots on this machine, each in a process forked from the team's (``abte team``:
+the project is read once, and nothing is imported twice); :func:`start` runs ``abte robot`` command lines
+(:func:`commands`, the same lines as for starting robots elsewhere); :func:`reap` waits for either kind
+until a deadline, then kills what is left, and is
 what every path out goes through, so no process outlives the team. :func:`gather` turns the robots'
 parts into the :class:`~abte_dsl.pipeline.RunResult` that ``abte run`` writes: the auctioneer's
 allocation (extended by any re-auction), each robot's evolved tree, and the world put back together from
@@ -11,12 +13,17 @@ each robot's copy (its own tasks' states, its own pose and energy; the metrics a
 
 from __future__ import annotations
 
+import gc
 import json
+import math
+import os
+import signal
 import socket
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+import traceback
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from .. import atomic
@@ -101,7 +108,78 @@ def start(lines: Mapping[str, list[str]], parts: Path) -> dict[str, subprocess.P
     return procs
 
 
-def reap(procs: Mapping[str, subprocess.Popen], timeout: float) -> dict[str, int]:
+class Forked:
+    """A robot's process forked from this one, with :class:`subprocess.Popen`'s ``pid``, ``poll``,
+    ``wait`` and ``kill`` (an exit status is negative for the signal that ended the process)."""
+
+    def __init__(self, pid: int):
+        self.pid, self.returncode = pid, None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        end = math.inf if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if time.monotonic() >= end:
+                raise subprocess.TimeoutExpired(str(self.pid), timeout)
+            time.sleep(0.01)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, signal.SIGKILL)
+
+
+def fork(robots: Sequence[str], run: Callable[[str], None], parts: Path) -> dict[str, Forked]:
+    """``run(robot)`` for every robot, each in a process forked from this one (what it has read and
+    imported is shared, nothing starts twice), its stdout and stderr in ``parts/<id>.out``. A child ends
+    with 0, 2 after an :class:`AbteError` (its message printed) or 1 after any other exception."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    gc.freeze()  # what the parent made stays shared: the children's collections never touch it
+    procs = {}
+    try:
+        for robot in robots:
+            pid = os.fork()
+            if pid == 0:
+                _child(run, robot, parts / f"{robot}.out")
+            procs[robot] = Forked(pid)
+    except BaseException:
+        reap(procs, 0.0)
+        raise
+    finally:
+        gc.unfreeze()
+    return procs
+
+
+def _child(run: Callable[[str], None], robot: str, out: Path) -> None:
+    """The forked child's whole life: never returns, never runs the parent's exit handlers."""
+    code = 1
+    try:
+        stream = open(out, "w", buffering=1)
+        os.dup2(stream.fileno(), 1)
+        os.dup2(stream.fileno(), 2)
+        sys.stdout = sys.stderr = stream
+        run(robot)
+        code = 0
+    except AbteError as err:
+        print(err, file=sys.stderr)
+        code = 2
+    except BaseException:  # noqa: BLE001 - the child reports any failure and exits
+        traceback.print_exc()
+    finally:
+        try:
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
+def reap(procs: Mapping[str, subprocess.Popen | Forked], timeout: float) -> dict[str, int]:
     """Wait for every process until ``timeout`` seconds from now, kill the ones still running, reap all;
     each robot's exit status (negative: the signal that ended it)."""
     end = time.monotonic() + timeout

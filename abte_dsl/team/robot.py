@@ -42,7 +42,7 @@ from ..command.layer import task_specs, team_states
 from ..command.netbus import NetBus
 from ..command.protocol import RobotState, TaskInstruction, TaskSpec
 from ..errors import AbteError
-from ..ge.grammar import read_grammar
+from ..ge.grammar import Grammar, read_grammar
 from ..pipeline import Evolved, Project, evolve_robot, execution
 from ..world.events import EXECUTED, Event, Kind, TraceRecord, kind_named
 from ..world.options import SimulationOptions
@@ -89,11 +89,12 @@ class Robot:
     unsold: set[str] = field(default_factory=set)  # tasks an auction found nobody could afford
     sold: dict[str, dict] = field(default_factory=dict)  # re-auction this robot ran -> its plan
     world: SimulationResult | None = None
+    grammar: Grammar | None = None  # the scenario's, read here unless given (a team reads it once for all)
 
     def __post_init__(self) -> None:
         self.team = [r.id for r in self.scenario.robots]
         self.specs = {t.id: t for t in task_specs(self.scenario)}
-        self.grammar = read_grammar(self.scenario.grammar)
+        self.grammar = self.grammar or read_grammar(self.scenario.grammar)
         self.chief = self.settings.auctioneer or self.team[0]
         self.started = self.bus.now()
         self.watch: Watch | None = None
