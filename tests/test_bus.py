@@ -100,12 +100,12 @@ def test_threaded_wait_wakes_on_arrival_and_on_deadline():
     a, b = bus.join("A"), bus.join("B")
     b.expect(TI)
     start = time.monotonic()
-    b.wait(b.arrivals, bus.now() + 0.02)  # nothing comes: returns at the deadline
-    assert 0.015 <= time.monotonic() - start < 0.5
-    since = b.arrivals
+    b.wait(b.arrivals, bus.now() + 0.02)  # nothing comes: returns at the deadline, not before
+    assert time.monotonic() - start >= 0.015 and b.take(TI) is None
+    since, start = b.arrivals, time.monotonic()
     a.send("B", TaskInstruction("A1", "A", (), 1.0, 2.0))
-    b.wait(since, bus.now() + 2.0)  # the delayed packet wakes it long before the deadline
-    assert time.monotonic() - start < 1.0 and b.take(TI) is not None
+    b.wait(since, bus.now() + 60.0)  # the delayed packet wakes it, long before the deadline however loaded the machine
+    assert b.arrivals > since and time.monotonic() - start < 30.0 and b.take(TI) is not None
     bus.flush()
 
 

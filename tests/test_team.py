@@ -22,6 +22,7 @@ from abte_dsl.world.scenario import read_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = str(ROOT / "scenarios" / "tiny.xml")
+MAX_LOG_BYTES = 16 * 1024  # what a robot's log may grow to, under any attack or fault (under 1 KB without one)
 
 
 def mission(folder: Path, scenario=TINY) -> list[str]:
@@ -68,7 +69,8 @@ def test_a_robot_killed_mid_mission_has_its_tasks_reauctioned_and_done_once(tmp_
     procs = start(lines, tmp_path)
     try:
         wait_for(tmp_path / "R1-1.log", "accomplished", procs)
-        time.sleep(0.2)  # the heartbeat announcing it is on the wire (a robot killed sooner may lose it)
+        time.sleep(1.0)  # the heartbeat announcing it is on the wire (a robot killed sooner may lose it); the
+        # next task is some 5 s away at this pace
         os.kill(procs["R1-1"].pid, signal.SIGKILL)
         codes = reap(procs, 60.0)
     finally:
@@ -184,7 +186,14 @@ def run_team(tmp_path, scenario, options=(), extra=None, meanwhile=lambda procs:
         codes = reap(procs, 90.0)
     finally:
         reap(procs, 0.0)
+    assert_small_logs(tmp_path, team)
     return codes, read_parts(tmp_path, read_scenario(scenario))
+
+
+def assert_small_logs(folder: Path, robots) -> None:
+    """Every robot's log below :data:`MAX_LOG_BYTES`, whatever was done to the team."""
+    sizes = {robot: (folder / f"{robot}.log").stat().st_size for robot in robots if (folder / f"{robot}.log").exists()}
+    assert sizes and all(size < MAX_LOG_BYTES for size in sizes.values()), sizes
 
 
 def every_task_once(scenario_path, tmp_path, records):
@@ -265,7 +274,6 @@ def test_an_auctioneer_killed_at_any_point_is_replaced_by_the_next_robot(tmp_pat
 # ---------------------------------------------------------------------------------- a hostile process
 
 ATTACKS = ["appointment", "bid", "auction", "heartbeats", "flood", "replay"]
-MAX_LOG_BYTES = 16 * 1024  # what a robot's log may grow to under any attack (it is ~2 KB without one)
 
 
 @pytest.fixture(scope="module")
@@ -303,12 +311,24 @@ def test_an_attack_leaves_the_team_s_results_those_of_abte_run(tmp_path, attack,
     assert json.loads(team.stdout) == run_json
     for name in ("allocation.json", "metrics.json"):
         assert (tmp_path / "team" / name).read_text() == (run_folder / name).read_text(), name
-    logs = {robot: (tmp_path / "team" / "robots" / f"{robot}.log").stat().st_size for robot in robots}
-    assert all(size < MAX_LOG_BYTES for size in logs.values()), logs
+    trace = lambda folder: sorted((folder / "trace.csv").read_text().splitlines())
+    assert trace(tmp_path / "team") == trace(run_folder)  # every task executed once, by its robot, as in the run
+    assert_small_logs(tmp_path / "team" / "robots", robots)
     told = (tmp_path / "team" / "team.log").read_text()
     attacked = [r for r in robots if r != "R4-1"] if attack == "replay" else robots  # R4-1 of old is the attacker
     reason = "replayed" if attack == "replay" else "connections without a team key"
     assert all(f"{robot}: refused" in told for robot in attacked) and reason in told, told
+
+
+@pytest.mark.parametrize("command", [["team", TINY], ["robot", TINY, "--id", "R1-1"]])
+def test_btcpp_s_publisher_which_binds_every_interface_needs_remote(tmp_path, command):
+    write_hosts(tmp_path / "hosts", free_addresses([r.id for r in read_scenario(TINY).robots]))
+    where = ["--out" if command[0] == "team" else "--part", str(tmp_path / "o"), "--hosts", str(tmp_path / "hosts")]
+    keys = mission(tmp_path) if command[0] == "robot" else mission(tmp_path)[:2]  # a team makes its own epoch
+    result = CliRunner().invoke(main, [*command, "--runtime", "btcpp", "--groot", "7001", *where, *keys])
+    assert result.exit_code == 2 and "--groot: with --runtime btcpp, BT.CPP's Groot2 publisher listens on every " \
+        "network interface (give --remote" in result.output, result.output
+    assert not (tmp_path / "o").exists()
 
 
 def test_the_command_line_offers_every_crash_point():

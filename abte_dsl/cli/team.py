@@ -48,9 +48,16 @@ def net_options(command):
 
 
 def settings_from(runtime, groot_port, tick_delay, **net):
+    """A robot's settings from its options; Groot2 on loopback unless ``--remote``, and BT.CPP's publisher,
+    which binds every interface, only with ``--remote``."""
     from ..command.faults import Faults
+    from ..errors import Position
     from ..team.robot import RobotSettings
 
+    if groot_port is not None and runtime == "btcpp" and not net["remote"]:
+        raise AbteError("with --runtime btcpp, BT.CPP's Groot2 publisher listens on every network interface",
+                        Position("--groot"),
+                        "give --remote to allow it, or leave --runtime: our runtime's publisher listens on 127.0.0.1")
     simulation = simulation_options(runtime, groot_port, tick_delay)
     return RobotSettings(join_timeout=net["join_timeout"], deadline=net["deadline"], timeout=net["timeout"],
                          faults=Faults(net["drop"], net["duplicate"], net["fault_seed"]), corrupt=net["corrupt"],
