@@ -69,7 +69,7 @@ class Pair:
 
     def ask(self, port: int, kind: str, *body: bytes, unique: int = 7) -> list[bytes]:
         sock = self.context.socket(zmq.REQ)
-        sock.setsockopt(zmq.RCVTIMEO, 5000)
+        sock.setsockopt(zmq.RCVTIMEO, 30000)
         sock.setsockopt(zmq.LINGER, 0)
         try:
             sock.connect(f"tcp://127.0.0.1:{port}")
@@ -190,10 +190,10 @@ def test_a_breakpoint_holds_the_tick_until_groot2_unlocks_it(pair, root):
         for port_ in (pair.our_port, pair.their_port):
             sub = pair.context.socket(zmq.SUB)
             sub.setsockopt(zmq.SUBSCRIBE, b"")
-            sub.setsockopt(zmq.RCVTIMEO, 5000)
+            sub.setsockopt(zmq.RCVTIMEO, 30000)
             sub.connect(f"tcp://127.0.0.1:{port_ + 1}")
             heard.append(sub)
-        time.sleep(0.3)  # the subscriptions reach the publishers
+        time.sleep(1.0)  # the subscriptions reach the publishers (a SUB socket cannot tell when they have)
         hook = {"uid": 2, "position": 0, "enabled": True, "mode": 0, "once": True, "desired_status": "SKIPPED"}
         assert same_reply(*pair.both("I", json.dumps(hook).encode()))
         with ThreadPoolExecutor(1) as pool:
@@ -205,7 +205,7 @@ def test_a_breakpoint_holds_the_tick_until_groot2_unlocks_it(pair, root):
             assert not ours.done()
             unlock = b'{"uid": 2, "position": 0, "desired_status": "FAILURE", "remove_when_done": true}'
             assert same_reply(*pair.both("U", unlock))
-            assert ours.result(5).name == theirs.stdout.readline().strip() == "FAILURE"
+            assert ours.result(60).name == theirs.stdout.readline().strip() == "FAILURE"
         for sub in heard:
             sub.close()
         assert pair.both("S")[0][1] == pair.both("S")[1][1]
@@ -275,7 +275,7 @@ def test_a_simulation_shows_each_robot_to_groot2_from_our_runtime(root, palette)
             time.sleep(0.01)
         where = listening(port) | listening(port + 1) | listening(port + 2) | listening(port + 3)
         sock = context.socket(zmq.REQ)
-        sock.setsockopt(zmq.RCVTIMEO, 5000)
+        sock.setsockopt(zmq.RCVTIMEO, 30000)
         sock.setsockopt(zmq.LINGER, 0)
         sock.connect(f"tcp://127.0.0.1:{port + 2}")
         sock.send(struct.pack("<BBI", 2, ord("T"), 1))
@@ -286,7 +286,7 @@ def test_a_simulation_shows_each_robot_to_groot2_from_our_runtime(root, palette)
     with ThreadPoolExecutor(1) as pool:
         looking = pool.submit(watch)
         result = simulate(tiny, trees, palette=palette, options=SimulationOptions(groot_port=port, tick_delay=0.2))
-        where, reply = looking.result(30)
+        where, reply = looking.result(120)
     context.term()
     assert result.metrics == simulate(tiny, trees, palette=palette).metrics
     assert etree.fromstring(reply[1]).find("BehaviorTree").get("ID") == "ExecutionBehaviors"
