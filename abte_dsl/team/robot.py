@@ -309,7 +309,7 @@ class Robot:
     def write(self, folder: Path) -> None:
         folder.mkdir(parents=True, exist_ok=True)
         atomic.write_text(folder / f"{self.id}.xml", btxml.to_xml(self.final_tree(), self.project.palette))
-        atomic.write_text(folder / f"{self.id}.json", json.dumps(self.record(), indent=1) + "\n")
+        atomic.write_text(folder / f"{self.id}.json", json.dumps(self.record(), separators=(",", ":")) + "\n")
 
     def record(self) -> dict:
         world = self.world
