@@ -1,10 +1,11 @@
 """``abte team`` beside ``abte run`` on the same scenario: wall time, CPU time and memory, in one run.
 
-    python bench/team.py [--scenario scenarios/disaster_rescue.xml] [--workers 2] [--repeat 3]
+    python bench/team.py [--scenario scenarios/disaster_rescue.xml] [--workers N] [--repeat 3]
 
-Run from the project root. Both commands run as a user runs them, in subprocesses, alternately, so a change
-in the machine's load falls on both: ``abte run SCENARIO --workers N`` and ``abte team SCENARIO`` (every
-robot its own process on the CURVE-authenticated bus: security cannot be turned off), each with
+Run from the project root. The commands run as a user runs them, in subprocesses, in turn, so a change
+in the machine's load falls on all: ``abte run SCENARIO`` (its default, one process), ``abte run SCENARIO
+--workers N`` (a pool of N evolving processes, the machine's cores by default) and ``abte team SCENARIO``
+(every robot its own process on the CURVE-authenticated bus: security cannot be turned off), each with
 ``--no-images --json`` into a temporary folder. For each run:
 
 - **wall**: launch to exit;
@@ -13,10 +14,10 @@ robot its own process on the CURVE-authenticated bus: security cannot be turned 
   shared page counted once, split among the processes sharing it: what the run costs the machine), and
   of their summed RSS (shared pages counted in every process), sampled every 20 ms from /proc.
 
-Before a ratio is printed both sides must have done the same work: the same ``metrics.json`` and
-``allocation.json``. Figures are medians over the repeats; the ratios are team / run. Target: the team
-within x1.5 of the run's wall time. The machine may be shared: the load average is printed before and
-after.
+Before a ratio is printed every side must have done the same work: the same ``metrics.json`` and
+``allocation.json``. Figures are medians over the repeats; the ratios are the team's over each run's.
+Target: the team within x1.5 of ``abte run``'s wall time (the default, one process), and the ratio to the
+pool beside it. The machine may be shared: the load average is printed before and after.
 """
 
 from __future__ import annotations
@@ -107,39 +108,40 @@ def measure(command: list[str], out: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default="scenarios/disaster_rescue.xml")
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 2)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     python = [sys.executable, "-m", "abte_dsl"]
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    runs: dict[str, list[dict]] = {"run": [], "team": []}
+    sides = {"run": ["run"], f"run --workers {args.workers}": ["run", "--workers", str(args.workers)],
+             "team": ["team"]}
+    runs: dict[str, list[dict]] = {side: [] for side in sides}
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeat):
-            for side in ("run", "team"):
-                out = Path(tmp) / f"{side}-{k}"
-                extra = ["--workers", str(args.workers)] if side == "run" else []
-                runs[side].append(measure([*python, side, args.scenario, *extra, "--no-images", "--json",
-                                           "--out", str(out)], out))
+            for n, (side, words) in enumerate(sides.items()):
+                out = Path(tmp) / f"{n}-{k}"
+                runs[side].append(measure([*python, *words, args.scenario, "--no-images", "--json", "--out", str(out)],
+                                          out))
     print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     same = all(r["files"] == runs["run"][0]["files"] for side in runs.values() for r in side)
     if not same:
-        raise SystemExit("the team and the run did not do the same work (metrics.json, allocation.json)")
+        raise SystemExit("the team and the runs did not do the same work (metrics.json, allocation.json)")
     report(runs, args)
 
 
 def report(runs: dict[str, list[dict]], args: argparse.Namespace) -> None:
     median = {side: {key: statistics.median(r[key] for r in rs) for key in ("wall", "cpu", "pss", "rss")}
               for side, rs in runs.items()}
-    print(f"\n{args.scenario}: abte run --workers {args.workers} vs abte team, {args.repeat} runs each "
-          "(medians; same metrics.json and allocation.json)")
-    print(f"{'':14}{'wall s':>9}{'cpu s':>9}{'PSS MiB':>10}{'RSS MiB':>10}")
-    for side in ("run", "team"):
-        m = median[side]
-        print(f"{'abte ' + side:14}{m['wall']:9.2f}{m['cpu']:9.2f}{m['pss']:10.0f}{m['rss']:10.0f}")
-    ratio = {key: median["team"][key] / median["run"][key] for key in median["run"]}
-    print(f"{'team / run':14}{ratio['wall']:8.2f}x{ratio['cpu']:8.2f}x{ratio['pss']:9.2f}x{ratio['rss']:9.2f}x")
-    verdict = "within" if ratio["wall"] <= TARGET else "over"
-    print(f"wall time: x{ratio['wall']:.2f}, {verdict} the target of x{TARGET}")
+    print(f"\n{args.scenario}: {args.repeat} runs each (medians; the same metrics.json and allocation.json)")
+    print(f"{'':26}{'wall s':>9}{'cpu s':>9}{'PSS MiB':>10}{'RSS MiB':>10}")
+    for side, m in median.items():
+        print(f"{'abte ' + side:26}{m['wall']:9.2f}{m['cpu']:9.2f}{m['pss']:10.0f}{m['rss']:10.0f}")
+    for side in (s for s in median if s != "team"):
+        ratio = {key: median["team"][key] / median[side][key] for key in median[side]}
+        print(f"{'team / ' + side:26}{ratio['wall']:8.2f}x{ratio['cpu']:8.2f}x{ratio['pss']:9.2f}x{ratio['rss']:9.2f}x")
+    wall = median["team"]["wall"] / median["run"]["wall"]
+    verdict = "within" if wall <= TARGET else "over"
+    print(f"wall time against abte run: x{wall:.2f}, {verdict} the target of x{TARGET}")
     print("every wall time (s): " + "; ".join(f"{side} " + " ".join(f"{r['wall']:.2f}" for r in rs)
                                               for side, rs in runs.items()))
 

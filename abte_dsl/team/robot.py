@@ -319,7 +319,7 @@ class Robot:
         return {"robot": self.id, "tasks": list(self.tasks), "absent": list(self.absent),
                 "allocation": self.allocation.to_json() if self.allocation else None, "appointed": self.appointed,
                 "evolved": evolved_json(self.evolved),
-                "outcome": dataclasses.asdict(outcome) if outcome else None,
+                "outcome": flat(outcome) if outcome else None,
                 "task_states": {t: states[t] for t in self.tasks if t in states},
                 "trace": [record_json(r) for r in world.trace if r.robot == self.id] if world else [],
                 "deaths": self.watch.deaths if self.watch else {}, "taken": self.taken, "sold": self.sold,
@@ -340,7 +340,7 @@ def finished_tasks(world: SimulationResult, robot: str) -> list[tuple[float, str
 
 def record_json(record: TraceRecord) -> dict:
     """A trace record as JSON (an event's kind by its value)."""
-    events = [dataclasses.asdict(e) | {"kind": e.kind.value} for e in record.events]
+    events = [flat(e) | {"kind": e.kind.value} for e in record.events]
     return {"time": record.time, "robot": record.robot, "node": record.node, "status": record.status,
             "events": events}
 
@@ -353,5 +353,9 @@ def record_from_json(obj: dict) -> TraceRecord:
 def evolved_json(evolved: Evolved | None) -> dict | None:
     if evolved is None:
         return None
-    return {"phenotype": evolved.phenotype, "fitness": evolved.fitness,
-            "history": [dataclasses.asdict(g) for g in evolved.history]}
+    return {"phenotype": evolved.phenotype, "fitness": evolved.fitness, "history": [flat(g) for g in evolved.history]}
+
+
+def flat(record) -> dict:
+    """A dataclass of plain values as a dict (what :func:`dataclasses.asdict` gives, without its deep copy)."""
+    return {f.name: getattr(record, f.name) for f in dataclasses.fields(record)}
