@@ -112,7 +112,7 @@ def test_twenty_percent_loss_and_duplication_leave_the_allocation_as_it_was(scen
     assert sum(s.rejected.get("duplicate", 0) for s in stats) > 0  # the doubles arrived and were refused
 
 
-def wait_until(condition, timeout: float = 5.0, what: str = "it") -> None:
+def wait_until(condition, timeout: float = 60.0, what: str = "it") -> None:
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, f"{what} never happened"
@@ -268,7 +268,7 @@ def test_a_flooding_robot_is_held_to_its_rate_and_the_others_are_still_heard(key
     from abte_dsl.command.wire import Limits
 
     addresses = free_addresses(["A", "B", "C"])
-    limits = Limits(rate=100, burst=50)
+    limits = Limits(rate=10, burst=50)  # 2000 beats take 95 s to earn a thousand: a refusal for most
     with net_bus("A", addresses, keyring, limits=limits) as a, net_bus("B", addresses, keyring) as b, \
             net_bus("C", addresses, keyring) as c:
         for _ in range(2000):

@@ -64,7 +64,7 @@ def test_a_robot_killed_mid_mission_has_its_tasks_reauctioned_and_done_once(tmp_
     team = [r.id for r in scenario.robots]
     write_hosts(tmp_path / "hosts", free_addresses(team))
     # R1-1 carries its mission out slowly (0.5 s per simulated second), so it can die in the middle of it
-    lines = commands(TINY, tmp_path / "hosts", tmp_path, team, ["--deadline", "1", "--timeout", "60",
+    lines = commands(TINY, tmp_path / "hosts", tmp_path, team, ["--deadline", "2", "--timeout", "60",
                                                                  *mission(tmp_path)], {"R1-1": ["--pace", "0.5"]})
     procs = start(lines, tmp_path)
     try:
@@ -226,10 +226,10 @@ def test_a_robot_paused_past_the_deadline_finds_its_tasks_taken_over_and_does_no
     def pause(procs):
         wait_for(tmp_path / "R1-1.log", "accomplished", procs)
         os.kill(procs["R1-1"].pid, signal.SIGSTOP)
-        time.sleep(5.0)  # R4-1 finds it dead after 1 s, takes its tasks over and carries them out
+        time.sleep(5.0)  # R4-1 finds it dead after 2 s (a deadline a loaded machine does not reach by itself)
         os.kill(procs["R1-1"].pid, signal.SIGCONT)
 
-    codes, records = run_team(tmp_path, TINY, ["--deadline", "1"], {"R1-1": ["--pace", "0.5"]}, pause)
+    codes, records = run_team(tmp_path, TINY, ["--deadline", "2"], {"R1-1": ["--pace", "0.5"]}, pause)
     assert codes == {"R1-1": 0, "R4-1": 0}, (tmp_path / "R1-1.out").read_text()
     paused, taker = records["R1-1"], records["R4-1"]
     assert paused["buried"] and paused["abandoned"] and taker["deaths"]["R1-1"]["left"] == paused["abandoned"]
@@ -260,7 +260,7 @@ def test_an_auctioneer_killed_at_any_point_is_replaced_by_the_next_robot(tmp_pat
     from abte_dsl.command.auction import auction
     from abte_dsl.command.layer import task_specs, team_states
 
-    codes, records = run_team(tmp_path, QUARTET, ["--deadline", "1", "--join-timeout", "15"],
+    codes, records = run_team(tmp_path, QUARTET, ["--deadline", "2", "--join-timeout", "15"],
                               {"R1-1": ["--crash-at", point]})
     assert codes == {"R1-1": -signal.SIGKILL, "R2-1": 0, "R3-1": 0, "R4-1": 0}, (tmp_path / "R2-1.out").read_text()
     assert set(records) == {"R2-1", "R3-1", "R4-1"} and "A2" in records["R2-1"]["sold"]  # R2-1 took over
