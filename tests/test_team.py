@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import shutil
 import signal
 import time
 from pathlib import Path
@@ -338,13 +337,13 @@ def test_the_command_line_offers_every_crash_point():
     assert offered == CRASH_POINTS
 
 
-@pytest.mark.skipif(shutil.which("ss") is None, reason="needs ss (iproute2)")
 def test_without_remote_a_team_listens_on_loopback_alone_groot2_included(tmp_path):
-    """``ss -ltn`` while a team runs with ``--groot``: every bus endpoint and every Groot2 port is 127.0.0.1."""
-    import subprocess
+    """What ``ss -ltn`` shows while a team runs with ``--groot`` (read from /proc/net/tcp and tcp6, every
+    few ms, in this process): every bus endpoint and every Groot2 port, all on 127.0.0.1."""
     import threading
 
     from conftest import free_ports
+    from ports import listening
 
     robots = [r.id for r in read_scenario(TINY).robots]
     write_hosts(tmp_path / "hosts", free_addresses(robots))
@@ -354,22 +353,18 @@ def test_without_remote_a_team_listens_on_loopback_alone_groot2_included(tmp_pat
 
     def watch() -> None:
         while not done.is_set():
-            for line in subprocess.run(["ss", "-ltn"], capture_output=True, text=True).stdout.splitlines()[1:]:
-                local = line.split()[3]
-                host, port = local.rsplit(":", 1)
-                if int(port) in watched:
-                    seen.add((host, int(port)))
-            time.sleep(0.05)
+            seen.update((host, port) for port in watched for host in listening(port))
+            time.sleep(0.005)
 
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     try:
         team = CliRunner().invoke(main, ["team", TINY, "--hosts", str(tmp_path / "hosts"), "--out", str(tmp_path / "t"),
                                          "--no-images", "--json", "--timeout", "60", "--groot", str(groot),
-                                         "--tick-delay", "0.1"])
+                                         "--tick-delay", "0.3"])
     finally:
         done.set()
         watcher.join(5)
     assert team.exit_code == 0, team.output
     assert {host for host, _ in seen} == {"127.0.0.1"}, seen
-    assert {port for _, port in seen} >= bus | {groot, groot + 1, groot + 2, groot + 3}, seen
+    assert {port for _, port in seen} == watched, seen
