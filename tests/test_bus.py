@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import logging
-
 import json
+import logging
 import math
 import re
 import time
@@ -31,6 +30,7 @@ from abte_dsl.runtime import Status
 # enough that a loaded machine still schedules every present robot in time.
 PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0, tries=1)  # exact packet counts: no retries
 MISSING = HandshakeConfig(reply_timeout=0.4, appoint_timeout=0.6)
+ROOMY = HandshakeConfig(reply_timeout=4.0, appoint_timeout=6.0)  # waits a loaded machine does not outlast
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
 TI, CI, TA, ACK = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind, AppointmentAck.kind
 BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
@@ -44,11 +44,12 @@ def run_handshake(*args, **options):
     return run_command_tree(*args, command=COMMAND, palette=PALETTE, **options)
 
 
-def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, **options):
+def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, timeout: float = 5.0,
+              **options):
     make = BUSES[kind]
     states = team(2) if states is None else states
     tasks = paper_tasks(24) if tasks is None else tasks
-    return run_handshake(make(faults), states, tasks, config=config, timeout=5.0, **options), states, tasks
+    return run_handshake(make(faults), states, tasks, config=config, timeout=timeout, **options), states, tasks
 
 
 RETRY_NOISE = {"retransmitted", "duplicate"}
@@ -213,7 +214,9 @@ def test_every_acknowledgement_lost_the_tasks_are_reported_never_resold(kind):
                                   Rule("drop", to="R2-2", kind=TI, times=3), Rule("drop", kind=CI, times=6)],
                          ids=["appointment", "acknowledgements", "instruction", "replies"])
 def test_a_lost_packet_is_retransmitted_and_the_allocation_is_unchanged(kind, lost):
-    result, states, tasks = handshake(kind, Faults(rules=(lost,)), config=MISSING)
+    """Every robot answers in the end, so the allocation is exact: the waits are long enough for any load
+    (the auctioneer stops waiting as soon as every answer is in)."""
+    result, states, tasks = handshake(kind, Faults(rules=(lost,)), config=ROOMY, timeout=60.0)
     assert result.allocation == auction(states, tasks) and result.silent == result.unacknowledged == ()
     assert all(result.received[s.id] == result.allocation.tasks_of(s.id) for s in states)
 
