@@ -162,7 +162,7 @@ def run_abte(scenario: Scenario, project: Project, options: RunOptions, progress
         scenario, grammar, palette, rid, tasks, evolved, search), options.order)
     with clock("simulation"):
         notify(progress, "simulation", f"{len(trees)} robots")
-        result = simulate(scenario, {rid: doc.tree(SLOT) for rid, doc in trees.items()}, handshake.allocation.plan(),
+        result = simulate(scenario, {rid: execution(doc) for rid, doc in trees.items()}, handshake.allocation.plan(),
                           palette=palette, options=options.simulation, reassign=reauction,
                           discover=reauction.discover)
     trees |= {rid: final(rid) for _, again in reauction.results for rid, won in again.received.items() if won}
@@ -178,6 +178,11 @@ def run_expert(scenario: Scenario, project: Project, options: RunOptions, progre
         raise AbteError("the expert method needs its tree", hint=f"keep trees/{EXPERT_FILE} beside trees/command.xml")
     tree = btxml.read_tree(project.expert, project.palette).main_tree
     return run_abte(scenario, project, options, progress, partial(hand_written, phenotype=compact(tree)))
+
+
+def execution(final: Document) -> Document:
+    """The tree of a final document that runs in the world, under its own ID (as Groot2 shows it)."""
+    return btxml.document(final.tree(SLOT), SLOT)
 
 
 def evolve_subtree(scenario: Scenario, grammar: Grammar, palette: Palette, robot: str, tasks: tuple[str, ...],

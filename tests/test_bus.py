@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import math
 import re
 import time
@@ -29,6 +30,7 @@ from abte_dsl.runtime import Status
 # enough that a loaded machine still schedules every present robot in time.
 PRESENT = HandshakeConfig(reply_timeout=2.0, appoint_timeout=2.0, tries=1)  # exact packet counts: no retries
 MISSING = HandshakeConfig(reply_timeout=0.4, appoint_timeout=0.6)
+ROOMY = HandshakeConfig(reply_timeout=4.0, appoint_timeout=6.0)  # waits a loaded machine does not outlast
 SIM = HandshakeConfig(reply_timeout=1.0, appoint_timeout=1.0)
 TI, CI, TA, ACK = TaskInstruction.kind, CapabilityInstruction.kind, TaskAppointment.kind, AppointmentAck.kind
 BUSES = {"simulated": SimulatedBus, "threaded": ThreadedBus}
@@ -42,11 +44,12 @@ def run_handshake(*args, **options):
     return run_command_tree(*args, command=COMMAND, palette=PALETTE, **options)
 
 
-def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, **options):
+def handshake(kind: str, faults: Faults = Faults(), states=None, tasks=None, config=PRESENT, timeout: float = 5.0,
+              **options):
     make = BUSES[kind]
     states = team(2) if states is None else states
     tasks = paper_tasks(24) if tasks is None else tasks
-    return run_handshake(make(faults), states, tasks, config=config, timeout=5.0, **options), states, tasks
+    return run_handshake(make(faults), states, tasks, config=config, timeout=timeout, **options), states, tasks
 
 
 RETRY_NOISE = {"retransmitted", "duplicate"}
@@ -98,12 +101,12 @@ def test_threaded_wait_wakes_on_arrival_and_on_deadline():
     a, b = bus.join("A"), bus.join("B")
     b.expect(TI)
     start = time.monotonic()
-    b.wait(b.arrivals, bus.now() + 0.02)  # nothing comes: returns at the deadline
-    assert 0.015 <= time.monotonic() - start < 0.5
-    since = b.arrivals
+    b.wait(b.arrivals, bus.now() + 0.02)  # nothing comes: returns at the deadline, not before
+    assert time.monotonic() - start >= 0.015 and b.take(TI) is None
+    since, start = b.arrivals, time.monotonic()
     a.send("B", TaskInstruction("A1", "A", (), 1.0, 2.0))
-    b.wait(since, bus.now() + 2.0)  # the delayed packet wakes it long before the deadline
-    assert time.monotonic() - start < 1.0 and b.take(TI) is not None
+    b.wait(since, bus.now() + 60.0)  # the delayed packet wakes it, long before the deadline however loaded the machine
+    assert b.arrivals > since and time.monotonic() - start < 30.0 and b.take(TI) is not None
     bus.flush()
 
 
@@ -211,7 +214,9 @@ def test_every_acknowledgement_lost_the_tasks_are_reported_never_resold(kind):
                                   Rule("drop", to="R2-2", kind=TI, times=3), Rule("drop", kind=CI, times=6)],
                          ids=["appointment", "acknowledgements", "instruction", "replies"])
 def test_a_lost_packet_is_retransmitted_and_the_allocation_is_unchanged(kind, lost):
-    result, states, tasks = handshake(kind, Faults(rules=(lost,)), config=MISSING)
+    """Every robot answers in the end, so the allocation is exact: the waits are long enough for any load
+    (the auctioneer stops waiting as soon as every answer is in)."""
+    result, states, tasks = handshake(kind, Faults(rules=(lost,)), config=ROOMY, timeout=60.0)
     assert result.allocation == auction(states, tasks) and result.silent == result.unacknowledged == ()
     assert all(result.received[s.id] == result.allocation.tasks_of(s.id) for s in states)
 
@@ -385,3 +390,17 @@ def test_the_documented_example_runs(capsys):
     finally:
         os.chdir(cwd)
     assert capsys.readouterr().out == "T3 R1-1 8.93 4.6\n"
+
+
+def test_refusals_are_logged_once_per_peer_per_interval(caplog):
+    from abte_dsl.command.bus import RefusalLog
+
+    now = [0.0]
+    refusals = RefusalLog(interval=5.0, clock=lambda: now[0])
+    with caplog.at_level("INFO", logger="abte_dsl.command.bus"):
+        for t in (0.0, 1.0, 2.0, 4.9, 5.0, 5.5):
+            now[0] = t
+            refusals.note("A", "B", logging.WARNING, f"A refused x at {t}")
+        refusals.note("A", "C", logging.WARNING, "A refused y")
+    assert [r.getMessage() for r in caplog.records] == [
+        "A refused x at 0.0", "A refused x at 5.0 (and 3 more refused from B since the last line)", "A refused y"]

@@ -52,7 +52,7 @@ class Groot2Publisher(_Attached):
         from ..runtime.groot2 import Publisher
 
         try:
-            self._part = Publisher(tree._watch, port, tree._factory._manifests())
+            self._part = Publisher(tree._watch, port, tree._factory._manifests(), host="*")
         except AbteError as err:
             raise _runtime_error(err) from None
 

@@ -1,11 +1,15 @@
-"""The commands that run a real team: ``abte robot`` (one robot, one process) and ``abte team`` (all of them).
+"""The commands that run a real team: ``abte robot`` (one robot, one process), ``abte team`` (all of them)
+and ``abte team keys`` (the team's keys, for robots started by hand).
 
 A robot's endpoints come from ``--hosts FILE`` (``ROBOT tcp://HOST:PORT`` per line) or from ``--bus`` (its
-own) with ``--peer ROBOT=ADDRESS`` for each other robot; they must be loopback unless ``--remote``.
+own) with ``--peer ROBOT=ADDRESS`` for each other robot; they must be loopback unless ``--remote``. Every
+robot needs ``--keys DIR`` (its secret key and the team's public keys) and the mission's ``--epoch``:
+``abte team`` makes both for the robots it starts, and prints them with ``--print``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import shutil
 import sys
@@ -18,6 +22,8 @@ from ..errors import AbteError
 from .project import command_option, load_project, palette_option, plugin_modules, scenario_options
 from .runs import runtime_options, simulation_options
 from .terminal import summary_table
+
+CRASH_POINTS = ("joined", "instruction", "appointment", "mission")  # abte_dsl.team.roles's, without importing it
 
 # (option, help) of every option ``abte team`` hands on to its robots as it was given
 NET_OPTIONS = [
@@ -42,13 +48,21 @@ def net_options(command):
 
 
 def settings_from(runtime, groot_port, tick_delay, **net):
+    """A robot's settings from its options; Groot2 on loopback unless ``--remote``, and BT.CPP's publisher,
+    which binds every interface, only with ``--remote``."""
     from ..command.faults import Faults
+    from ..errors import Position
     from ..team.robot import RobotSettings
 
+    if groot_port is not None and runtime == "btcpp" and not net["remote"]:
+        raise AbteError("with --runtime btcpp, BT.CPP's Groot2 publisher listens on every network interface",
+                        Position("--groot"),
+                        "give --remote to allow it, or leave --runtime: our runtime's publisher listens on 127.0.0.1")
+    simulation = simulation_options(runtime, groot_port, tick_delay)
     return RobotSettings(join_timeout=net["join_timeout"], deadline=net["deadline"], timeout=net["timeout"],
                          faults=Faults(net["drop"], net["duplicate"], net["fault_seed"]), corrupt=net["corrupt"],
                          pace=net["pace"], remote=net["remote"],
-                         simulation=simulation_options(runtime, groot_port, tick_delay))
+                         simulation=dataclasses.replace(simulation, groot_host="*" if net["remote"] else "127.0.0.1"))
 
 
 @click.command("robot")
@@ -56,20 +70,26 @@ def settings_from(runtime, groot_port, tick_delay, **net):
 @click.option("--id", "robot_id", required=True, help="Which robot of the team this process is.")
 @click.option("--bus", "address", help="This robot's endpoint, tcp://HOST:PORT (or take it from --hosts).")
 @click.option("--peer", "peers", multiple=True, metavar="ROBOT=ADDRESS", help="Another robot's endpoint.")
+@click.option("--keys", "keys_dir", type=click.Path(file_okay=False),
+              help="The team's keys: every robot's <id>.key and this robot's <id>.key_secret (abte team keys).")
+@click.option("--epoch", metavar="HEX", help="The mission's epoch (32 hex digits), the same for every robot of "
+                                             "one mission: abte team --print gives one.")
 @click.option("--part", "part_dir", default=".", show_default=True, type=click.Path(file_okay=False),
               help="Folder for <id>.xml (final tree), <id>.json (what it did) and <id>.log.")
+@click.option("--crash-at", metavar="POINT", callback=lambda ctx, param, value: crash_point(value),
+              help="Fault injection: this robot kills itself "
+              "(SIGKILL) on reaching this point: the team joined, the instruction or half the appointment sent "
+              "(as auctioneer), its first task of the mission announced.")
 @net_options
 @runtime_options
 @command_option
 @scenario_options
 @palette_option
-def robot_command(scenario_path, robot_id, address, peers, part_dir, hosts_path, remote, runtime, groot_port,
-                  tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
+def robot_command(scenario_path, robot_id, address, peers, keys_dir, epoch, part_dir, crash_at, hosts_path, remote,
+                  runtime, groot_port, tick_delay, command_path, palettes, tasks, groups, energy, seed, **net) -> None:
     """One robot of the team as a process: handshake over the bus, evolve, splice, mission, re-auctions."""
-    from ..command.netbus import NetBus
     from ..pipeline import with_seed
     from ..team.launch import read_hosts
-    from ..team.robot import Robot
 
     scenario, project = load_project(scenario_path, command_path, palettes, tasks=tasks, groups=groups, energy=energy)
     scenario = with_seed(scenario, seed)
@@ -79,16 +99,59 @@ def robot_command(scenario_path, robot_id, address, peers, part_dir, hosts_path,
     missing = [r.id for r in scenario.robots if r.id not in addresses]
     if missing:
         raise AbteError(f"no bus address for {' '.join(missing)}", hint="pass --hosts FILE, or --bus and --peer")
-    part = Path(part_dir)
+    keys, mission = team_keys(keys_dir, robot_id, scenario), mission_epoch(epoch)
+    settings = dataclasses.replace(settings_from(runtime, groot_port, tick_delay, remote=remote, **net),
+                                   crash_at=crash_at)
+    robot = run_robot(scenario, project, robot_id, {r.id: addresses[r.id] for r in scenario.robots}, keys,
+                      mission, settings, Path(part_dir))
+    click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part_dir}/{robot_id}.json", err=True)
+
+
+def crash_point(value: str | None) -> str | None:
+    """``--crash-at``: one of :data:`CRASH_POINTS` (a fault to inject, not a choice of the API's vocabulary)."""
+    if value is not None and value not in CRASH_POINTS:
+        raise click.BadParameter(f"{value!r} is not one of {', '.join(CRASH_POINTS)}", param_hint="'--crash-at'")
+    return value
+
+
+def run_robot(scenario, project, robot_id: str, addresses: dict, keys, epoch: bytes, settings, part: Path,
+              grammar=None):
+    """One robot's whole run on its bus, its log in ``part/<id>.log``, its part written there; the robot
+    (``grammar``: the scenario's, if already read)."""
+    from ..command.netbus import NetBus
+    from ..team.robot import Robot
+
     part.mkdir(parents=True, exist_ok=True)
-    settings = settings_from(runtime, groot_port, tick_delay, remote=remote, **net)
-    with logged(part / f"{robot_id}.log"), NetBus(robot_id, {r.id: addresses[r.id] for r in scenario.robots},
-                                                  settings.faults, corrupt=settings.corrupt,
-                                                  deadline=settings.deadline, remote=remote) as bus:
-        robot = Robot(scenario, project, robot_id, bus, settings)
+    with logged(part / f"{robot_id}.log"), NetBus(robot_id, addresses, keys, epoch, settings.faults,
+                                                  corrupt=settings.corrupt, remote=settings.remote) as bus:
+        robot = Robot(scenario, project, robot_id, bus, settings, grammar=grammar)
         robot.run()
         robot.write(part)
-    click.echo(f"{robot_id}: tasks {' '.join(robot.tasks) or '-'} -> {part}/{robot_id}.json", err=True)
+    return robot
+
+
+def team_keys(folder: str | None, robot_id: str, scenario):
+    """This robot's key pair and the team's public keys from ``--keys``, or a clear error."""
+    from ..command.keys import HINT, read_keys
+    from ..errors import Position
+
+    if folder is None:
+        raise AbteError("no team keys", Position("--keys"), f"a robot talks only to its team: {HINT}")
+    return read_keys(folder, robot_id, [r.id for r in scenario.robots])
+
+
+def mission_epoch(text: str | None) -> bytes:
+    """``--epoch`` as bytes, or a clear error."""
+    from ..command.wire import EPOCH_BYTES, parse_epoch
+    from ..errors import Position
+
+    hint = "every robot of one mission takes the same epoch: abte team --print gives one"
+    if text is None:
+        raise AbteError("no mission epoch", Position("--epoch"), hint)
+    try:
+        return parse_epoch(text)
+    except ValueError:
+        raise AbteError(f"an epoch is {2 * EPOCH_BYTES} hex digits", Position("--epoch"), hint) from None
 
 
 def parse_peer(text: str) -> tuple[str, str]:
@@ -118,13 +181,51 @@ class logged:
         self.handler.close()
 
 
-@click.command("team")
+@click.command("keys")
+@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False))
+@click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
+@scenario_options
+def keys_command(folder, scenario_path, tasks, groups, energy) -> None:
+    """A CURVE key pair for every robot of the scenario's team, in DIR (0700; every file 0600)."""
+    from ..command.keys import make_keys
+    from ..world.scenario import read_scenario
+
+    from .project import plugins
+
+    scenario = read_scenario(scenario_path, tasks=tasks, groups=groups, energy=energy, plugins=plugins())
+    make_keys(folder, [r.id for r in scenario.robots])
+    click.echo(f"{len(scenario.robots)} key pairs in {folder}: copy every <id>.key to every host, and each "
+               "<id>.key_secret to its robot's host alone", err=True)
+
+
+class TeamCommand(click.RichCommand):
+    """``abte team SCENARIO``, and ``abte team keys DIR SCENARIO``: the keys for robots started by hand."""
+
+    KEYS = "abte.team.keys"
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if args[:1] == ["keys"]:
+            ctx.meta[self.KEYS] = keys_command.make_context(f"{ctx.info_name} keys", args[1:], parent=ctx.parent)
+            return []
+        return super().parse_args(ctx, args)
+
+    def invoke(self, ctx: click.Context):
+        keys = ctx.meta.get(self.KEYS)
+        if keys is None:
+            return super().invoke(ctx)
+        with keys:
+            return keys_command.invoke(keys)
+
+
+@click.command("team", cls=TeamCommand)
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--bus", "bus_kind", type=click.Choice(["zmq"]), default="zmq", show_default=True,
               help="The link between the robot processes.")
 @click.option("--out", "out_dir", default="out", show_default=True, type=click.Path(file_okay=False),
               help="Output folder, as abte run writes it, plus team.log and robots/<id>.log.")
 @click.option("--print", "print_only", is_flag=True, help="Print each robot's command instead of starting it.")
+@click.option("--keys", "keys_dir", type=click.Path(file_okay=False),
+              help="The team's keys (abte team keys); default: fresh ones for this run (with --print: OUT/keys).")
 @click.option("--no-images", is_flag=True, help="Skip the SVG/PNG drawings (no graphviz needed).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of the summary.")
 @net_options
@@ -132,13 +233,15 @@ class logged:
 @command_option
 @scenario_options
 @palette_option
-def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_json, hosts_path, remote, runtime,
-                 groot_port, tick_delay, command_path, palettes, **given) -> None:
+def team_command(scenario_path, bus_kind, out_dir, print_only, keys_dir, no_images, as_json, hosts_path, remote,
+                 runtime, groot_port, tick_delay, command_path, palettes, **given) -> None:
     """Run the team, one process per robot, over the network bus: same allocation and metrics as abte run."""
     import json
 
     from rich.console import Console
 
+    from ..command.wire import new_epoch
+    from ..ge.grammar import read_grammar
     from ..pipeline import with_seed
     from ..report import metrics_json
     from ..team.launch import free_addresses, read_hosts, write_hosts
@@ -149,19 +252,24 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_jso
     team = [r.id for r in scenario.robots]
     addresses = read_hosts(hosts_path, scenario, remote) if hosts_path else free_addresses(team)
     options = pass_on(given, overrides, command_path, palettes, runtime, tick_delay, remote)
+    epoch = new_epoch()
+    options += ["--epoch", epoch.hex()]
     ports = {r: ["--groot", str(groot_port + 2 * k)] for k, r in enumerate(team)} if groot_port else {}
     out = Path(out_dir)
     if print_only:
         out.mkdir(parents=True, exist_ok=True)
         write_hosts(out / "hosts", addresses)
-        print_commands(scenario_path, out / "hosts", team, options, ports)
+        keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(out / "keys", team, reuse=True)
+        print_commands(scenario_path, out / "hosts", keys, team, [*options, "--keys", str(keys)], ports)
         return
+    settings = {r: settings_from(runtime, groot_port and groot_port + 2 * k, tick_delay, remote=remote, **given)
+                for k, r in enumerate(team)}
     parts = out.parent / f".{out.name}.team-{time.time_ns()}"
-    parts.mkdir(parents=True)
+    parts.mkdir(parents=True, mode=0o700)
     try:
-        write_hosts(parts / "hosts", addresses)
-        result, log_lines = run_parts(scenario, project, scenario_path, parts, team, options, ports,
-                                      given["timeout"])
+        keys = given_keys(keys_dir, team, scenario) if keys_dir else made_keys(parts / "keys", team)
+        mission = Mission(scenario, project, addresses, keys, epoch, settings, read_grammar(scenario.grammar))
+        result, log_lines = run_parts(mission, parts, given["timeout"])
         write_outputs(result, out, parts, project, log_lines, not no_images)
     finally:
         shutil.rmtree(parts, ignore_errors=True)
@@ -169,6 +277,22 @@ def team_command(scenario_path, bus_kind, out_dir, print_only, no_images, as_jso
         click.echo(json.dumps(metrics_json(result), indent=2))
         return
     Console(width=160).print(summary_table(result, out_dir))
+
+
+def made_keys(folder: Path, team, reuse: bool = False) -> Path:
+    """Fresh keys for ``team`` in ``folder``; with ``reuse``, the keys already there if every robot has one."""
+    from ..command.keys import PUBLIC, SECRET, make_keys
+
+    if reuse and all((folder / f"{r}{end}").exists() for r in team for end in (PUBLIC, SECRET)):
+        return folder
+    return make_keys(folder, team)
+
+
+def given_keys(folder: str, team, scenario) -> Path:
+    """``--keys DIR``, checked now (every robot's key pair there) rather than in every robot."""
+    for robot in team:
+        team_keys(folder, robot, scenario)
+    return Path(folder)
 
 
 def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, tick_delay, remote) -> list[str]:
@@ -183,22 +307,44 @@ def pass_on(given: dict, overrides: dict, command_path, palettes, runtime, tick_
     return line + (["--remote"] if remote else [])
 
 
-def print_commands(scenario_path, hosts: Path, team, options, ports) -> None:
+def print_commands(scenario_path, hosts: Path, keys: Path, team, options, ports) -> None:
     import shlex
 
     from ..team.launch import commands
 
     click.echo(f"# hosts file: {hosts} (copy it to every machine; start each robot on its host)", err=True)
+    click.echo(f"# keys: {keys} (copy every <id>.key to every machine, each <id>.key_secret to its robot's "
+               "machine alone)", err=True)
     for line in commands(scenario_path, hosts, Path("."), team, options, ports, plugin_modules()).values():
         click.echo(shlex.join(["abte", *line[3:]]))
 
 
-def run_parts(scenario, project, scenario_path, parts: Path, team, options, ports, timeout: float):
-    """Start every robot, reap them all (at the robots' own deadline and a grace period), gather the parts."""
-    from ..team.launch import commands, gather, read_parts, reap, start
+@dataclasses.dataclass(frozen=True)
+class Mission:
+    """What every robot of a team started here shares: the project as read once, the endpoints, the
+    keys' folder, the mission's epoch; and each robot's settings (its own Groot2 port)."""
 
-    began = time.monotonic()
-    procs = start(commands(scenario_path, parts / "hosts", parts, team, options, ports, plugin_modules()), parts)
+    scenario: object
+    project: object
+    addresses: dict
+    keys: Path
+    epoch: bytes
+    settings: dict
+    grammar: object
+
+    def run(self, robot: str, part: Path) -> None:
+        """One robot's run, as ``abte robot`` runs it: in a process forked from the team's."""
+        run_robot(self.scenario, self.project, robot, self.addresses, team_keys(str(self.keys), robot, self.scenario),
+                  self.epoch, self.settings[robot], part, self.grammar)
+
+
+def run_parts(mission: Mission, parts: Path, timeout: float):
+    """Start every robot (forked from this process: the project is read once and nothing starts twice),
+    reap them all (at the robots' own deadline and a grace period), gather the parts."""
+    from ..team.launch import fork, gather, read_parts, reap
+
+    began, scenario = time.monotonic(), mission.scenario
+    procs = fork(list(mission.addresses), lambda robot: mission.run(robot, parts), parts)
     try:
         codes = reap(procs, timeout + 30.0)
     finally:
@@ -209,7 +355,7 @@ def run_parts(scenario, project, scenario_path, parts: Path, team, options, port
     if failed:
         last = (parts / f"{failed[0]}.out").read_text().strip().splitlines()[-1:] or ["no output"]
         raise AbteError(f"robot {' '.join(failed)} failed", hint=f"{failed[0]} said: {last[0]}")
-    return gather(scenario, project, parts, records), log_lines
+    return gather(scenario, mission.project, parts, records), log_lines
 
 
 def team_log(procs, codes, records, seconds: float) -> list[str]:
@@ -227,6 +373,13 @@ def team_log(procs, codes, records, seconds: float) -> list[str]:
                          f"re-auctioned {' '.join(what['left']) or 'nothing'}")
         for auction, won in record["taken"].items():
             lines.append(f"{robot}: won {' '.join(won)} in {auction}")
+        if record.get("buried"):
+            lines.append(f"{robot}: found dead by its peers; gave up {' '.join(record['abandoned']) or 'nothing'}")
+        rejected = {r: n for r, n in record["bus"]["rejected"].items() if r not in ("duplicate", "retransmitted")}
+        if record["bus"].get("refused_connections") or rejected:  # (a lossy link's doubles are no news)
+            refused = ", ".join(f"{reason} {n}" for reason, n in sorted(rejected.items()))
+            lines.append(f"{robot}: refused {record['bus'].get('refused_connections', 0)} connections without a "
+                         f"team key; messages refused: {refused or 'none'}")
     return lines
 
 

@@ -10,7 +10,10 @@ again), tree instance by tree instance; ``B``: the named instances' blackboards,
 node's tick (after its preconditions): it replaces the tick by its status, or, as a breakpoint, waits for
 Groot2 to unlock it, after telling it on the publishing socket (``port + 1``) that the breakpoint was
 reached. Hooks are disabled while Groot2 sends nothing for ``max_heartbeat_delay`` ms. The server runs in a
-thread of its own; like BT.CPP's, it binds every interface.
+thread of its own. It binds ``host``: loopback unless told otherwise (``abte run``, ``abte robot``: every
+interface only with ``--remote``), since whoever reaches it can read every blackboard and hold the tree at
+a breakpoint; BT.CPP's publisher binds every interface, and so does :mod:`abte_dsl.behaviortree`'s, which
+is BT.CPP's API (``host="*"``).
 """
 
 from __future__ import annotations
@@ -64,9 +67,10 @@ _STATUS_NAMES = {s.name: int(s) for s in Status}
 
 
 class Publisher:
-    """Publishes ``watch``'s tree on ``port`` and ``port + 1`` until :meth:`close`."""
+    """Publishes ``watch``'s tree on ``host``'s ``port`` and ``port + 1`` until :meth:`close` (``*``: every
+    interface)."""
 
-    def __init__(self, watch: Watch, port: int, models: dict[str, etree._Element]):
+    def __init__(self, watch: Watch, port: int, models: dict[str, etree._Element], host: str = "127.0.0.1"):
         zmq = _zmq()
         with _used_lock:
             if port in _used_ports or port + 1 in _used_ports:
@@ -88,8 +92,8 @@ class Publisher:
             sock.setsockopt(zmq.RCVTIMEO, 100)
             sock.setsockopt(zmq.SNDTIMEO, 1000)
         try:
-            self.server.bind(f"tcp://*:{port}")
-            self.publisher.bind(f"tcp://*:{port + 1}")
+            self.server.bind(f"tcp://{host}:{port}")
+            self.publisher.bind(f"tcp://{host}:{port + 1}")
         except zmq.ZMQError as exc:
             self._release()
             raise AbteError(f"cannot publish to Groot2 on port {port}: {exc}",
@@ -241,7 +245,7 @@ class Publisher:
     def _toggle_recording(self, body: bytes):
         if body == b"start":
             with self.lock:
-                self.recording, self.recorded, self.record_start = True, [], time.time()
+                self.recording, self.recorded, self.record_start = True, [], self.watch.clock()
             return str(int(time.time() * 1e6)).encode()
         if body == b"stop":
             self.recording = False
@@ -270,6 +274,12 @@ class Publisher:
             pass
 
     # ---------------------------------------------------------------- closing
+    def __enter__(self) -> Publisher:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
     def close(self) -> None:
         if not getattr(self, "active", False):
             return

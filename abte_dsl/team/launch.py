@@ -1,7 +1,9 @@
 """The team: one ``abte robot`` process per robot, waited for with a deadline, their parts gathered.
 
-:func:`start` runs the processes on this machine (:func:`commands` are the same command lines, for
-starting robots elsewhere); :func:`reap` waits for them until a deadline, then kills what is left, and is
+:func:`fork` runs the robots on this machine, each in a process forked from the team's (``abte team``:
+the project is read once, and nothing is imported twice); :func:`start` runs ``abte robot`` command lines
+(:func:`commands`, the same lines as for starting robots elsewhere); :func:`reap` waits for either kind
+until a deadline, then kills what is left, and is
 what every path out goes through, so no process outlives the team. :func:`gather` turns the robots'
 parts into the :class:`~abte_dsl.pipeline.RunResult` that ``abte run`` writes: the auctioneer's
 allocation (extended by any re-auction), each robot's evolved tree, and the world put back together from
@@ -11,12 +13,17 @@ each robot's copy (its own tasks' states, its own pose and energy; the metrics a
 
 from __future__ import annotations
 
+import gc
 import json
+import math
+import os
+import signal
 import socket
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+import traceback
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from .. import atomic
@@ -102,7 +109,78 @@ def start(lines: Mapping[str, list[str]], parts: Path) -> dict[str, subprocess.P
     return procs
 
 
-def reap(procs: Mapping[str, subprocess.Popen], timeout: float) -> dict[str, int]:
+class Forked:
+    """A robot's process forked from this one, with :class:`subprocess.Popen`'s ``pid``, ``poll``,
+    ``wait`` and ``kill`` (an exit status is negative for the signal that ended the process)."""
+
+    def __init__(self, pid: int):
+        self.pid, self.returncode = pid, None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        end = math.inf if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if time.monotonic() >= end:
+                raise subprocess.TimeoutExpired(str(self.pid), timeout)
+            time.sleep(0.01)
+        return self.returncode
+
+    def kill(self) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, signal.SIGKILL)
+
+
+def fork(robots: Sequence[str], run: Callable[[str], None], parts: Path) -> dict[str, Forked]:
+    """``run(robot)`` for every robot, each in a process forked from this one (what it has read and
+    imported is shared, nothing starts twice), its stdout and stderr in ``parts/<id>.out``. A child ends
+    with 0, 2 after an :class:`AbteError` (its message printed) or 1 after any other exception."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    gc.freeze()  # what the parent made stays shared: the children's collections never touch it
+    procs = {}
+    try:
+        for robot in robots:
+            pid = os.fork()
+            if pid == 0:
+                _child(run, robot, parts / f"{robot}.out")
+            procs[robot] = Forked(pid)
+    except BaseException:
+        reap(procs, 0.0)
+        raise
+    finally:
+        gc.unfreeze()
+    return procs
+
+
+def _child(run: Callable[[str], None], robot: str, out: Path) -> None:
+    """The forked child's whole life: never returns, never runs the parent's exit handlers."""
+    code = 1
+    try:
+        stream = open(out, "w", buffering=1)
+        os.dup2(stream.fileno(), 1)
+        os.dup2(stream.fileno(), 2)
+        sys.stdout = sys.stderr = stream
+        run(robot)
+        code = 0
+    except AbteError as err:
+        print(err, file=sys.stderr)
+        code = 2
+    except BaseException:  # noqa: BLE001 - the child reports any failure and exits
+        traceback.print_exc()
+    finally:
+        try:
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
+def reap(procs: Mapping[str, subprocess.Popen | Forked], timeout: float) -> dict[str, int]:
     """Wait for every process until ``timeout`` seconds from now, kill the ones still running, reap all;
     each robot's exit status (negative: the signal that ended it)."""
     end = time.monotonic() + timeout
@@ -130,14 +208,17 @@ def read_parts(parts: Path, scenario: Scenario) -> dict[str, dict]:
 
 
 def gather(scenario: Scenario, project: Project, parts: Path, records: Mapping[str, dict]) -> RunResult:
-    """The run ``abte run`` would write, from the robots' parts."""
+    """The run ``abte run`` would write, from the robots' parts: A1's allocation (the auctioneer's, or as a
+    bidder heard it, or nothing when the auctioneer died before appointing), then every re-auction's."""
     chief = next((r for r in records.values() if r["allocation"]), None)
     heard = next((r["appointed"] for r in records.values() if r["appointed"]), None)
-    if chief is None and heard is None:
+    again = sorted(reauctions(scenario, records).items(), key=lambda kv: int(kv[0][1:]))
+    if chief is None and heard is None and not again:
         raise AbteError("no robot reported the allocation", hint="the auctioneer's process failed: see its log")
-    allocation = allocation_from_json(scenario, chief["allocation"]) if chief else appointed(scenario, heard)
-    for _, again in sorted(reauctions(scenario, records).items(), key=lambda kv: int(kv[0][1:])):
-        allocation = allocation.extended(again)
+    first = allocation_from_json(scenario, chief["allocation"]) if chief else appointed(scenario, heard or {})
+    allocation = everyone(scenario, first)
+    for _, more in again:
+        allocation = allocation.extended(more)
     evolved = {rid: evolved_from_json(rid, r["evolved"]) for rid, r in records.items() if r["evolved"]}
     trees = {rid: btxml.read_tree(parts / f"{rid}.xml", project.palette) for rid in evolved}
     return RunResult(scenario, Method.ABTE, allocation, evolved, trees, world_from(scenario, records))
@@ -162,11 +243,23 @@ def allocation_from_json(scenario: Scenario, obj: dict) -> Allocation:
 
 
 def appointed(scenario: Scenario, heard: dict) -> Allocation:
-    """The allocation as a bidder heard it in the appointment (the auctioneer died: no bids are known)."""
+    """The allocation as a bidder heard it in the appointment (the auctioneer died: no bids are known);
+    with nothing heard, no task allocated."""
     specs = {t.id: t for t in task_specs(scenario)}
-    assignments = tuple(Assignment(r.id, r.type.name, tuple(specs[t] for t in heard["assignments"].get(r.id, ())))
+    plan = heard.get("assignments", {})
+    assignments = tuple(Assignment(r.id, r.type.name, tuple(specs[t] for t in plan.get(r.id, ())))
                         for r in scenario.robots)
-    return Allocation(scenario.auction.order, assignments, tuple(specs[t] for t in heard["unallocated"]))
+    return Allocation(scenario.auction.order, assignments, tuple(specs[t] for t in heard.get("unallocated", ())))
+
+
+def everyone(scenario: Scenario, allocation: Allocation) -> Allocation:
+    """``allocation`` with a row for every robot of the team, in team order, so that a re-auction won by a
+    robot absent from A1 extends it too. A1 without absent robots is left as it is."""
+    rows = {a.robot: a for a in allocation.assignments}
+    if [r.id for r in scenario.robots] == list(rows):
+        return allocation
+    assignments = tuple(rows.get(r.id, Assignment(r.id, r.type.name, ())) for r in scenario.robots)
+    return Allocation(allocation.order, assignments, allocation.unallocated, allocation.rounds)
 
 
 def evolved_from_json(robot: str, obj: dict) -> Evolved:

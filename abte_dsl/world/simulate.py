@@ -20,9 +20,11 @@ ticks to Python, so under it the trace holds only the records of the world's lea
 leaf is called; ours also records every control and decorator tick. The leaf records, and the robots'
 stop records, are the same in both.
 
-With BT.CPP each running tree can be published to Groot2 (``groot_port``): team robot ``k`` (from 0) on
-``groot_port + 2k``, since Groot2 uses a port and the one after it. ``tick_delay`` pauses after each root
-tick, in wall-clock seconds, so a watcher can follow a run that would otherwise end in milliseconds.
+Each running tree can be published to Groot2 (``groot_port``): team robot ``k`` (from 0) on
+``groot_port + 2k``, since Groot2 uses a port and the one after it; ours through
+:mod:`abte_dsl.runtime.groot2` on ``groot_host`` (loopback unless told otherwise), BT.CPP's through its own
+publisher (every interface). ``tick_delay`` pauses after each root tick, in wall-clock seconds, so a
+watcher can follow a run that would otherwise end in milliseconds.
 """
 
 from __future__ import annotations
@@ -113,11 +115,15 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
     records: list[TraceRecord] | None = [] if trace else None
     load = _load if runtime == "ours" else _load_btcpp
     logs: dict[str, object] = {}
-    compiled = {rid: load(world, rid, tree, palette, records, logs if options.btlog else None)
+    ports = groot_ports(scenario, trees, groot_port)
+    shown: dict | None = {} if load is _load and ports else None  # robot -> the watch our publisher serves
+    compiled = {rid: load(world, rid, tree, palette, records, logs if options.btlog else None,
+                          shown if rid in ports else None)
                 for rid, tree in trees.items()}
     with ExitStack() as published:
-        for rid, port in groot_ports(scenario, compiled, groot_port).items():
-            published.enter_context(btcpp.groot2(compiled[rid], port))
+        for rid, port in ports.items():
+            published.enter_context(_publisher(shown[rid], port, palette, options.groot_host) if shown is not None
+                                    else btcpp.groot2(compiled[rid], port))
         if tick_delay > 0:
             compiled = {rid: _Paced(tree, tick_delay) for rid, tree in compiled.items()}
         reload = lambda rid, tree: load(world, rid, tree, palette, records)
@@ -160,9 +166,10 @@ class _Paced:
 
 
 def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-          records: list[TraceRecord] | None, logs: dict | None = None) -> runtime.Tree:
+          records: list[TraceRecord] | None, logs: dict | None = None, shown: dict | None = None) -> runtime.Tree:
     """The tree in our runtime with the world's leaves, tracing each node's tick into ``records``; with
-    ``logs``, recorded for a ``.btlog`` into ``logs[robot_id]``, on the robot's clock."""
+    ``logs``, recorded for a ``.btlog`` into ``logs[robot_id]``, on the robot's clock; with ``shown``, its
+    watch (hooks on) kept in ``shown[robot_id]`` for a Groot2 publisher."""
     agent = world.agent(robot_id)
     clock = clock_of(agent)
     on_tick = None
@@ -173,26 +180,43 @@ def _load(world: World, robot_id: str, tree: Node | Document, palette: Palette,
             records.append(TraceRecord(agent.clock, robot_id, node.tag, status.name, tuple(agent.notes)))
             agent.notes.clear()
 
-    compiled = runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock,
-                            watched=logs is not None)
-    if logs is not None:
-        logs[robot_id] = _recording(compiled, palette, clock)
+    watched = logs is not None or shown is not None
+    compiled = runtime.load(tree, leaves(world, robot_id), palette, on_tick=on_tick, clock=clock, watched=watched)
+    if watched:  # one watch a tree, which both the .btlog and Groot2 follow
+        from ..runtime.observe import Watch
+
+        watch = Watch(compiled, clock if logs is not None else time.time, hooks=shown is not None)
+        if logs is not None:
+            logs[robot_id] = _recording(watch, palette)
+        if shown is not None:
+            shown[robot_id] = watch
     return compiled
 
 
-def _recording(compiled: runtime.Tree, palette: Palette, clock: Callable[[], float]):
-    """FileLogger2's record of ``compiled``, its custom nodes modelled as the palette declares them."""
+def _models(compiled: runtime.Tree, palette: Palette) -> dict:
+    """The palette's models of the custom nodes ``compiled`` uses, as BT.CPP's factory writes them."""
     from ..runtime.btlog import manifest_elements
-    from ..runtime.loggers import Recording
-    from ..runtime.observe import Watch
 
     used = {n.tag for root in (compiled.layout.root, *compiled.layout.trees.values()) for n in root.walk()}
-    models = manifest_elements(m for m in palette.custom() if m.id in used)
-    return Recording(Watch(compiled, clock, hooks=False), models, canonical=True)
+    return manifest_elements(m for m in palette.custom() if m.id in used)
+
+
+def _recording(watch, palette: Palette):
+    """FileLogger2's record of a watched tree, its custom nodes modelled as the palette declares them."""
+    from ..runtime.loggers import Recording
+
+    return Recording(watch, _models(watch.tree, palette), canonical=True)
+
+
+def _publisher(watch, port: int, palette: Palette, host: str):
+    """Our Groot2 publisher of a watched tree, on ``host`` (``*``: every interface)."""
+    from ..runtime.groot2 import Publisher
+
+    return Publisher(watch, port, _models(watch.tree, palette), host=host)
 
 
 def _load_btcpp(world: World, robot_id: str, tree: Node | Document, palette: Palette,
-                records: list[TraceRecord] | None, logs: dict | None = None) -> btcpp.BtcppTree:
+                records: list[TraceRecord] | None, logs: dict | None = None, shown=None) -> btcpp.BtcppTree:
     """The tree in BT.CPP with the world's leaves; when tracing, each leaf records its own tick, since
     BT.CPP has no per-node tick hook that reaches Python; with ``logs``, BT.CPP's own FileLogger2
     records it."""
