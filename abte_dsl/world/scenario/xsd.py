@@ -76,8 +76,8 @@ _SCHEMA_MESSAGE = re.compile(r"Element '([^']+)'(?:, attribute '([^']+)')?: (.*?
 
 def schema_error(source: Source, entry, extensions: Extensions = ()) -> ScenarioError:
     """The first schema violation as ``path:line:col``, in our words where libxml2's are clumsy."""
-    found = source.root.getroottree().xpath(entry.path) if entry.path else []
-    elem = found[0] if found else source.root
+    elem = element_at(source.root, entry.path or "")
+    elem = source.root if elem is None else elem
     m = _SCHEMA_MESSAGE.match(entry.message)
     if not m:
         return ScenarioError(entry.message, source.pos(elem))
@@ -94,6 +94,26 @@ def schema_error(source: Source, entry, extensions: Extensions = ()) -> Scenario
     for pattern, replacement in _REWORDINGS:
         text = pattern.sub(replacement, text)
     return ScenarioError(f"<{tag}>{f' {attr}' if attr else ''}: {text}", source.pos(elem, attr))
+
+
+_STEP = re.compile(r"([^/\[\]]+)(?:\[([0-9]+)\])?")
+
+
+def element_at(root: etree._Element, path: str) -> etree._Element | None:
+    """The element of libxml2's path ``/scenario/world/obstacle[2]`` (each step a name and its 1-based
+    index among its siblings of that name), walked step by step: any name XML allows, even one beyond
+    the Basic Multilingual Plane, which lxml's XPath cannot evaluate. None for a path of another shape."""
+    steps = [_STEP.fullmatch(step) for step in path.strip("/").split("/")]
+    if not steps or None in steps or steps[0][1] != root.tag:
+        return None
+    elem = root
+    for step in steps[1:]:
+        named = [child for child in elem if child.tag == step[1]]
+        index = int(step[2] or 1) - 1
+        if index >= len(named):
+            return None
+        elem = named[index]
+    return elem
 
 
 def _expected(m: re.Match) -> str:
