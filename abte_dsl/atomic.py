@@ -94,14 +94,34 @@ def child(folder: Path, name: str, suffix: str = "") -> Path:
 
 # ---------------------------------------------------------------------------------------------- reading
 
+SYSTEM = ("proc", "sys", "dev")  # the kernel's own file systems: their "regular" files are the system's state
+
+
+def refusal(path: str | Path) -> str | None:
+    """Why ``path`` is no input file (``not a regular file (a FIFO)``), or None for a regular file.
+    A file of ``/proc``, ``/sys`` or ``/dev`` is refused too, whatever its type: ``/proc/self/environ``
+    is a regular file holding the environment, which no scenario, grammar or tree is."""
+    try:
+        info = os.stat(path)
+        resolved = Path(path).resolve()
+    except (OSError, ValueError):
+        return None  # reading it says why
+    if not stat.S_ISREG(info.st_mode):
+        return f"not a regular file ({_kind(info.st_mode)})"
+    if len(resolved.parts) > 1 and resolved.parts[1] in SYSTEM:
+        return f"not a regular file (a file of the system's /{resolved.parts[1]})"
+    return None
+
+
 def read_bytes(path: str | Path, limit: int) -> bytes:
     """The contents of the regular file ``path``, at most ``limit`` bytes (else an error at the file)."""
     path = Path(path)
     where = Position(str(path))
     try:
         info = os.stat(path)
-        if not stat.S_ISREG(info.st_mode):
-            raise AbteError(f"not a regular file ({_kind(info.st_mode)})", where, "give the path of a file")
+        refused = refusal(path)
+        if refused:
+            raise AbteError(refused, where, "give the path of a file")
         if info.st_size > limit:
             raise AbteError(f"file is {info.st_size} bytes, over the {limit}-byte limit", Position(str(path), 1, 1))
         # O_NONBLOCK: should the file be swapped for a FIFO after the stat, opening it still returns at once

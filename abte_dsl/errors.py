@@ -100,6 +100,18 @@ class PluginError(AbteError):
 KINDS = (GrammarError, TreeError, ScenarioError, PacketError, PluginError)  # ScriptError is a TreeError
 
 
+EXCERPT = 32  # characters of a file's text an error quotes at the most
+
+
+def excerpt(text: str, most: int = EXCERPT) -> str:
+    """``text`` quoted for a message: at most ``most`` characters of it, escaped where not printable,
+    and its length when it was cut. An error names what is wrong, never echoes a whole file (a grammar
+    path may name any file: its first token is all an error shows of it)."""
+    cut = len(text) > most
+    shown = repr(text[:most - 1] + "…" if cut else text)
+    return f"{shown} ({len(text)} characters)" if cut else shown
+
+
 def did_you_mean(word: str, choices, spell=str) -> str | None:
     """A click-style suggestion for a misspelt ``word``, or ``None``."""
     from difflib import get_close_matches

@@ -137,12 +137,26 @@ COMMANDS = [["check"], ["fmt"], ["grammar", "check"], ["run", "--out", "never"],
 def test_special_files_are_refused_without_reading_them(tmp_path, command):
     fifo = tmp_path / "f.xml"
     os.mkfifo(fifo)
-    for path, kind in (("/dev/zero", "a character device"), (str(fifo), "a FIFO"), (str(tmp_path), "a folder")):
+    for path, kind in (("/dev/zero", "a character device"), (str(fifo), "a FIFO"), (str(tmp_path), "a folder"),
+                       ("/proc/self/environ", "a file of the system's /proc")):
         proc = subprocess.run([sys.executable, "-m", "abte_dsl", *command, path], capture_output=True, text=True,
                               timeout=60, cwd=tmp_path)
         assert proc.returncode == 2, proc.stderr
         assert f"{path}: not a regular file ({kind})" in proc.stderr or "is a directory" in proc.stderr, proc.stderr
         assert "Traceback" not in proc.stderr
+
+
+def test_an_error_quotes_a_short_printable_excerpt_of_a_file(tmp_path):
+    """A scenario's grammar may name any file: its error shows the first characters of it, escaped."""
+    secret = "TOKEN=" + "s3cr3t" * 20
+    (tmp_path / "notes.txt").write_text(secret + "\x1b[2J\nMORE=" + "x" * 100 + "\n")
+    scenario = (ROOT / "scenarios" / "tiny.xml").read_text()
+    (tmp_path / "s.xml").write_text(re.sub(r'grammar="[^"]*"', 'grammar="notes.txt"', scenario))
+    for args in (["check", str(tmp_path / "s.xml")], ["grammar", "check", str(tmp_path / "notes.txt")]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2
+        assert "found 'TOKEN=s3cr3ts3cr3ts3cr3ts3cr3ts…' (130 characters)" in result.stderr, result.stderr
+        assert secret not in result.stderr and "MORE" not in result.stderr and "\x1b" not in result.stderr
 
 
 def test_reading_stops_at_the_size_limit(tmp_path):

@@ -30,7 +30,7 @@ from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 
 from ..bt.nodes import Palette
-from ..errors import AbteError, Errors, GrammarError, Position, did_you_mean, raise_all, raises
+from ..errors import AbteError, Errors, GrammarError, Position, did_you_mean, excerpt, raise_all, raises
 
 INFINITE = math.inf
 MAX_TREE_DEPTH = 7          # Table 1: the behavior tree's depth (Node.depth() of the phenotype)
@@ -312,7 +312,7 @@ def _syntax_error(err: UnexpectedInput, text: str, path: str) -> GrammarError:
         found = str(err.token)
         if err.token.type == "NONTERMINAL":  # only unexpected where a rule must start
             return GrammarError(f"expected '::=' after {found}", pos, f"a rule reads {found} ::= alternatives")
-        return GrammarError(f"expected a rule definition, found {found!r}", pos, "a rule reads <name> ::= alternatives")
+        return GrammarError(f"expected a rule definition, found {excerpt(found)}", pos, "a rule reads <name> ::= alternatives")
     if isinstance(err, UnexpectedEOF):
         return GrammarError("unexpected end of grammar", pos)
     return GrammarError("syntax error", pos)
@@ -483,7 +483,7 @@ def _check_balanced(rule: Rule, alt: tuple[Symbol, ...], palette: Palette | None
             continue
         stray = re.search(r"[^ \t\r\n]", XML_TAG.sub("", s.text)) or NOT_XML.search(s.text)
         if stray:
-            raise GrammarError(f"terminal {s.text!r} of rule <{rule.name}> holds {stray[0]!r} outside a whole XML tag",
+            raise GrammarError(f"terminal {excerpt(s.text)} of rule <{rule.name}> holds {stray[0]!r} outside a whole XML tag",
                                s.pos, "in a tree grammar a terminal holds whole tags, such as \"<Sequence>\", "
                                "and spaces between them")
         for m in XML_TAG.finditer(s.text):

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from ...bt.nodes import check_name
 from ...bt.xmlsafe import Source, read_xml
-from ...errors import AbteError, GrammarError, Position, ScenarioError, did_you_mean, raise_all, raises
+from ...atomic import refusal
+from ...errors import AbteError, GrammarError, Position, ScenarioError, did_you_mean, excerpt, raise_all, raises
 from ...ge.evolution import EvolutionConfig
 from ...plugins import Element, Plugin, PluginError, Plugins
 from .limits import (
@@ -228,7 +229,7 @@ class _Reader:
         name = elem.get(attr)
         bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp")]
         if bad:
-            raise ScenarioError(f"{what} {name!r} contains the control character {bad[0]!r}", self.src.pos(elem, attr),
+            raise ScenarioError(f"{what} {excerpt(name)} contains the control character {bad[0]!r}", self.src.pos(elem, attr),
                                 "names are printable text")
         check_name(name, what, self.src.pos(elem, attr))
         return name
@@ -423,14 +424,19 @@ class _Reader:
                              self.number(elem, "reply_timeout", d.reply_timeout, rule="positive", what="auction "))
 
     def grammar(self, elem) -> Path:
+        """The grammar file's path: a regular file (never a folder, a device or a file of /proc)."""
+        named, where = excerpt(elem.get("grammar"), 160), self.src.pos(elem, "grammar")
         try:
             grammar = (self.folder / elem.get("grammar")).resolve()
-            found = grammar.is_file()
+            found = grammar.exists()
         except (OSError, ValueError):
             found = False
         if not found:
-            raise ScenarioError(f"grammar file '{elem.get('grammar')}' does not exist", self.src.pos(elem, "grammar"),
+            raise ScenarioError(f"grammar file {named} does not exist", where,
                                 "a relative path is resolved against the scenario file's folder")
+        refused = refusal(grammar)
+        if refused:
+            raise ScenarioError(f"grammar file {named} is {refused}", where, "name a grammar file (.bnf)")
         return grammar
 
     def evolution(self, elem) -> EvolutionConfig:
