@@ -249,6 +249,25 @@ def test_a_scenario_shows_its_grammars_warnings(tmp_path):
     assert status == 0 and f"g.bnf:{line}:1: warning: rule <spare> is never used" in err, err
 
 
+@pytest.mark.parametrize("command", [["run", "--out", "o"], ["evolve", "--robot", "R1-1"], ["auction"],
+                                     ["experiment", "coverage-vs-tasks", "--out", "o", "--tasks-range", "4", "--scenario"]],
+                         ids=lambda c: c[0])
+def test_a_scenario_whose_grammar_makes_no_tree_is_refused_before_any_work(tmp_path, command):
+    """A grammar for another problem is a valid grammar, but a scenario cannot evolve trees with it: every
+    command that runs the scenario says so, as ``abte check`` does, before it starts."""
+    (tmp_path / "g.bnf").write_text("<root> ::= x | y <root>\n")
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/abte_template.bnf", "g.bnf")
+    (tmp_path / "s.xml").write_text(text)
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    assert CliRunner().invoke(main, ["grammar", "check", str(tmp_path / "g.bnf")]).exit_code == 0
+    proc = subprocess.run([sys.executable, "-m", "abte_dsl", *command, str(tmp_path / "s.xml")], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert f"{tmp_path / 'g.bnf'}: the grammar derives no behavior tree" in proc.stderr, proc.stderr
+    assert "evolving" not in proc.stderr and "malformed XML" not in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_walled_in_task_is_a_warning(tmp_path):
     text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
     walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'

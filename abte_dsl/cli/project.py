@@ -119,16 +119,18 @@ def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]
 
 def load_project(scenario_path: str, command_path: str | None, palettes: tuple[str, ...], warn: bool = False,
                  **overrides):
-    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with; ``warn`` prints
-    the scenario's warnings on stderr, as ``abte check`` does."""
+    """The scenario (with ``--tasks/--groups/--energy``) and the project files it runs with, checked as
+    ``abte check`` checks them (its grammar too) before any work; ``warn`` prints the warnings on stderr."""
     from dataclasses import replace
 
     from ..pipeline import read_project
-    from ..world.scenario import read_scenario_warned
+    from ..world.scenario import check_grammar_of, read_scenario_warned
 
     scenario, warnings = read_scenario_warned(scenario_path, plugins=plugins(), **overrides)
+    project = read_project(*project_paths(scenario_path, command_path, palettes))
+    project = replace(project, palette=project.palette | scenario.plugins.models())
+    warnings += check_grammar_of(scenario, project.palette)
     for warning in warnings if warn else ():
         click.echo(warning, err=True)
-    project = read_project(*project_paths(scenario_path, command_path, palettes))
-    return scenario, replace(project, palette=project.palette | scenario.plugins.models())
+    return scenario, project
 

@@ -397,7 +397,7 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
 
     from .. import experiment
     from ..comparison import COMPARISONS
-    from ..world.scenario import read_scenario
+    from ..world.scenario import check_grammar_of, read_scenario
 
     if name in COMPARISONS:
         return compare_command(COMPARISONS[name], out_dir, scenario_path, methods, seeds, workers, scheduler, order,
@@ -418,12 +418,9 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
         chosen = [replace(e, groups=groups_range) if e.x == "groups" else e for e in chosen]
     cells = sorted({c for e in chosen for c in e.cells(methods, range(1, seeds + 1))})
     # Bad input shows here, once, as exit 2, rather than as a failure in every worker.
-    read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy,
-                  plugins=plugins())
-    if grammar_path:
-        from ..ge.grammar import read_grammar
-
-        read_grammar(grammar_path)
+    scenario = read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells),
+                             energy=energy, plugins=plugins())
+    check_grammar_of(scenario, load_palette(palettes, scenario_path) | scenario.plugins.models(), grammar_path)
     out = Path(out_dir)
     try:
         with sweep_progress(console(stderr=True), len(cells)) as progress:
@@ -443,7 +440,7 @@ def compare_command(comparison, out_dir, scenario_path, methods, seeds, workers,
     Its scenarios are the nearest ``scenarios/`` folder's (or ``--scenario``'s folder's)."""
     from .. import comparison as compare
     from ..experiment import CellJob
-    from ..world.scenario import read_scenario
+    from ..world.scenario import check_grammar_of, read_scenario
 
     folder = Path(scenario_path).parent if scenario_path else find_upwards(".", "scenarios")
     if folder is None:
@@ -453,6 +450,7 @@ def compare_command(comparison, out_dir, scenario_path, methods, seeds, workers,
     for name, own in comparison.scenarios:
         path = Path(folder) / name
         scenario = read_scenario(path, plugins=plugins())  # bad input shows here, once, as exit 2
+        check_grammar_of(scenario, load_palette(palettes, path) | scenario.plugins.models())
         if scenario.groups is None:
             raise AbteError("a comparison's scenario generates its team", Position(str(path)),
                             'write <team groups="G"/>: each cell reads the scenario with its tasks and groups')

@@ -18,6 +18,7 @@ from .reader import (
                      EVOLUTION_NAMES,
                      ElementReader,
                      check_file,
+                     check_grammar_of,
                      generate_tasks,
                      generate_team,
                      read_scenario,
@@ -41,6 +42,6 @@ from .xsd import schema, schema_error
 __all__ = [
     "AuctionConfig", "FitnessConfig", "Obstacle", "Robot", "RobotType", "Scenario", "SimulationConfig", "Task",
     "TaskType", "WorldMap",
-    "EVOLUTION_NAMES", "ElementReader", "check_file", "generate_tasks", "generate_team", "read_scenario", "read_scenario_warned",
+    "EVOLUTION_NAMES", "ElementReader", "check_file", "check_grammar_of", "generate_tasks", "generate_team", "read_scenario", "read_scenario_warned",
     "schema", "schema_error",
 ]

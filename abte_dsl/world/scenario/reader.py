@@ -82,7 +82,7 @@ def check_file(path: str | Path, palette=None, plugins: Plugins | None = None) -
     scenario, warnings = _Reader(read_xml(path), plugins or Plugins()).scenario(None, None, None)
     if palette is not None:
         palette = palette | scenario.plugins.models()
-    warnings += _check_grammar(scenario, palette)
+    warnings += check_grammar_of(scenario, palette)
     if palette is not None:
         for t in scenario.task_types:
             missing = [n for n in (f"Is{t.name}", f"Execute{t.name}") if n not in palette]
@@ -92,13 +92,18 @@ def check_file(path: str | Path, palette=None, plugins: Plugins | None = None) -
     return warnings
 
 
-def _check_grammar(scenario: Scenario, palette) -> list[str]:
+def check_grammar_of(scenario: Scenario, palette, path: str | Path | None = None) -> list[str]:
+    """The scenario's grammar (or the one at ``path`` that replaces it) checked as an execution grammar:
+    one that derives behavior trees of ``palette``'s nodes within the evolution's depth bounds. Its
+    warnings; raises :class:`GrammarError`. A grammar for another problem (a string match) passes
+    ``abte grammar check`` but no scenario can evolve with it, so every command that runs a scenario
+    calls this before any work."""
     from ...ge.grammar import check_grammar, read_grammar
 
-    grammar = read_grammar(scenario.grammar)
+    grammar = read_grammar(path or scenario.grammar)
     if not grammar.is_tree:
         raise GrammarError("the grammar derives no behavior tree (none of its terminals holds an XML tag)",
-                           Position(str(scenario.grammar)),
+                           Position(str(path or scenario.grammar)),
                            'an execution grammar writes "<Sequence>" … "</Sequence>"')
     return check_grammar(grammar, palette, scenario.evolution.max_derivation_depth, scenario.evolution.max_tree_depth)
 
