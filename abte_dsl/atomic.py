@@ -8,6 +8,9 @@ over our own, and bounded reads of regular files.
   then swapped in, and only over a folder that is empty or holds :data:`MARKER` (abte wrote it). Any
   other folder, the current folder, a file, or a folder holding the run's inputs is refused before any
   work starts, so a run never deletes a user's file.
+- While a run works, it holds a lock on ``.<out>.lock`` beside its folder (``flock``, released by the
+  kernel when the process ends however it ends): a second run on the same folder is refused at once with
+  the first one's process id, instead of the two racing to swap their folders in.
 - Temporary files and staging folders are named after the process that made them; the next write near
   them removes those of processes that are gone (a SIGKILL leaves nothing that is not cleaned next time).
 - Input is read only from regular files (a FIFO is never opened for reading, ``/dev/zero`` never read)
@@ -17,6 +20,7 @@ over our own, and bounded reads of regular files.
 from __future__ import annotations
 
 import errno
+import fcntl
 import os
 import re
 import shutil
@@ -181,7 +185,14 @@ class OutputFolder:
 
     def __init__(self, out: str | Path, inputs: Iterable[str | Path] = ()):
         self.given = str(out)
-        self.out = check_folder(out, inputs)
+        target = Path(out).resolve()
+        _check_parent(target, self.given)
+        self.lock = FolderLock(target, self.given)
+        try:
+            self.out = check_folder(out, inputs)
+        except BaseException:
+            self.lock.release()
+            raise
         self.staging = self.out.parent / f".{self.out.name}.partial-{os.getpid()}"
 
     def __enter__(self) -> Path:
@@ -198,12 +209,15 @@ class OutputFolder:
         return self.staging
 
     def __exit__(self, kind, err, tb) -> None:
-        if kind is None:
-            self.commit()
-        else:
-            self.discard()
-            if isinstance(err, OSError):
-                raise write_error(self.out, err) from None
+        try:
+            if kind is None:
+                self.commit()
+            else:
+                self.discard()
+                if isinstance(err, OSError):
+                    raise write_error(self.out, err) from None
+        finally:
+            self.lock.release()
 
     def commit(self) -> None:
         """Swap the staging folder in; the previous output (ours, or an empty folder) is removed after."""
@@ -217,6 +231,46 @@ class OutputFolder:
 
     def discard(self) -> None:
         shutil.rmtree(self.staging, ignore_errors=True)
+
+
+class FolderLock:
+    """An exclusive ``flock`` on ``.<folder>.lock`` beside ``folder``, taken at once or refused with the
+    holder's process id. The file is removed on release; a run that opened it just before holds a lock
+    on a name that no longer exists, so taking the lock checks that the file locked is the one named
+    (else it tries again with the new one)."""
+
+    def __init__(self, folder: Path, given: str):
+        self.path = folder.parent / f".{folder.name}.lock"
+        while True:
+            try:
+                self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o666 & ~umask())
+            except OSError as err:
+                raise write_error(self.path, err) from None
+            try:
+                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.read(self.fd, 32).decode("ascii", "replace").strip()
+                os.close(self.fd)
+                raise AbteError(f"another run (process {holder or 'unknown'}) is writing this output folder",
+                                Position(given), "wait for it to finish, or choose another --out") from None
+            if self._still_named():
+                break
+            os.close(self.fd)
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"{os.getpid()}\n".encode("ascii"))
+
+    def _still_named(self) -> bool:
+        try:
+            return os.path.samestat(os.fstat(self.fd), os.stat(self.path))
+        except FileNotFoundError:
+            return False
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        self.path.unlink(missing_ok=True)  # while still holding it: whoever opens the name next makes a new file
+        os.close(self.fd)
+        self.fd = None
 
 
 def check_folder(out: str | Path, inputs: Iterable[str | Path] = ()) -> Path:

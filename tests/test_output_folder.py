@@ -222,6 +222,43 @@ def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
     assert not (project / "out").exists() and leftovers(project) == []
 
 
+def test_a_second_run_on_a_folder_in_use_is_refused_and_the_first_is_kept(project):
+    """Two real ``abte run`` on one --out: the second is refused at once (the lock beside the folder), the
+    first finishes and its output is whole; neither shows a traceback, and the lock is gone after."""
+    run = [sys.executable, "-m", "abte_dsl", "run", "--out", "out", "--no-images", "--no-btlog"]
+    first = subprocess.Popen([*run, "scenarios/disaster_rescue.xml"], cwd=project, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (project / f".out.partial-{first.pid}").exists() and first.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    second = subprocess.run([*run, "scenarios/tiny.xml"], cwd=project, capture_output=True, text=True, timeout=60)
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    assert second.returncode == 2, second.stderr
+    assert (f"out: another run (process {first.pid}) is writing this output folder (wait for it to finish, "
+            "or choose another --out)") in second.stderr
+    assert "Traceback" not in second.stderr + err
+    assert (project / "out" / "report.html").is_file()
+    assert leftovers(project) == [] and not (project / ".out.lock").exists()
+
+
+def test_runs_started_together_on_one_folder_each_finish_or_are_refused(project):
+    """Four runs at once, again and again: each ends with its output swapped in or with the clear refusal,
+    never an OSError of two swaps crossing."""
+    run = [sys.executable, "-m", "abte_dsl", "run", "scenarios/tiny.xml", "--out", "out", "--no-images",
+           "--no-btlog", "--method", "greedy"]
+    for _ in range(2):
+        procs = [subprocess.Popen(run, cwd=project, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for _ in range(4)]
+        ends = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
+        for status, err in ends:
+            assert status == 0 or (status == 2 and "is writing this output folder" in err), err
+            assert "Traceback" not in err
+        assert any(status == 0 for status, _ in ends)
+        assert (project / "out" / "metrics.json").is_file() and leftovers(project) == []
+        assert not (project / ".out.lock").exists()
+
+
 def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
     """Every file below ``folder``: its bytes and its modification time."""
     return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
