@@ -4,7 +4,8 @@
 wall)`` as cells finish. A cluster is someone else's machine and can fail in ways a local pool cannot, so
 its problems are errors naming the ``--scheduler`` option: an address Dask cannot parse, a scheduler that
 does not answer within Dask's connect timeout, a cell that killed every worker it ran on, and cells left
-waiting with no worker alive (the scheduler would keep them pending forever).
+waiting with no worker alive (the scheduler would keep them pending forever). A local worker that dies
+costs its cells one more try on a fresh pool (:func:`pooled`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import time
 import uuid
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import astuple
 from typing import TypeVar
@@ -43,13 +45,52 @@ def executor(workers: int = 1, scheduler: str | None = None, no_worker_deadline:
         with dask_executor(scheduler, no_worker_deadline) as run:
             yield run
     elif workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            try:
-                yield lambda ev, cells: (f.result() for f in as_completed([pool.submit(timed, ev, c) for c in cells]))
-            finally:
-                pool.shutdown(wait=False, cancel_futures=True)
+        yield lambda ev, cells: pooled(ev, cells, workers)
     else:
         yield lambda ev, cells: (timed(ev, c) for c in cells)
+
+
+def pooled(evaluate: Callable[[Cell], dict], cells, workers: int) -> Iterator[tuple[Cell, dict, float]]:
+    """The cells on ``workers`` local processes, as they finish. A worker that dies (SIGKILL, the kernel's
+    out-of-memory killer) breaks the whole pool and every cell not finished with it, the dead worker's and
+    those merely queued: they run again on a fresh pool. Cells lost with that pool too run one at a time,
+    each on a pool of its own, so that only a cell whose own worker dies again is blamed. Those are named
+    in an error once every other cell is done (their rows are not written: the same command runs them again).
+
+    lost = on_pool(cells); lost = on_pool(lost)
+    for each cell of lost: on_pool([cell]) alone
+    fail naming the cells lost alone
+    """
+    lost = yield from on_pool(evaluate, cells, workers)
+    lost = yield from on_pool(evaluate, lost, workers)
+    failed = []
+    for cell in lost:
+        failed += yield from on_pool(evaluate, [cell], 1)
+    if failed:
+        raise AbteError(f"{len(failed)} {'cell' if len(failed) == 1 else 'cells'} not run: the worker process "
+                        f"running it died, on every try ({', '.join(map(label, failed))})", Position("--workers"),
+                        "a worker killed by a signal or for lack of memory; the finished cells are in results.csv, "
+                        "and the same command runs the others again")
+
+
+def on_pool(evaluate: Callable[[Cell], dict], cells, workers: int):
+    """Yield the results of ``cells`` on a fresh pool of ``workers`` processes; return the cells it lost."""
+    lost = []
+    if not cells:
+        return lost
+    with ProcessPoolExecutor(workers) as pool:
+        try:
+            futures = {pool.submit(timed, evaluate, c): c for c in cells}
+            for future in as_completed(futures):
+                try:
+                    result = future.result()
+                except BrokenProcessPool:
+                    lost.append(futures[future])
+                    continue
+                yield result
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+    return sorted(lost)
 
 
 @contextmanager

@@ -45,6 +45,21 @@ def failing_at_16(cell: Cell) -> dict:
     return fake_metrics(cell)
 
 
+def killing_once(marks: Path, cell: Cell) -> dict:
+    """Metrics, but the worker running cell 16 SIGKILLs itself the first time (a mark says it did)."""
+    mark = marks / f"{cell.tasks}-{cell.seed}"
+    if cell.tasks == 16 and not mark.exists():
+        mark.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(cell)
+
+
+def killing_always(cell: Cell) -> dict:
+    if cell.tasks == 16:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(cell)
+
+
 def without_wall(text: str) -> list[list[str]]:
     rows = list(csv.reader(io.StringIO(text)))
     wall = rows[0].index("wall_s")
@@ -131,6 +146,46 @@ def test_a_failing_cell_keeps_the_rows_finished_before_it(tmp_path):
     with pytest.raises(ValueError, match="cell 16 broke"):
         run_sweep(cells, failing_at_16, tmp_path / "results.csv")
     assert list(read_results(tmp_path / "results.csv")) == [cells[0]]
+
+
+def test_a_killed_worker_costs_its_cells_one_more_try(tmp_path):
+    from functools import partial
+
+    cells = [Cell("abte", t, 3, s) for t in (12, 16, 20) for s in (1, 2)]
+    rows = run_sweep(cells, partial(killing_once, tmp_path), tmp_path / "results.csv", workers=2)
+    assert sorted(rows) == cells and sorted(read_results(tmp_path / "results.csv")) == cells
+
+
+def test_a_cell_that_kills_its_worker_twice_is_named_and_the_others_are_kept(tmp_path):
+    cells = [Cell("abte", t, 3, 1) for t in (12, 16, 20)]
+    with pytest.raises(AbteError) as err:
+        run_sweep(cells, killing_always, tmp_path / "results.csv", workers=2)
+    assert str(err.value) == ("--workers: 1 cell not run: the worker process running it died, on every try "
+                              "(abte-16-3-1) (a worker killed by a signal or for lack of memory; the finished "
+                              "cells are in results.csv, and the same command runs the others again)")
+    assert sorted(read_results(tmp_path / "results.csv")) == [cells[0], cells[2]]
+
+
+def test_a_sweep_goes_on_after_a_worker_is_killed(tmp_path):
+    """``abte experiment --workers 2`` as a real process, one of its workers SIGKILLed from outside."""
+    out = tmp_path / "sweep"
+    args = [sys.executable, "-m", "abte_dsl", "experiment", "coverage-vs-tasks", "--tasks-range", "12:28:4",
+            "--methods", "abte", *TEMPLATE, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    deadline, killed = time.monotonic() + 60, None
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        workers = children.read_text().split() if children.exists() else []
+        if workers:
+            time.sleep(0.2)  # into a cell
+            killed = int(workers[0])
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.01)
+    _, err = proc.communicate(timeout=300)
+    assert killed is not None, "the sweep ended before a worker was seen"
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err and "BrokenProcessPool" not in err
+    assert [int(r["tasks"]) for r in parsed(out / "results.csv")] == [12, 16, 20, 24, 28]
 
 
 def test_rerun_skips_finished_cells(tmp_path):
