@@ -163,6 +163,8 @@ FIELD_KINDS = {"method": "a method", "tasks": "a whole number >= 1",
 def valid_field(name: str, value: str, methods: tuple[str, ...]) -> bool:
     if name == "method":
         return value in methods
+    if not value.isascii():  # int() and float() read every script's digits
+        return False
     try:
         number = float(value) if name not in FIELD_KINDS else int(value)
     except ValueError:
@@ -342,7 +344,9 @@ def parse_range(text: str) -> tuple[int, ...]:
     try:
         parts = [int(p) for p in text.split(":" if ":" in text else ",")]
     except ValueError:
-        raise AbteError(f"'{text}' is not a range", hint=hint) from None
+        parts = None
+    if parts is None or not text.isascii():  # int() reads every script's digits: '١:٤' would be 1:4
+        raise AbteError(f"'{text}' is not a range", hint=hint)
     if ":" in text:
         if len(parts) > 3 or (len(parts) == 3 and parts[2] <= 0):
             raise AbteError(f"'{text}' is not a range", hint=hint)

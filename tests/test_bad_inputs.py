@@ -300,6 +300,49 @@ def test_options_are_checked_and_blamed_on_the_option(tmp_path, args, message):
     assert not re.search(r"tiny\.xml:\d", result.stderr) and not (tmp_path / "o").exists()  # no line blamed
 
 
+DIGITS = {"arabic-indic": "١٢", "fullwidth": "１２", "devanagari": "१२"}  # int() and float() read each as 12
+
+
+@pytest.mark.parametrize("script", DIGITS)
+@pytest.mark.parametrize("command, option", [
+    (["run", "SCENARIO", "--out", "o"], "--energy"), (["run", "SCENARIO", "--out", "o"], "--tasks"),
+    (["run", "SCENARIO", "--out", "o"], "--seed"), (["run", "SCENARIO", "--out", "o"], "--workers"),
+    (["evolve", "SCENARIO", "--robot", "R1-1"], "--seed"), (["auction", "SCENARIO"], "--groups"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--seeds"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--tasks-range"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--time-limit"),
+    (["grammar", "sample", "GRAMMAR"], "-n"), (["bound", "SCENARIO"], "--time-limit"),
+])
+def test_only_ascii_digits_are_numbers_in_options(tmp_path, script, command, option):
+    paths = {"SCENARIO": str(ROOT / "scenarios" / "tiny.xml"), "GRAMMAR": str(ROOT / "grammars" / "abte_template.bnf")}
+    args = [paths.get(a, a) for a in command] + [option, DIGITS[script]]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert f"Invalid value for '{option}': '{DIGITS[script]}' is not a" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("script", DIGITS)
+def test_only_ascii_digits_are_numbers_in_files(tmp_path, script):
+    """In a scenario (the schema's integers), a tree's ports, a --fail time and a results.csv row."""
+    digits = DIGITS[script]
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    (tmp_path / "s.xml").write_text(text.replace('x="14"', f'x="{digits}"'))
+    status, err = check(tmp_path / "s.xml")
+    assert status == 2 and f"<task> x: '{digits}' is not an integer" in err, err
+    (tmp_path / "t.xml").write_text(f'<root BTCPP_format="4"><BehaviorTree ID="M"><Repeat num_cycles="{digits}">'
+                                    '<AlwaysSuccess/></Repeat></BehaviorTree></root>')
+    status, err = check(tmp_path / "t.xml")
+    assert status == 2 and f'num_cycles="{digits}" is not a valid int' in err, err
+    result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--fail", f"R1-1@{digits}"])
+    assert result.exit_code == 2 and f"'{digits}' in 'R1-1@{digits}' is not a time" in result.stderr
+    from abte_dsl.experiment import COLUMNS, read_results
+
+    row = ["abte", digits, "3", "1", *["1.0"] * (len(COLUMNS) - 4)]
+    (tmp_path / "results.csv").write_text(",".join(COLUMNS) + "\n" + ",".join(row) + "\n")
+    with pytest.raises(AbteError, match=f"tasks is '{digits}', not a whole number >= 1"):
+        read_results(tmp_path / "results.csv", ("abte",))
+
+
 def test_the_limits_page_shows_what_abte_says(root, monkeypatch):
     """Each ``$ abte …`` line of docs/limits.md's ``sh`` blocks, run from the project root, prints the line after it."""
     import shlex

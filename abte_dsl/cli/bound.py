@@ -6,7 +6,7 @@ import json
 
 import click
 
-from .project import plugins, scenario_options
+from .project import Finite, plugins, scenario_options
 
 
 def summary(scenario, result) -> list[str]:
@@ -29,7 +29,7 @@ def how(result) -> str:
 
 @click.command("bound")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
-@click.option("--time-limit", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True,
+@click.option("--time-limit", type=Finite(min=0, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="Stop the solver after this long (building the model included).")
 @click.option("-o", "--output", default="allocation.json", show_default=True, type=click.Path(dir_okay=False),
               help="Write the found allocation here, in abte auction --json's format.")

@@ -15,7 +15,7 @@ import rich_click as click
 from .. import atomic
 from ..bt.nodes import Palette
 from ..errors import AbteError, Position
-from .project import load_palette, palette_option, plugins
+from .project import Whole, load_palette, palette_option, plugins
 
 
 GRAMMAR_START = re.compile(rb"\A\s*(?:#[^\n]*\s*)*<[^<>|\s\"']+>\s*::=")
@@ -138,17 +138,17 @@ MAX_SAMPLES = 100_000
 def _limit_options(command):
     from ..ge.grammar import DERIVATION_DEPTH_LIMIT, TREE_DEPTH_LIMIT
 
-    command = click.option("--max-tree-depth", type=click.IntRange(1, TREE_DEPTH_LIMIT), default=7, show_default=True,
+    command = click.option("--max-tree-depth", type=Whole(1, TREE_DEPTH_LIMIT), default=7, show_default=True,
                            help="Deepest behavior tree a phenotype may be.")(command)
-    return click.option("--max-derivation-depth", type=click.IntRange(1, DERIVATION_DEPTH_LIMIT), default=17,
+    return click.option("--max-derivation-depth", type=Whole(1, DERIVATION_DEPTH_LIMIT), default=17,
                         show_default=True, help="Deepest derivation tree.")(command)
 
 
 @grammar_group.command("check")
 @click.argument("path", type=click.Path(dir_okay=False))
-@click.option("--samples", type=click.IntRange(0, MAX_SAMPLES), default=100, show_default=True,
+@click.option("--samples", type=Whole(0, MAX_SAMPLES), default=100, show_default=True,
               help="Phenotypes to sample and check after the static checks.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=Whole(), default=0, show_default=True)
 @_limit_options
 @palette_option
 def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_derivation_depth: int,
@@ -178,8 +178,8 @@ def grammar_check(path: str, samples: int, seed: int, max_tree_depth: int, max_d
 
 @grammar_group.command("sample")
 @click.argument("path", type=click.Path(dir_okay=False))
-@click.option("-n", "count", type=click.IntRange(0, MAX_SAMPLES), default=10, show_default=True, help="How many phenotypes.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("-n", "count", type=Whole(0, MAX_SAMPLES), default=10, show_default=True, help="How many phenotypes.")
+@click.option("--seed", type=Whole(), default=0, show_default=True)
 @_limit_options
 def grammar_sample(path: str, count: int, seed: int, max_tree_depth: int, max_derivation_depth: int) -> None:
     """Print random phenotypes of a grammar, one per line."""

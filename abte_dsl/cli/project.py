@@ -50,11 +50,27 @@ command_option = click.option("--command", "command_path", type=click.Path(dir_o
                               help="The command tree (default: the nearest trees/command.xml).")
 
 
-class Finite(click.FloatRange):
-    """A :class:`click.FloatRange` that also refuses NaN and the infinities (NaN passes every range test)."""
+def ascii_number(kind: click.ParamType, value, param, ctx):
+    """``value`` if it is no text or ASCII text: Python's ``int`` and ``float`` read the digits of every
+    script (``int('١٢')`` is 12, ``float('１.５')`` 1.5), which no option of ours means."""
+    if isinstance(value, str) and not value.isascii():
+        kind.fail(f"{value!r} is not a number (write the digits 0-9)", param, ctx)
+    return value
+
+
+class Whole(click.IntRange):
+    """A :class:`click.IntRange` (no bounds unless given) of ASCII digits only."""
 
     def convert(self, value, param, ctx):
-        number = super().convert(value, param, ctx)
+        return super().convert(ascii_number(self, value, param, ctx), param, ctx)
+
+
+class Finite(click.FloatRange):
+    """A :class:`click.FloatRange` of ASCII digits that also refuses NaN and the infinities (NaN passes
+    every range test)."""
+
+    def convert(self, value, param, ctx):
+        number = super().convert(ascii_number(self, value, param, ctx), param, ctx)
         if not math.isfinite(number):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return number
@@ -67,9 +83,9 @@ def scenario_options(command):
 
     command = click.option("--energy", type=Finite(0, MAX_NUMBER, min_open=True),
                            help="Every robot's initial energy E0.")(command)
-    command = click.option("--groups", type=click.IntRange(1, MAX_ROBOTS),
+    command = click.option("--groups", type=Whole(1, MAX_ROBOTS),
                            help="Replace the team by G generated groups.")(command)
-    return click.option("--tasks", type=click.IntRange(1, MAX_TASKS),
+    return click.option("--tasks", type=Whole(1, MAX_TASKS),
                         help="The first N listed tasks, or N generated ones.")(command)
 
 

@@ -23,6 +23,7 @@ from ..world.options import Runtime, SimulationOptions
 from .project import (
     Finite,
     LazyChoice,
+    Whole,
     choice,
     command_option,
     find_upwards,
@@ -40,7 +41,7 @@ def runtime_options(command):
     """``--runtime/--groot/--tick-delay``: which runtime ticks the trees in the world, and Groot2."""
     command = click.option("--tick-delay", type=Finite(0, 60), default=0.0, metavar="SECONDS",
                            help="Pause after each root tick, so Groot2 can follow the run.")(command)
-    command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
+    command = click.option("--groot", "groot_port", type=Whole(1, 65534), metavar="PORT",
                            help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
                                 "(and the port after it). Implies --runtime btcpp.")(command)
     return click.option("--runtime", type=choice(Runtime),
@@ -162,7 +163,7 @@ def auction_command(scenario_path, order, as_json, command_path, palettes, **ove
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--robot", "robot_id", required=True, help="The robot whose execution subtree to evolve.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the subtree here instead of stdout.")
-@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
+@click.option("--seed", type=Whole(), help="GE seed (default: the scenario's).")
 @click.option("--stats", type=click.Path(dir_okay=False), help="Per-generation records (.csv or .json).")
 @order_option
 @command_option
@@ -203,8 +204,8 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               methods_option(ctx, param, value)[0],
               help="ABTE, or a baseline: greedy (nearest task, fixed tree), geese (GEESE: per-robot populations "
                    "evolved online), team-ge (one evolved tree for the team) or a plugin's method.")
-@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
+@click.option("--seed", type=Whole(), help="GE seed (default: the scenario's).")
+@click.option("--workers", type=Whole(1, 256), default=1, show_default=True,
               help="Processes evolving robots in parallel.")
 @runtime_options
 @click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME", callback=lambda ctx, param, value:
@@ -320,7 +321,9 @@ def failure_option(text: str) -> tuple[str, float]:
     try:
         value = float(time)
     except ValueError:
-        raise click.BadParameter(f"{time!r} in {text!r} is not a time ({hint})", param_hint="'--fail'") from None
+        value = None
+    if value is None or not time.isascii():  # float() reads every script's digits: '١٢' would be 12
+        raise click.BadParameter(f"{time!r} in {text!r} is not a time ({hint})", param_hint="'--fail'")
     if not math.isfinite(value) or value < 0:
         raise click.BadParameter(f"{time!r} in {text!r} must be a finite time >= 0 ({hint})",
                                  param_hint="'--fail'")
@@ -372,7 +375,7 @@ def experiment_names() -> list[str]:
 @click.option("--methods", callback=methods_option,
               help=f"Comma-separated methods (default: the figure's; {Method.ABTE},{Method.GREEDY} for the paper's, "
                    f"{','.join(BOUND_METHODS)} for coverage-bound).")
-@click.option("--seeds", type=click.IntRange(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
+@click.option("--seeds", type=Whole(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
               help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
                    "the groups sweep runs at the largest.")
@@ -381,7 +384,7 @@ def experiment_names() -> list[str]:
 @click.option("--energy", type=Finite(min=0, max=1e12, min_open=True), help="Every robot's E0 (default: the scenario's).")
 @click.option("--grammar", "grammar_path", type=click.Path(dir_okay=False),
               help="The GE's grammar (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True, help="Local worker processes.")
+@click.option("--workers", type=Whole(1, 256), default=1, show_default=True, help="Local worker processes.")
 @click.option("--time-limit", type=Finite(min=0, max=1e6, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="The bound's solver time per cell.")
 @click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")

@@ -15,21 +15,21 @@ from pathlib import Path
 import rich_click as click
 
 from ..errors import AbteError
-from .project import command_option, load_project, palette_option, plugin_modules, scenario_options
+from .project import Finite, Whole, command_option, load_project, palette_option, plugin_modules, scenario_options
 from .runs import runtime_options, simulation_options
 from .terminal import summary_table
 
 # (option, help) of every option ``abte team`` hands on to its robots as it was given
 NET_OPTIONS = [
-    (("--drop",), dict(type=click.FloatRange(0, 1), default=0.0, help="Lose each packet sent with this probability.")),
-    (("--duplicate",), dict(type=click.FloatRange(0, 1), default=0.0, help="Send each packet twice with this probability.")),
-    (("--corrupt",), dict(type=click.FloatRange(0, 1), default=0.0, help="Change one byte of each packet with this probability.")),
-    (("--fault-seed",), dict(type=int, default=0, help="Seed of the random faults.")),
-    (("--join-timeout",), dict(type=click.FloatRange(0), default=20.0, help="Seconds the auctioneer waits for the team.")),
-    (("--deadline",), dict(type=click.FloatRange(0.1), default=2.0, help="A robot not heard for this many seconds is dead.")),
-    (("--timeout",), dict(type=click.FloatRange(1), default=600.0, help="Seconds a robot may run in all.")),
-    (("--pace",), dict(type=click.FloatRange(0), default=0.0, help="Wall seconds per simulated second of the mission.")),
-    (("--seed",), dict(type=int, help="GE seed (default: the scenario's).")),
+    (("--drop",), dict(type=Finite(0, 1), default=0.0, help="Lose each packet sent with this probability.")),
+    (("--duplicate",), dict(type=Finite(0, 1), default=0.0, help="Send each packet twice with this probability.")),
+    (("--corrupt",), dict(type=Finite(0, 1), default=0.0, help="Change one byte of each packet with this probability.")),
+    (("--fault-seed",), dict(type=Whole(), default=0, help="Seed of the random faults.")),
+    (("--join-timeout",), dict(type=Finite(0), default=20.0, help="Seconds the auctioneer waits for the team.")),
+    (("--deadline",), dict(type=Finite(0.1), default=2.0, help="A robot not heard for this many seconds is dead.")),
+    (("--timeout",), dict(type=Finite(1), default=600.0, help="Seconds a robot may run in all.")),
+    (("--pace",), dict(type=Finite(0), default=0.0, help="Wall seconds per simulated second of the mission.")),
+    (("--seed",), dict(type=Whole(), help="GE seed (default: the scenario's).")),
 ]
 
 
