@@ -313,7 +313,8 @@ DIGITS = {"arabic-indic": "١٢", "fullwidth": "１２", "devanagari": "१२"}
     (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--time-limit"),
     (["grammar", "sample", "GRAMMAR"], "-n"), (["bound", "SCENARIO"], "--time-limit"),
 ])
-def test_only_ascii_digits_are_numbers_in_options(tmp_path, script, command, option):
+def test_only_ascii_digits_are_numbers_in_options(tmp_path, monkeypatch, script, command, option):
+    monkeypatch.chdir(tmp_path)  # what a command given 12 would write lands here
     paths = {"SCENARIO": str(ROOT / "scenarios" / "tiny.xml"), "GRAMMAR": str(ROOT / "grammars" / "abte_template.bnf")}
     args = [paths.get(a, a) for a in command] + [option, DIGITS[script]]
     result = CliRunner().invoke(main, args)
