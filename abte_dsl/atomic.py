@@ -2,8 +2,8 @@
 over our own, and bounded reads of regular files.
 
 - A file is written to a temporary file beside the target and renamed into place, so an interrupted or
-  failed run never leaves a half-written file; it gets the mode the umask gives (0644 by default), not
-  the temporary file's 0600.
+  failed run never leaves a half-written file; it gets the mode of the file it replaces, or for a new
+  file the one the umask gives (0644 by default), never the temporary file's 0600.
 - A run's output folder (:class:`OutputFolder`) is written as a whole into a staging folder beside it,
   then swapped in, and only over a folder that is empty or holds :data:`MARKER` (abte wrote it). Any
   other folder, the current folder, a file, or a folder holding the run's inputs is refused before any
@@ -47,7 +47,7 @@ def write_bytes(path: str | Path, data: bytes) -> None:
         raise write_error(path, err) from None
     try:
         with os.fdopen(fd, "wb") as out:
-            os.fchmod(out.fileno(), 0o666 & ~umask())
+            os.fchmod(out.fileno(), _mode(path))
             out.write(data)
             out.flush()
             os.fsync(out.fileno())  # the data is on disk before the name points at it
@@ -57,6 +57,16 @@ def write_bytes(path: str | Path, data: bytes) -> None:
         if isinstance(err, OSError):
             raise write_error(path, err) from None
         raise
+
+
+def _mode(path: Path) -> int:
+    """The mode of the regular file ``path`` replaces (``fmt g.xml -o g.xml`` keeps a 0600 file 0600), else
+    the one the umask gives a new file."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return 0o666 & ~umask()
+    return stat.S_IMODE(info.st_mode) if stat.S_ISREG(info.st_mode) else 0o666 & ~umask()
 
 
 def write_text(path: str | Path, text: str) -> None:

@@ -268,6 +268,28 @@ def test_a_scenario_whose_grammar_makes_no_tree_is_refused_before_any_work(tmp_p
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("encoding, declared", [("utf-16", True), ("utf-16-be", False), ("utf-32", True),
+                                               ("utf-8-sig", False)])
+def test_a_scenario_in_another_encoding_is_read_as_a_scenario(tmp_path, encoding, declared):
+    """The parser reads a UTF-16 or UTF-32 file by its byte-order mark (or its first '<'): ``abte check``
+    judges its kind from the same decoded text, not from raw bytes that no longer spell <scenario>."""
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    label = encoding.upper().removesuffix("-SIG").removesuffix("-BE")
+    text = text.replace("UTF-8", label) if declared else text.split("\n", 1)[1]
+    (tmp_path / "s.xml").write_bytes(text.encode(encoding))
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    status, err = check(tmp_path / "s.xml")
+    assert status == 0 and "BT.CPP document" not in err, err
+    (tmp_path / "s.xml").write_bytes(text.replace('x="14"', 'x="99"').encode(encoding))
+    status, err = check(tmp_path / "s.xml")
+    line = 27 if declared else 26
+    assert status == 2 and f"s.xml:{line}:5: task 'T1' at (99, 10) lies outside the 20 x 20 map" in err, err
+    doctype = '<?xml version="1.0"?>\n<!DOCTYPE r [<!ENTITY a "aaaa">]>\n<root BTCPP_format="4"/>\n'
+    (tmp_path / "t.xml").write_bytes(doctype.encode(encoding))
+    status, err = check(tmp_path / "t.xml")
+    assert status == 2 and "t.xml:2:1: document type declarations are not allowed" in err, err
+
+
 def test_a_walled_in_task_is_a_warning(tmp_path):
     text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
     walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'

@@ -171,6 +171,28 @@ def test_files_get_the_umask_mode(project):
     assert any(name.endswith((".svg", ".dot")) for name in modes)  # the drawings too
 
 
+def test_a_replaced_file_keeps_its_mode(project):
+    """``abte fmt g.xml -o g.xml`` of a private (0600) or group-writable (0664) file keeps it so."""
+    tree = project / "trees" / "command.xml"
+    for mode in (0o600, 0o664, 0o755):
+        tree.chmod(mode)
+        assert abte("fmt", str(tree), "-o", str(tree)).exit_code == 0
+        assert tree.stat().st_mode & 0o777 == mode
+
+
+def test_bound_never_replaces_an_allocation_json_it_was_not_told_to(project, monkeypatch):
+    pytest.importorskip("ortools")
+    monkeypatch.chdir(project)
+    (project / "allocation.json").write_text("mine")
+    result = CliRunner().invoke(main, ["bound", "scenarios/tiny.xml", "--time-limit", "5"])
+    assert result.exit_code == 2
+    assert result.stderr == ("allocation.json: allocation.json exists (pass -o allocation.json to replace it, "
+                             "or -o FILE to write elsewhere)\n")
+    assert (project / "allocation.json").read_text() == "mine"
+    assert abte("bound", "scenarios/tiny.xml", "--time-limit", "5", "-o", "allocation.json").exit_code == 0
+    assert (project / "allocation.json").read_text().startswith("{")
+
+
 # ---------------------------------------------------------------------------------------------- finding 4
 
 def dead_pid() -> int:

@@ -9,6 +9,7 @@ to report ``path:line:col``.
 
 from __future__ import annotations
 
+import codecs
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,12 +95,30 @@ def _masked(lines: list[str]) -> list[str]:
 _BARE_AMPERSAND = re.compile(rb"&(?!(?:amp|lt|gt|quot|apos|#[0-9]+|#x[0-9a-fA-F]+);)")
 
 
+# Byte-order marks, and "<" in UTF-16 or UTF-32 without one (XML 1.0, appendix F), longest first
+ENCODINGS = ((codecs.BOM_UTF32_LE, "utf-32"), (codecs.BOM_UTF32_BE, "utf-32"), (b"<\x00\x00\x00", "utf-32-le"),
+             (b"\x00\x00\x00<", "utf-32-be"), (codecs.BOM_UTF16_LE, "utf-16"), (codecs.BOM_UTF16_BE, "utf-16"),
+             (b"<\x00", "utf-16-le"), (b"\x00<", "utf-16-be"))
+_ENCODING_DECL = re.compile(rb"\A(\s*<\?xml[^>]*?)\s+encoding\s*=\s*(?:\"[^\"]*\"|'[^']*')")
+
+
+def as_utf8(data: bytes, partial: bool = False) -> bytes:
+    """``data`` in UTF-8: a UTF-16 or UTF-32 document (by its byte-order mark or its first ``<``) decoded,
+    its declaration's encoding dropped, so that every check on the bytes (the DOCTYPE refusal, the columns,
+    what kind of file it is) sees the text the parser reads. ``partial``: ``data`` is a file's first bytes."""
+    encoding = next((name for mark, name in ENCODINGS if data.startswith(mark)), None)
+    if encoding is None:
+        return data
+    text = codecs.getincrementaldecoder(encoding)("replace").decode(data, final=not partial)
+    return _ENCODING_DECL.sub(rb"\1", text.encode("utf-8"), count=1)
+
+
 def parse_xml(text: str | bytes, path: str = "<string>", tolerant: bool = False) -> Source:
     """Parse ``text`` safely; raise :class:`AbteError` with a position on anything malformed or hostile (a
     plain one: trees, palettes and scenarios are all read here, and each format's reader gives it its kind).
     ``tolerant`` reads a bare ``&`` as tinyxml2 does, as itself (BT.CPP's own tutorials write
     ``code="a && b"``)."""
-    data = text.encode("utf-8") if isinstance(text, str) else text
+    data = text.encode("utf-8") if isinstance(text, str) else as_utf8(text)
     original = data
     if tolerant:
         data = _BARE_AMPERSAND.sub(b"&amp;", data)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import click
 
+from ..errors import AbteError, Position
 from .project import Finite, plugins, scenario_options
 
 
@@ -27,12 +29,16 @@ def how(result) -> str:
     return f"CP-SAT {result.status}"
 
 
+DEFAULT_OUTPUT = "allocation.json"
+
+
 @click.command("bound")
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--time-limit", type=Finite(min=0, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="Stop the solver after this long (building the model included).")
-@click.option("-o", "--output", default="allocation.json", show_default=True, type=click.Path(dir_okay=False),
-              help="Write the found allocation here, in abte auction --json's format.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False),
+              help=f"Write the found allocation here, in abte auction --json's format (default: {DEFAULT_OUTPUT}, "
+                   "which is never replaced unless named).")
 @scenario_options
 def bound_command(scenario_path: str, time_limit: float, output: str, **overrides) -> None:
     """Pose the scenario's allocation to a solver: the best allocation found, the proven upper bound on
@@ -41,6 +47,10 @@ def bound_command(scenario_path: str, time_limit: float, output: str, **override
     from ..bound import solve
     from ..world.scenario import read_scenario
 
+    if output is None and Path(DEFAULT_OUTPUT).exists():
+        raise AbteError(f"{DEFAULT_OUTPUT} exists", Position(DEFAULT_OUTPUT),
+                        f"pass -o {DEFAULT_OUTPUT} to replace it, or -o FILE to write elsewhere")
+    output = output or DEFAULT_OUTPUT
     scenario = read_scenario(scenario_path, plugins=plugins(), **overrides)
     result = solve(scenario, time_limit)
     atomic.write_text(output, json.dumps(result.allocation(scenario).to_json(bids=False), indent=2) + "\n")

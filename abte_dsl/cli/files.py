@@ -25,12 +25,12 @@ XML_TOP = re.compile(rb"(?:\s+|<\?.*?\?>|<!--.*?-->)*<([A-Za-z_][\w.:-]*)", re.S
 def file_kind(path: Path) -> str:
     """What a file holds: ``grammar`` for ``.bnf``, ``scenario`` or ``tree`` for ``.xml`` (by its top
     element); for any other name, judged by its content, and refused when it is none of these."""
-    from ..bt.xmlsafe import MAX_BYTES
+    from ..bt.xmlsafe import MAX_BYTES, as_utf8
 
     suffix = path.suffix.lower()
     if suffix == ".bnf":
         return "grammar"
-    head = atomic.read_bytes(path, MAX_BYTES)[:4096].removeprefix(b"\xef\xbb\xbf")
+    head = as_utf8(atomic.read_bytes(path, MAX_BYTES)[:4096], partial=True).removeprefix(b"\xef\xbb\xbf")
     if suffix != ".xml" and GRAMMAR_START.match(head):
         return "grammar"
     top = XML_TOP.match(head)
