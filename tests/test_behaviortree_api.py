@@ -140,7 +140,7 @@ def test_errors_begin_with_btcpps_text_then_say_where_and_what_is_allowed():
         tree.tick_once()
     assert str(err.value).split("\n") == [
         "IfThenElseNode must have either 2 or 3 children",
-        "<string>:1:76: <IfThenElse> has 1 children, needs 2 to 3 children (BT.CPP loads this file; it fails at the "
+        "<string>:1:76: <IfThenElse> has 1 child, needs 2 to 3 children (BT.CPP loads this file; it fails at the "
         "first tick)"]
 
 

@@ -11,7 +11,7 @@ runtime then fails at the first tick with BT.CPP's text (a Lint's ``btcpp``).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 from ..errors import AbteError, TreeError, did_you_mean
 from . import script
@@ -37,9 +37,10 @@ class Lint(TreeError):
     ticked (its hint says so; ``btcpp`` is what BT.CPP raises then), or something BT.CPP ignores."""
 
 
-def verify_text(line: int, text: str) -> str:
-    """BT.CPP's ``VerifyXML`` error: the line is the element's in tinyxml2's print of the file."""
-    return f"Error at line {line}: -> {text}"
+def verify_text(line: int | Callable[[], int], text: str) -> str:
+    """BT.CPP's ``VerifyXML`` error: the line is the element's in tinyxml2's print of the file, or a
+    function that counts it (printing the file is the cost of a large tree's check: only an error pays it)."""
+    return f"Error at line {line() if callable(line) else line}: -> {text}"
 
 
 def missing_parameter(tag: str, port: str) -> str | None:
@@ -73,7 +74,7 @@ def root_warnings(root, source: Source) -> tuple[str, ...]:
     return warnings
 
 
-def node_model(elem, tag: str, attrs: dict, pos, palette: Palette, line: int = 0) -> NodeModel:
+def node_model(elem, tag: str, attrs: dict, pos, palette: Palette, line: int | Callable[[], int] = 0) -> NodeModel:
     """The model of a node element whose compact tag is ``tag`` (``elem.tag`` may be its kind); ``line``
     is its line as BT.CPP counts it (:func:`verify_text`)."""
     if elem.tag in KINDS and elem.tag != "SubTree" and tag == elem.tag:
@@ -160,23 +161,24 @@ _AT_TICK = {"IfThenElse": "IfThenElseNode must have either 2 or 3 children",
             **{f"Switch{n}": "Wrong number of children in SwitchNode; must be (num_cases + default)" for n in range(2, 7)}}
 
 
-def check_children(node: Node, model: NodeModel, line: int = 0) -> None:
+def check_children(node: Node, model: NodeModel, line: int | Callable[[], int] = 0) -> None:
     """Child counts, including the ones BT.CPP only checks at the first tick (a :class:`Lint`); ``line`` is
     the node's line as BT.CPP counts it."""
     least, most = model.children_range
     n = len(node.children)
     name = node.get("ID", "") if model.kind == "SubTree" else node.tag
-    btcpp = verify_text(line, _AT_LOAD[model.kind].format(name))
+    btcpp = lambda: verify_text(line, _AT_LOAD[model.kind].format(name))  # noqa: E731 (only an error counts it)
     if model.is_leaf and n:
-        raise TreeError(f"<{node.tag}> is a {model.kind.lower()} and cannot have children", node.pos, None, btcpp)
+        raise TreeError(f"<{node.tag}> is a {model.kind.lower()} and cannot have children", node.pos, None, btcpp())
     if n < least or (most is not None and n > most):
         want = f"exactly {least}" if least == most else (f"{least} to {most}" if most else f"at least {least}")
-        plural = "child" if (most == 1 and least == 1) else "children"
-        message = f"<{node.tag}> has {n} children, needs {want} {plural}"
+        last = most if most is not None and most != least else least  # the number the noun follows
+        message = f"<{node.tag}> has {n} {'child' if n == 1 else 'children'}, needs {want} " \
+                  f"{'child' if last == 1 else 'children'}"
         if node.tag in _AT_TICK and n:
             raise Lint(message, node.pos, FIRST_TICK, _AT_TICK[node.tag])
         raise TreeError(message, node.pos, "a decorator wraps exactly one node" if model.kind == "Decorator" else None,
-                        btcpp)
+                        btcpp())
     if node.tag == "Parallel":
         _check_parallel(node)
 

@@ -16,7 +16,7 @@ and a script is a tuple of statements.
 from __future__ import annotations
 
 import math
-from functools import cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 from lark import Lark, Token, Transformer, UnexpectedInput, v_args
@@ -45,8 +45,11 @@ def _parser() -> Lark:
     return Lark(GRAMMAR.read_text(encoding="utf-8"), parser="lalr", maybe_placeholders=False)
 
 
+@lru_cache(maxsize=4096)
 def parse(text: str) -> tuple:
-    """The statements of ``text``; :class:`ScriptError` when BT.CPP's parser would refuse it."""
+    """The statements of ``text``; :class:`ScriptError` when BT.CPP's parser would refuse it. The result is
+    made of tuples, so the last few thousand scripts read are kept: a large tree repeats its scripts, and
+    reading one costs a Lark parse (checking a 7.7 MB tree took seconds per thousand repeated scripts)."""
     if not text.strip():
         raise ScriptError("empty script", _at(1))
     try:

@@ -31,7 +31,8 @@ def attribute_order(key: str) -> tuple[int, str]:
 
 def canonical_attrs(attrs: Mapping[str, str] | tuple[tuple[str, str], ...]) -> tuple[tuple[str, str], ...]:
     items = attrs.items() if isinstance(attrs, Mapping) else attrs
-    return tuple(sorted(((str(k), str(v)) for k, v in items), key=lambda kv: attribute_order(kv[0])))
+    pairs = [(str(k), str(v)) for k, v in items]
+    return tuple(pairs) if len(pairs) < 2 else tuple(sorted(pairs, key=lambda kv: attribute_order(kv[0])))
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ canonical compact syntax, so ``to_xml(parse_tree(x))`` is a fixed point.
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 from lxml import etree
@@ -214,7 +215,7 @@ class _Reader:
         tree_id = elem.get("ID")
         if tree_id is None and not named:
             return "BehaviorTree_0"  # BT.CPP's own name for it
-        line = self.line(source, elem)
+        line = partial(self.line, source, elem)
         if not tree_id:
             self.errors.append(TreeError("<BehaviorTree> has no ID", source.pos(elem),
                                          "BT.CPP names a <BehaviorTree> only when it is the one element under <root>",
@@ -234,7 +235,7 @@ class _Reader:
         checks of a node that is unknown or of the wrong kind are left out (they would only repeat it)."""
         attrs = dict(elem.attrib)
         tag = attrs.pop("ID", None) or elem.tag if elem.tag in KINDS and elem.tag != "SubTree" else elem.tag
-        pos, line = source.pos(elem), self.line(source, elem)
+        pos, line = source.pos(elem), partial(self.line, source, elem)
         model = None if tag in self.broken else self.errors.attempt(node_model, elem, tag, attrs, pos, palette, line)
         if model is not None:
             self._check_ports(model, attrs, elem, source)
