@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +65,36 @@ def test_console_script_runs():
     proc = subprocess.run([sys.executable, "-m", "abte_dsl", "check", str(SHIPPED_TREES[0])],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip().endswith(": ok")
+
+
+# ------------------------------------------------------------------------------- outside a checkout
+
+def test_the_shipped_trees_are_the_projects():
+    from abte_dsl.cli.project import SHIPPED
+
+    for name in ("nodes.xml", "command.xml", "greedy.xml"):
+        assert (SHIPPED / "trees" / name).read_bytes() == (ROOT / "trees" / name).read_bytes(), name
+
+
+def test_a_scenario_outside_the_checkout_checks_and_runs(tmp_path):
+    """No trees/ above the scenario: the package's palette and command tree are used, from any folder."""
+    shutil.copy(ROOT / "grammars" / "abte_template.bnf", tmp_path / "g.bnf")
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/abte_template.bnf", "g.bnf")
+    (tmp_path / "mine.xml").write_text(text)
+    (tmp_path / "t.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence><MoveToTask/>'
+                                    '<ExecuteSearch/></Sequence></BehaviorTree></root>')
+    abte = [sys.executable, "-m", "abte_dsl"]
+    for args in (["check", "mine.xml", "t.xml"], ["run", "mine.xml", "--out", "o", "--no-images"],
+                 ["run", "mine.xml", "--out", "g", "--no-images", "--method", "greedy"]):
+        proc = subprocess.run([*abte, *args], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, (args, proc.stderr)
+    assert (tmp_path / "o" / "report.html").is_file() and (tmp_path / "g" / "metrics.json").is_file()
+
+
+def test_experiment_outside_a_checkout_names_the_option(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name, folder in (("coverage-vs-tasks", "scenarios/paper_tasks.xml"), ("dynamic", "scenarios folder")):
+        result = CliRunner().invoke(main, ["experiment", name])
+        assert result.exit_code == 2
+        assert result.stderr.startswith(f"--scenario: no {folder} in this folder or above it (pass --scenario FILE")
+        assert "<string>" not in result.stderr

@@ -2,6 +2,10 @@
 it is given (or the files named by ``--palette``/``--command``), the scenario with ``--tasks/--groups/
 --energy`` applied, and the plugins the command line loads.
 
+Where no project folder is above the file (a scenario of one's own, an installed package), the palette,
+command tree and greedy tree shipped inside the package (:data:`SHIPPED`, copies of the project's
+``trees/`` that a test holds equal) are used, so that ``pip install`` and a scenario anywhere work.
+
 Shared by the command modules, so it imports none of them.
 """
 
@@ -10,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from functools import cached_property
+from importlib.resources import files
 from pathlib import Path
 
 import rich_click as click
@@ -22,6 +27,12 @@ from .plugins import command_plugins
 PALETTE_FILE = "trees/nodes.xml"
 COMMAND_FILE = "trees/command.xml"
 GREEDY_FILE = "trees/greedy.xml"
+SHIPPED = Path(str(files("abte_dsl")))  # the package's folder: its trees/ holds the shipped files
+
+
+def project_file(near: str | Path | None, relative: str) -> Path:
+    """``relative`` (``trees/nodes.xml``) in the nearest project folder above ``near``, else the package's."""
+    return (find_upwards(near, relative) if near is not None else None) or SHIPPED / relative
 
 
 def choice(names) -> click.Choice:
@@ -43,11 +54,12 @@ class LazyChoice(click.Choice):
 
 palette_option = click.option(
     "--palette", "palettes", multiple=True, type=click.Path(dir_okay=False),
-    help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml).")
+    help="A <TreeNodesModel> file declaring more nodes (default: the nearest trees/nodes.xml, else the "
+         "package's own).")
 
 
 command_option = click.option("--command", "command_path", type=click.Path(dir_okay=False),
-                              help="The command tree (default: the nearest trees/command.xml).")
+                              help="The command tree (default: the nearest trees/command.xml, else the package's own).")
 
 
 def ascii_number(kind: click.ParamType, value, param, ctx):
@@ -116,7 +128,7 @@ def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> P
     from ..bt.palettes import read_palette  # it reads Groot2 projects too: trees, which a scenario's check needs not
 
     palette = BUILTINS
-    found = find_upwards(near, PALETTE_FILE) if near is not None and not palettes else None
+    found = project_file(near, PALETTE_FILE) if near is not None and not palettes else None
     for path in ([found] if found else []) + [Path(p) for p in palettes]:
         palette = palette | read_palette(path)
     return palette | plugins().models()
@@ -124,11 +136,9 @@ def load_palette(palettes: tuple[str, ...], near: str | Path | None = None) -> P
 
 def project_paths(near: str, command_path: str | None, palettes: tuple[str, ...]) -> tuple:
     """Paths of the palette files, the command tree and the greedy tree a scenario runs with: given, or
-    the nearest ``trees/…`` above it."""
-    palette_files = tuple(palettes) or tuple(str(p) for p in [find_upwards(near, PALETTE_FILE)] if p)
-    command = command_path or find_upwards(near, COMMAND_FILE)
-    if command is None:
-        raise AbteError(f"no {COMMAND_FILE} above this scenario", Position(near), "pass --command FILE")
+    the nearest ``trees/…`` above it, or the package's."""
+    palette_files = tuple(palettes) or (str(project_file(near, PALETTE_FILE)),)
+    command = command_path or project_file(near, COMMAND_FILE)
     greedy = Path(command).parent / "greedy.xml"
     return palette_files, str(command), str(greedy) if greedy.is_file() else None
 

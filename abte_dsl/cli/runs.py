@@ -407,7 +407,8 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
                                command_path, palettes)
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:
-        raise AbteError("no scenarios/paper_tasks.xml here", hint="pass --scenario FILE")
+        raise AbteError("no scenarios/paper_tasks.xml in this folder or above it", Position("--scenario"),
+                        "pass --scenario FILE, or run in a checkout of the project, which holds the paper's")
     palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
@@ -447,7 +448,9 @@ def compare_command(comparison, out_dir, scenario_path, methods, seeds, workers,
 
     folder = Path(scenario_path).parent if scenario_path else find_upwards(".", "scenarios")
     if folder is None:
-        raise AbteError("no scenarios folder here", hint="pass --scenario FILE in the folder of the comparison's")
+        raise AbteError("no scenarios folder in this folder or above it", Position("--scenario"),
+                        "pass --scenario FILE in the folder of the comparison's scenarios, or run in a checkout "
+                        "of the project")
     absolute = lambda p: str(Path(p).resolve())
     jobs, cells = {}, {}
     for name, own in comparison.scenarios:
