@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 import subprocess
 import sys
@@ -98,3 +100,43 @@ def test_experiment_outside_a_checkout_names_the_option(tmp_path, monkeypatch):
         assert result.exit_code == 2
         assert result.stderr.startswith(f"--scenario: no {folder} in this folder or above it (pass --scenario FILE")
         assert "<string>" not in result.stderr
+
+
+# ----------------------------------------------------------------------------------------------- words
+
+def test_the_readmes_command_table_lists_every_command():
+    from abte_dsl.cli import COMMANDS
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    listed = set(re.findall(r"^\| `abte ([a-z-]+)", readme, re.M))
+    assert listed == set(COMMANDS)
+
+
+def test_a_robot_type_given_for_a_robot_is_named_with_its_robots():
+    result = CliRunner().invoke(main, ["evolve", str(ROOT / "scenarios" / "tiny.xml"), "--robot", "R1"])
+    assert result.exit_code == 2
+    assert result.stderr.endswith("tiny.xml: 'R1' is a robot type, not a robot (its robots: R1-1; name a robot)\n")
+
+
+@pytest.mark.parametrize("command", ["run", "auction", "evolve", "experiment"])
+def test_the_order_choices_never_break_mid_word_at_80_columns(command):
+    result = CliRunner().invoke(main, [command, "--help"], terminal_width=80, env={"COLUMNS": "80"})
+    assert result.exit_code == 0
+    text = re.sub(r"[│\s]+", " ", result.output)
+    assert "Auction order: priority, listed, global, insertion (default: the scenario's)." in text
+    assert "insert ion" not in text and "inserti on" not in text
+
+
+def test_run_evolves_on_every_core_by_default(tmp_path, monkeypatch):
+    """The default --workers is the cores this process may use, at most one a robot (the results are the
+    same with any number: test_pipeline)."""
+    from abte_dsl import pipeline
+
+    seen = []
+    real = pipeline.run
+    monkeypatch.setattr(pipeline, "run", lambda scenario, project, options, progress=None:
+                        seen.append(options.workers) or real(scenario, project, options, progress))
+    result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--out", str(tmp_path / "o"),
+                                       "--no-images", "--no-btlog"])
+    assert result.exit_code == 0, result.output
+    assert seen == [min(len(os.sched_getaffinity(0)), 2)]

@@ -48,7 +48,7 @@ def test_api_script_writes_what_abte_run_writes(project):
 
     script = snippets("api.md", "python")[0]
     exec(compile(script, "docs/api.md", "exec"), {})
-    cli = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--seed", "3", "--out", "out/cli"])
+    cli = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--seed", "3", "--workers", "1", "--out", "out/cli"])
     assert cli.exit_code == 0, cli.output
     assert folder(project / "out" / "api") == folder(project / "out" / "cli")
 

@@ -37,6 +37,11 @@ class Lint(TreeError):
     ticked (its hint says so; ``btcpp`` is what BT.CPP raises then), or something BT.CPP ignores."""
 
 
+def a(kind: str) -> str:
+    """``kind`` with its article, as the word is said: "an Action", "a Condition"."""
+    return f"{'an' if kind[:1] in 'AEIOU' else 'a'} {kind}"
+
+
 def verify_text(line: int | Callable[[], int], text: str) -> str:
     """BT.CPP's ``VerifyXML`` error: the line is the element's in tinyxml2's print of the file, or a
     function that counts it (printing the file is the cost of a large tree's check: only an error pays it)."""
@@ -85,7 +90,7 @@ def node_model(elem, tag: str, attrs: dict, pos, palette: Palette, line: int | C
     except AbteError as err:
         raise TreeError(err.message, err.pos, err.hint, verify_text(line, f"Node not recognized: {tag}")) from None
     if elem.tag in KINDS and elem.tag != "SubTree" and model.kind != elem.tag:
-        raise Lint(f"<{tag}> is a {model.kind}, not a {elem.tag}", pos, f"BT.CPP runs it as the {model.kind} it is")
+        raise Lint(f"<{tag}> is {a(model.kind)}, not {a(elem.tag)}", pos, f"BT.CPP runs it as the {model.kind} it is")
     if model.kind == "SubTree" and not attrs.get("ID"):
         raise TreeError("<SubTree> has no ID", pos, "name the tree it runs: <SubTree ID=\"TreeID\"/>",
                         verify_text(line, "The tag <SubTree> must have the attribute [ID]"))

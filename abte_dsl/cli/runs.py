@@ -8,6 +8,7 @@ are imported by the commands that run them, so defining the options imports only
 
 from __future__ import annotations
 
+import os
 import shutil
 import signal
 import sys
@@ -111,8 +112,8 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
 # ---------------------------------------------------------------------------------------- the pipeline
 
-order_option = click.option("--order", type=choice(Order),
-                            help="Auction order (default: the scenario's).")
+order_option = click.option("--order", type=choice(Order), metavar="ORDER",  # the choices wrap in the help text
+                            help=f"Auction order: {', '.join(map(str, Order))} (default: the scenario's).")
 
 
 def auction_table(allocation):
@@ -205,8 +206,9 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               help="ABTE, or a baseline: greedy (nearest task, fixed tree), geese (GEESE: per-robot populations "
                    "evolved online), team-ge (one evolved tree for the team) or a plugin's method.")
 @click.option("--seed", type=Whole(), help="GE seed (default: the scenario's).")
-@click.option("--workers", type=Whole(1, 256), default=1, show_default=True,
-              help="Processes evolving robots in parallel.")
+@click.option("--workers", type=Whole(1, 256),
+              help="Processes evolving robots in parallel (default: one a core this process may use, at most one "
+                   "a robot); the results are the same with any number.")
 @runtime_options
 @click.option("--fail", "fail", multiple=True, metavar="ROBOT@TIME", callback=lambda ctx, param, value:
               tuple(failure_option(text) for text in value),
@@ -233,6 +235,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, runtime, groot_po
     from ..report import metrics_json, write_files
 
     scenario, project = load_project(scenario_path, command_path, palettes, warn=True, **overrides)
+    workers = workers or min(len(os.sched_getaffinity(0)), max(1, len(scenario.robots)))
     failures = known_failures(fail, scenario)
     inputs = run_inputs(scenario_path, scenario, command_path, palettes)
     if not no_images and shutil.which("dot") is None:

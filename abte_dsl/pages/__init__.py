@@ -196,7 +196,7 @@ def robot(folder: RunFolder, rid: str, outcome: dict, tasks: RobotTasks, colour:
              ("won", escape(" ".join(tasks.won) or "none")), ("done in time", escape(" ".join(tasks.in_time) or "none")),
              ("late", escape(" ".join(tasks.late) or "none")), ("not done", escape(" ".join(tasks.not_done) or "none")),
              ("stopped", escape(STOPS.get(outcome["stop"], outcome["stop"]))),
-             ("clock", f"{outcome['clock']:.2f} time"), ("distance", f"{outcome['distance']:.0f} steps"),
+             ("clock", f"{outcome['clock']:.2f} s"), ("distance", f"{outcome['distance']:.0f} steps"),
              ("ticks", f"{outcome['ticks']}"), ("energy left", f"{outcome['energy']:.0f}")]
     if fitness is not None:
         facts.append(("GE fitness", f"{fitness:.2f}"))

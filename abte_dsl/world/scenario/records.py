@@ -194,6 +194,12 @@ class Scenario:
     elements: tuple[tuple[str, tuple], ...] = ()  # (a plugin element's tag, its records in file order)
 
     def robot(self, robot_id: str) -> Robot:
+        """The robot ``robot_id``; a robot type's name is refused with the robots of that type."""
+        if robot_id not in {r.id for r in self.robots} and robot_id in {t.name for t in self.robot_types}:
+            ids = [r.id for r in self.robots if r.type.name == robot_id]
+            listed = f"its robots: {', '.join(ids)}" if ids else "the team has no robot of it"
+            raise ScenarioError(f"'{robot_id}' is a robot type, not a robot", Position(self.path),
+                                f"{listed}; name a robot")
         return _lookup(self.robots, robot_id, "robot", self.path)
 
     def task(self, task_id: str) -> Task:
