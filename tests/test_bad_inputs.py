@@ -290,6 +290,16 @@ def test_a_scenario_in_another_encoding_is_read_as_a_scenario(tmp_path, encoding
     assert status == 2 and "t.xml:2:1: document type declarations are not allowed" in err, err
 
 
+def test_a_model_holding_an_element_named_beyond_the_bmp_is_kept_as_written(tmp_path):
+    (tmp_path / "t.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Lamp/></BehaviorTree>'
+                                    '<TreeNodesModel><Action ID="Lamp"><🚧>x</🚧></Action></TreeNodesModel></root>',
+                                    encoding="utf-8")
+    status, err = check(tmp_path / "t.xml")
+    assert status == 0 and "<🚧> is not a port in the model of <Lamp>" in err, err
+    result = CliRunner().invoke(main, ["fmt", str(tmp_path / "t.xml")])
+    assert result.exit_code == 0 and "<🚧>x</🚧>" in result.stdout, result.output
+
+
 def test_a_walled_in_task_is_a_warning(tmp_path):
     text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
     walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'

@@ -1,11 +1,13 @@
 """Fuzzing: every shipped tree, grammar and scenario, mutated by a seeded mutator, through the commands.
 
 Each case takes one shipped file and one mutation (truncation, byte flips, an attribute deleted or
-duplicated, a huge or non-finite number, a control character, a byte-order mark, UTF-16), writes the
+duplicated, a huge or non-finite number, a control character, a byte-order mark, UTF-16 or UTF-32, an
+element named beyond the BMP, a number in another script's digits, a grammar that makes no XML), writes the
 mutant beside the original in a copy of the project (so relative paths and the palette still resolve),
 and runs in-process ``check``, then ``fmt`` (trees), ``grammar check`` (grammars) or a tiny ``run``
 (mutants of ``scenarios/tiny.xml``). Every command must end with exit 0 or 2, never a traceback, within a
-per-case deadline; and what ``check`` accepts, the next command accepts.
+per-case deadline; what ``check`` accepts, the next command accepts, and a scenario ``check`` refuses,
+``run`` refuses before any work.
 
 The suite runs a few hundred cases; ``pytest --long`` runs thousands (and a run for every accepted
 scenario mutant, not only the first few).
@@ -94,8 +96,42 @@ def utf16(data: bytes, rng: random.Random) -> bytes:
     return data.decode("utf-8", "replace").encode(rng.choice(["utf-16", "utf-16-le", "utf-16-be"]))
 
 
+def utf32(data: bytes, rng: random.Random) -> bytes:
+    return data.decode("utf-8", "replace").encode(rng.choice(["utf-32", "utf-32-le", "utf-32-be"]))
+
+
+TAG = re.compile(rb"<([A-Za-z_][\w.-]*)")
+
+
+def beyond_bmp_name(data: bytes, rng: random.Random) -> bytes:
+    """An element (every start and end tag of that name), or a grammar's tag, renamed beyond the BMP."""
+    names = sorted({m.group(1) for m in TAG.finditer(data)})
+    if not names:
+        return data
+    name, new = rng.choice(names), rng.choice(["🚧", "𝔖equence", "Move𐀀", "😀😀"]).encode()
+    return re.sub(rb"(</?)" + re.escape(name) + rb"(?=[\s/>])", lambda m: m.group(1) + new, data)
+
+
+def unicode_digits(data: bytes, rng: random.Random) -> bytes:
+    """A number's digits in another script (int() and float() would read them), in an XML file: in a
+    grammar a digit is only text of its terminals, which a string-match grammar may hold."""
+    if b"::=" in data:
+        return data
+    zero = rng.choice([0x660, 0xFF10, 0x966, 0x1D7CE])  # Arabic-Indic, fullwidth, Devanagari, mathematical bold
+    return _replace_one(NUMBER, data, rng, lambda n: re.sub(
+        rb"\d", lambda d: chr(zero + int(d.group())).encode(), n))
+
+
+def no_xml_grammar(data: bytes, rng: random.Random) -> bytes:
+    """A grammar whose terminals hold no XML (a grammar for another problem), or a scenario that names one."""
+    if b"::=" in data:
+        return re.sub(rb'"(?:[^"\\]|\\.)*"', b'"x"', data)
+    other = rng.choice([b"string_match.bnf", b"symbolic_regression.bnf", b"boolean.bnf"])
+    return re.sub(rb'grammar="[^"]*"', b'grammar="../tests/grammars/' + other + b'"', data)
+
+
 MUTATIONS = (truncate, flip_bytes, delete_attribute, duplicate_attribute, huge_number, non_finite,
-             control_character, byte_order_mark, utf16)
+             control_character, byte_order_mark, utf16, utf32, beyond_bmp_name, unicode_digits, no_xml_grammar)
 
 
 def mutant(case: int) -> tuple[Path, str, bytes]:
@@ -165,6 +201,10 @@ def test_mutant(case: int, project: Path, runs_left: list[int]):
     elif source.name == "tiny.xml" and accepted and runs_left[0] > 0:
         runs_left[0] -= 1
         later = invoke("run", str(path), "--out", str(project / f"out-{case}"), "--no-images")
+    elif source.name == "tiny.xml" and not accepted:  # what check refuses, run refuses before any work
+        later = invoke("run", str(path), "--out", str(project / f"out-{case}"), "--no-images")
+        assert later.exit_code == 2 and not (project / f"out-{case}").exists(), f"{how} of {source}: {later.stderr}"
+        return
     else:
         return
     assert later.exit_code == 0 or not accepted, f"{how} of {source}: check accepts it, then:\n{later.stderr}"

@@ -9,6 +9,7 @@ palette and BT.CPP files carry after their trees.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping
+from copy import deepcopy
 from dataclasses import dataclass, field
 
 from lxml import etree
@@ -232,7 +233,8 @@ def model_from_element(child: etree._Element, source, warnings: list[str] | None
 
 def _unindented(elem) -> str:
     """The element as XML without the blank text between its elements (written again, it is indented anew)."""
-    copy = etree.fromstring(etree.tostring(elem, with_tail=False))
+    copy = deepcopy(elem)  # not a round trip through bytes: lxml writes a name beyond the BMP as &#...;
+    copy.tail = None
     for e in copy.iter():
         e.text = e.text if e.text and e.text.strip() else None
         e.tail = e.tail if e.tail and e.tail.strip() else None
