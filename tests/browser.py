@@ -36,6 +36,37 @@ def open_page(page: Path, screenshot: Path, width: int = 1280) -> tuple[list[str
     return errors, [tuple(s) for s in sizes]
 
 
+# For each selector, the element under the mouse when it hovers over the first element matching it: the
+# text of the <title> a browser shows as its tooltip (the hovered element's own, or its group's)
+HOVERED = """sel => { const e = document.querySelector(sel); if (!e) return null;
+  const r = e.getBoundingClientRect(); const x = r.left + r.width / 2, y = r.top + r.height / 2;
+  let hit = document.elementFromPoint(x, y);
+  while (hit && !(hit.querySelector && hit.querySelector(':scope > title'))) hit = hit.parentElement;
+  return hit ? hit.querySelector(':scope > title').textContent : null; }"""
+HEADINGS = "els => els.map(e => [e.textContent, e.getBoundingClientRect().top + window.scrollY])"
+
+
+def hovers(page: Path, selectors: list[str], width: int = 1400) -> tuple[list[tuple[str, float]], list[str | None]]:
+    """The page's ``h2`` headings with their top on the page, and the tooltip under the mouse over the first
+    element of each selector (scrolled into view and hovered, as a reader would)."""
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=shutil.which("chromium"), args=["--no-sandbox"])
+        try:
+            tab = browser.new_page(viewport={"width": width, "height": 900})
+            tab.goto(page.resolve().as_uri(), wait_until="load")
+            headings = [tuple(h) for h in tab.eval_on_selector_all("h2", HEADINGS)]
+            tips = []
+            for selector in selectors:
+                tab.locator(selector).first.scroll_into_view_if_needed()
+                tab.locator(selector).first.hover(force=True)
+                tips.append(tab.evaluate(HOVERED, selector))
+        finally:
+            browser.close()
+    return headings, tips
+
+
 def main() -> None:
     """``abte run scenarios/disaster_rescue.xml --compare greedy`` into a temporary folder, then its
     report's screenshot into docs/report.png, in 256 colours (a page is mostly flat colour, so it reads

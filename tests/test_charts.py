@@ -69,9 +69,22 @@ def test_a_curve_has_a_point_per_generation_best_below_mean():
     assert [x for x, _ in best] == sorted(x for x, _ in best)
     assert all(b[1] > m[1] for b, m in zip(best, mean))  # lower fitness is drawn lower
     words = [t.text for t in ET.fromstring(chart).iter(f"{SVG}text")]
-    for word in ("generation", "fitness (lower is better)", "invalid individuals", "best", "mean (valid)", "invalids"):
+    for word in ("generation", "fitness (lower is better)", "best", "mean of the valid"):
         assert word in words
     assert "1000" in words  # a log axis: the decades are labelled
+
+
+def test_the_population_curve_draws_what_evolution_csv_holds_and_no_empty_axis():
+    rows = generations([900, 500, 100], [5000, 4000, 3000], [3, 1, 0])
+    for g, row in enumerate(rows):
+        row |= {"unique": str(20 - g), "size": str(11.5 + g), "cache_hits": "0"}
+    words = [t.text for t in ET.fromstring(plots.population_curve(rows, "#000")).iter(f"{SVG}text")]
+    assert {"distinct trees", "mean tree size (nodes)", "invalid individuals"} <= set(words)
+    assert "cache hits" not in words  # always 0 here
+    for row in rows:
+        row["invalids"] = "0"
+    words = [t.text for t in ET.fromstring(plots.population_curve(rows, "#000")).iter(f"{SVG}text")]
+    assert "invalid individuals" not in words and "distinct trees" in words
 
 
 def test_a_curve_leaves_out_what_it_cannot_draw():
@@ -87,7 +100,7 @@ def test_the_map_draws_every_task_once_filled_when_done_in_time(run_dir):
     folder = read_folder(run_dir)
     chart = ET.fromstring(plots.world_map(folder, plots.robot_colours(folder.team)))
     legend = {t.text for t in chart.iter(f"{SVG}text")}
-    markers = [m for m in chart if m.tag in (f"{SVG}circle", f"{SVG}polygon")]
+    markers = [m for m in chart.iter() if m.tag in (f"{SVG}circle", f"{SVG}polygon")]  # tasks in their hover groups
     tasks, done = folder.scenario["tasks"], sum(len(t.in_time) for t in robot_tasks(folder).values())
     shapes = len([e for e in legend if "done in time)" in e or "not done in time)" in e])
     assert len(markers) == len(tasks) + 1 + shapes + 1  # each task, the start, the legend's keys

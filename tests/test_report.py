@@ -119,7 +119,7 @@ def test_abte_report_rebuilds_the_page_abte_run_wrote(run_dir, tmp_path):
 def test_the_page_has_every_section(run_dir):
     out, _ = run_dir
     page = (out / "report.html").read_text()
-    for heading in ("Run", "Grammatical evolution", "Versions", "Time per stage", "Metrics", "World", "Timeline",
+    for heading in ("Run", "Grammatical evolution", "Versions", "Time per stage", "Results", "World", "Timeline",
                     "Robots"):
         assert heading in page
     assert "<th>abte</th><th>greedy</th>" in page  # the baseline side by side
@@ -153,7 +153,7 @@ def test_a_robot_that_fell_short_is_flagged_at_the_top(run_dir, tmp_path):
     assert result.exit_code == 0, result.output
     page = (folder / "report.html").read_text()
     robot = metrics["robots"][0]["id"]
-    assert page.index("fell short") < page.index("<h2>Metrics")
+    assert page.index("<h2 id='results'>") < page.index("fell short") < page.index("<h2 id='timeline'>")
     assert f"<a href='#robot-{robot}'>{robot}</a>" in page and "stopped: the root-tick limit" in page
 
 
@@ -180,3 +180,81 @@ def test_every_robot_has_its_own_colour():
         team = [f"R{i}" for i in range(size)]
         assert len(set(robot_colours(team).values())) == size
         assert robot_colours(team) == robot_colours(team)
+
+
+def test_every_robots_colour_reads_on_white():
+    """A contrast of at least 3:1 with the white page (WCAG's ratio for lines and marks) for every team size."""
+    from abte_dsl.pages.plots import contrast, robot_colours
+
+    for size in range(1, 46):
+        for colour in robot_colours([f"R{i}" for i in range(size)]).values():
+            assert contrast([int(colour[i:i + 2], 16) / 255 for i in (1, 3, 5)]) >= 3.0, (size, colour)
+
+
+# ------------------------------------------------------------------------------------- the page's order
+
+def test_the_page_leads_with_its_results_and_ends_with_its_settings_folded(run_dir):
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    order = [page.index(h) for h in ("<h2 id='results'>", "<h2 id='timeline'>", "<h2 id='world'>", "<h2>Robots",
+                                     "<h2>Settings")]
+    assert order == sorted(order)
+    assert page.index("High-priority coverage") < page.index("<h2 id='timeline'>")
+    assert page.index("<details id='settings'>") < page.index("<h3>Run</h3>") < page.index("<h3>Versions</h3>")
+
+
+def test_hovers_name_the_task_its_type_start_end_and_energy(run_dir):
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    bar = re.search(r"<title>task T1 \(Excavation\): work from (\d+\.\d\d) s to (\d+\.\d\d) s, energy (\d+\.\d)</title>",
+                    page)
+    assert bar, "no hover on T1's work bar"
+    task = re.search(r"<title>task T1 \(Excavation\) at \(14, 10\): R1-1 worked on it from "
+                     r"(\d+\.\d\d) s to (\d+\.\d\d) s, energy (\d+\.\d)</title>", page)
+    assert task and task.groups() == bar.groups()
+    assert re.search(r"<title>task T\d \(\w+\): travel from", page)
+
+
+def test_each_method_has_its_own_map_readable_at_1400_px(run_dir):
+    from abte_dsl.pages.plots import MAP
+
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    assert page.count("<div class='map'>") == 2  # abte and the greedy baseline
+    widths = [float(w) for w in re.findall(r"<div class='map'><svg[^>]*? width=\"([\d.]+)pt\"", page)]
+    assert len(widths) == 2 and all(MAP <= w and w * 4 / 3 <= 1200 for w in widths), widths  # the page's 1200 px
+
+
+def test_the_clock_is_in_seconds(run_dir):
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    assert re.search(r"clock</t[dh]><td[^>]*>\d+\.\d\d s<", page) and not re.search(r"\d time</td>", page)
+
+
+def test_a_method_that_executes_nothing_says_why(tmp_path):
+    """Robots with too little energy to afford a task: the page's sentence counts it from the run itself."""
+    out = tmp_path / "run"
+    result = CliRunner().invoke(main, ["run", "scenarios/tiny.xml", "--out", str(out), "--no-images", "--energy",
+                                       "0.001", "--compare", "greedy"])
+    assert result.exit_code == 0, result.output
+    page = (out / "report.html").read_text()
+    assert ("<p class='flag' id='nothing-abte'>abte executed no task: no robot moved; 4 of 4 tasks went to no "
+            "robot (none could afford them); every robot stopped (nothing left to claim).</p>") in page
+    assert "id='nothing-greedy'>greedy executed no task: no robot moved;" in page
+
+
+def test_the_reason_counts_geeses_random_injections():
+    from abte_dsl.pages import nothing_reason
+
+    metrics = {"distance": 0.0, "robots": [{"stop": "ticks"}] * 12,
+               "geese": {"genetic_steps": 228, "injections": 228}}
+    assert nothing_reason("geese", metrics) == ("geese executed no task: no robot moved; all 228 genetic steps were "
+                                                "random injections; every robot stopped (the root-tick limit).")
+
+
+def test_the_ge_curves_draw_what_evolution_csv_holds(run_dir):
+    out, _ = run_dir
+    page = (out / "report.html").read_text()
+    for words in ("best", "mean of the valid", "distinct trees", "mean tree size (nodes)", "cache hits"):
+        assert f">{words}</text>" in page, words
+    assert "invalid individuals" not in page  # none in this run: no axis for them

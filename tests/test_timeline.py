@@ -81,7 +81,7 @@ def test_a_failed_robots_bar_ends_at_its_failure(faulty):
 # ---------------------------------------------------------------------------------------------- the chart
 
 def section(page: str) -> str:
-    return page[page.index("<h2>Timeline</h2>"):page.index("<h2>", page.index("<h2>Timeline</h2>") + 1)]
+    return page[page.index("<h2 id='timeline'>Timeline</h2>"):page.index("<h2", page.index("<h2 id='timeline'>") + 1)]
 
 
 def charts(page: str) -> list[ET.Element]:
@@ -110,9 +110,9 @@ def group(span: Span) -> str:
     return "-".join(filter(None, (span.robot, span.activity, "late" if span.late else "", span.type)))
 
 
-def test_the_section_follows_the_map_with_a_caption_and_units(compared):
+def test_the_section_follows_the_results_with_a_caption_and_units(compared):
     page = (compared / "report.html").read_text()
-    assert page.index("<h2>World") < page.index("<h2>Timeline") < page.index("<h2>Command layer")
+    assert page.index("<h2 id='results'>") < page.index("<h2 id='timeline'>") < page.index("<h2 id='world'>")
     text = section(page)
     assert "simulated seconds" in text and "time limits τ" in text
     assert "<h3>abte</h3>" in text and "<h3>greedy</h3>" in text  # each method its own chart
@@ -185,4 +185,4 @@ def test_a_trace_without_typed_events_gets_no_timeline(compared, tmp_path):
     assert result.exit_code == 0, result.output
     page = (folder / "report.html").read_text()
     assert "No timeline: this folder's trace is from before the events' typed columns" in page
-    assert "gantt-" not in page and "<h2>World</h2>" in page
+    assert "gantt-" not in page and "<h2 id='world'>World</h2>" in page

@@ -2,10 +2,11 @@
 folder's files alone, so :func:`report_html` of the same folder is the same page, and ``abte report DIR``
 gives an old run the current one.
 
-Top to bottom: what was run (settings, versions, seed, timings, every file of the folder), the robots
-that failed, the metrics (beside the baselines' in ``compare/``), the world map, the team's timeline (one
-per method), the command layer once, then one card per robot: its tasks and how each ended, why it
-stopped, its GE curve and its evolved subtree.
+Top to bottom: the headline (the metrics, beside the baselines' in ``compare/``), a sentence for a method
+that executed nothing, the robots that failed, the team's timeline and the world map (one each per
+method; hovering over a bar or a task shows its task, type, start, end and energy), the command layer
+once, then one card per robot: its tasks and how each ended, why it stopped, its GE curve and its evolved
+subtree. What was run (settings, versions, timings, every file of the folder) comes last, folded.
 
 It reads files, not results, so it may import only :mod:`abte_dsl.bt` (to read and draw the trees),
 :mod:`abte_dsl.world.events` (the trace's records) and :mod:`abte_dsl.errors`; :mod:`abte_dsl.report`
@@ -14,6 +15,7 @@ and the command line import it.
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterable
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from html import escape
@@ -47,9 +49,9 @@ def report_html(path: str | Path, also: Iterable[str] = ()) -> str:
     pool = ThreadPoolExecutor(1)  # dot, while this thread builds the rest
     try:
         drawn = tree_drawings(folder, pool)
-        body = [f"<h1>{escape(title)}</h1>", header(folder, also), flags(folder, tasks), metrics(folder),
-                world(folder, colours), gantt(folder, colours), command(folder, drawn),
-                robots(folder, tasks, colours, drawn)]
+        body = [f"<h1>{escape(title)}</h1>", header(folder), metrics(folder), executed_nothing(folder),
+                flags(folder, tasks), gantt(folder, colours), world(folder, colours), command(folder, drawn),
+                robots(folder, tasks, colours, drawn), run_settings(folder, also)]
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{escape(title)}</title>'
@@ -65,13 +67,19 @@ def table(rows, head=()) -> str:
 
 # ---------------------------------------------------------------------------------------------- header
 
-def header(folder: RunFolder, also: Iterable[str] = ()) -> str:
-    scenario = folder.scenario
+def header(folder: RunFolder) -> str:
+    """The line under the title: team, tasks, seed, method; a folder without run.json says what it lacks."""
     lines = [f"<p>{len(folder.team)} robots, {folder.metrics['tasks_total']} tasks, seed {folder.metrics['seed']}, "
              f"method <b>{escape(folder.method)}</b>.</p>"]
     if not folder.run:
         lines.append("<p class='flag'>This folder has no run.json (made before it existed): its settings, "
                      "versions and map are not recorded; rerun to get them.</p>")
+    return "\n".join(lines)
+
+
+def run_settings(folder: RunFolder, also: Iterable[str] = ()) -> str:
+    """The page's end, folded: the settings, versions, time per stage and every file of the folder."""
+    scenario = folder.scenario
     blocks = [f"<div><h3>{name}</h3>{table(rows)}</div>" for name, rows in settings(folder).items()] if scenario else []
     if folder.run.get("versions"):
         blocks.append(f"<div><h3>Versions</h3>{table((escape(k), escape(v)) for k, v in folder.run['versions'].items())}</div>")
@@ -81,8 +89,9 @@ def header(folder: RunFolder, also: Iterable[str] = ()) -> str:
             + [("total", f"{sum(folder.timings.values()):.2f} s")]) + "</div>")
     links = "".join(f'<li><a href="{escape(f)}">{escape(f)}</a></li>' for f in sorted({*files(folder), *also})
                     if f != "report.html")
-    return "\n".join(lines + [f"<div class='settings'>{''.join(blocks)}</div>",
-                              f"<details><summary>Files of this run</summary><ul class='files'>{links}</ul></details>"])
+    return ("<h2>Settings</h2><details id='settings'><summary>Settings, versions and time per stage</summary>"
+            f"<div class='settings'>{''.join(blocks)}</div></details>"
+            f"<details><summary>Files of this run</summary><ul class='files'>{links}</ul></details>")
 
 
 def settings(folder: RunFolder) -> dict[str, list[tuple[str, str]]]:
@@ -119,6 +128,34 @@ def flags(folder: RunFolder, tasks: dict[str, RobotTasks]) -> str:
     return f"<div class='flag'><b>{who} fell short</b><ul>{items}{extra}</ul></div>"
 
 
+def executed_nothing(folder: RunFolder) -> str:
+    """For each method whose robots executed no task, one sentence why, from the run's own counts."""
+    runs = {folder.method: folder} | dict(folder.compare)
+    said = [f"<p class='flag' id='nothing-{escape(m)}'>{escape(nothing_reason(m, f.metrics))}</p>"
+            for m, f in runs.items() if not f.metrics["tasks_accomplished"] and not f.metrics["tasks_timed_out"]]
+    return "\n".join(said)
+
+
+def nothing_reason(method: str, metrics: dict) -> str:
+    """"geese executed no task: no robot moved; all 228 genetic steps were random injections; every robot
+    stopped (the root-tick limit)." """
+    parts = ["no robot moved" if not metrics["distance"] else f"the team travelled {metrics['distance']:.0f} steps"]
+    unallocated = len(metrics.get("unallocated") or ())
+    if unallocated:
+        parts.append(f"{unallocated} of {metrics['tasks_total']} tasks went to no robot (none could afford them)")
+    geese = metrics.get("geese") or {}
+    steps, injections = geese.get("genetic_steps", 0), geese.get("injections", 0)
+    if steps:
+        parts.append(f"all {steps} genetic steps were random injections" if injections == steps else
+                     f"{injections} of {steps} genetic steps were random injections")
+    stops = Counter(STOPS.get(r["stop"], r["stop"]) for r in metrics["robots"])
+    if len(stops) == 1:
+        parts.append(f"every robot stopped ({next(iter(stops))})")
+    else:
+        parts.append("the robots stopped (" + ", ".join(f"{why}: {n}" for why, n in stops.most_common()) + ")")
+    return f"{method} executed no task: " + "; ".join(parts) + "."
+
+
 def metrics(folder: RunFolder) -> str:
     runs = {folder.method: folder} | {m: f for m, f in folder.compare.items()}
     head = ["metric", "unit", *(escape(m) for m in runs)]
@@ -126,14 +163,20 @@ def metrics(folder: RunFolder) -> str:
             for key, (name, unit) in METRICS.items()]
     note = ("<p>Beside it, the baselines on the same scenario and seed (their files are in "
             "<code>compare/</code>).</p>" if folder.compare else "")
-    return f"<h2>Metrics</h2>{note}{table(rows, head)}"
+    return f"<h2 id='results'>Results</h2>{note}{table(rows, head)}"
 
 
 def world(folder: RunFolder, colours: dict[str, str]) -> str:
+    """The world map, one per method (under ``--compare``), each task's hover saying who worked on it."""
     if not folder.scenario:
         return "<h2>World</h2><p>No map: this folder has no run.json.</p>"
-    return ("<h2>World</h2><p>Each robot's path in its colour (schematic between its way points); tasks by "
-            "type, filled when done in time.</p>" + f"<div>{plots.world_map(folder, colours)}</div>")
+    runs = [folder, *folder.compare.values()]
+    maps = [(f"<h3>{escape(f.method)}</h3>" if len(runs) > 1 else "")
+            + f"<div class='map'>{plots.world_map(f, colours, timeline.task_hovers(timeline.timeline(f)))}</div>"
+            for f in runs]
+    return ("<h2 id='world'>World</h2><p>Each robot's path in its colour (schematic between its way points); tasks by "
+            "type, filled when done in time; hover over a task for who worked on it, when and with what energy.</p>"
+            + "\n".join(maps))
 
 
 def gantt(folder: RunFolder, colours: dict[str, str]) -> str:
@@ -147,12 +190,12 @@ def gantt(folder: RunFolder, colours: dict[str, str]) -> str:
     charts = [(f"<h3>{escape(line.method)}</h3>" if len(runs) > 1 else "")
               + f"<div class='fit'>{timeline.gantt(line, end, fell_short(f), colours)}</div>"
               for f, line in zip(runs, lines)]
-    return ("<h2>Timeline</h2><p>What each robot did when, read from the trace's events: one row per robot in "
+    return ("<h2 id='timeline'>Timeline</h2><p>What each robot did when, read from the trace's events: one row per robot in "
             "team order (in red, those that fell short), time in simulated seconds (the robots' clocks). Travel is "
             "grey (hatched: a detour around an obstacle), work is in its task type's colour (cross-hatched red: "
             "done after the type's time limit τ), idle is the thin bar after a robot stopped while the team still "
             "worked; a stop is marked with its cause, and a robot stopped by a fault or out of energy has no bar "
-            "after it. The dashed red lines are the time limits τ."
+            "after it. The dashed red lines are the time limits τ. Hover over a bar for its task, start, end and energy."
             + (" Each method has its own chart, on the same time axis." if len(runs) > 1 else "")
             + "</p>" + "\n".join(charts))
 
@@ -208,4 +251,6 @@ def robot(folder: RunFolder, rid: str, outcome: dict, tasks: RobotTasks, colour:
 
 def _curve(folder: RunFolder, rid: str, colour: str) -> str:
     generations = folder.evolution.get(rid)
-    return f"<div>{plots.fitness_curve(generations, colour)}</div>" if generations else ""
+    if not generations:
+        return ""
+    return f"<div>{plots.fitness_curve(generations, colour)}{plots.population_curve(generations, colour)}</div>"

@@ -41,6 +41,14 @@ class Span:
     task: str = ""
     type: str = ""  # the task's type, for work
     late: bool = False  # work done after the task's time limit
+    energy: float = 0.0  # the energy it spent
+    about: str = ""  # the type of the task it was about (travel to it included), for the hover
+
+    def hover(self) -> str:
+        """What the bar's tooltip says: the task, its type, the span's start, end and energy."""
+        task = f"task {self.task} ({self.about})" if self.task else self.activity
+        return (f"{task}: {self.activity} {'late ' if self.late else ''}from {self.start:.2f} s to {self.end:.2f} s,"
+                f" energy {self.energy:.1f}")
 
 
 @dataclass(frozen=True)
@@ -77,12 +85,15 @@ def timeline(folder: RunFolder) -> Timeline:
     spans: dict[str, list[Span]] = {rid: [] for rid in team}
     marks: dict[str, list[Mark]] = {rid: [] for rid in team}
     clock = dict.fromkeys(team, 0.0)
+    energy = {r["id"]: float(r["type"]["energy"]) for r in folder.scenario.get("robots", ())}
     for e in events(folder):
+        spent = energy.get(e.robot, e.energy) - e.energy
         if e.kind in SPANS and e.time > clock[e.robot]:
             spans[e.robot].append(Span(e.robot, SPANS[e.kind], clock[e.robot], e.time, e.task,
                                        types.get(e.task, "") if e.kind in (Kind.ACCOMPLISH, Kind.LATE) else "",
-                                       e.kind is Kind.LATE))
+                                       e.kind is Kind.LATE, spent, types.get(e.task, "")))
         clock[e.robot] = max(clock[e.robot], e.time)
+        energy[e.robot] = e.energy
         if e.kind in MARKS:
             marks[e.robot].append(Mark(e.robot, e.kind, e.time, e.task, e.cause))
     end = max([float(folder.metrics.get("makespan", 0.0)), *clock.values()])
@@ -94,6 +105,13 @@ def timeline(folder: RunFolder) -> Timeline:
     order = tuple(dict.fromkeys([*(k["name"] for k in kinds), *sorted(set(types.values()))]))
     limits = {k["name"]: float(k["time_limit"]) for k in kinds if k.get("time_limit") is not None}
     return Timeline(folder.method, team, spans, marks, end, order, limits)
+
+
+def task_hovers(line: Timeline) -> dict[str, str]:
+    """Each task worked on: who, from when to when, with what energy (the map's hovers)."""
+    return {s.task: f"{s.robot} worked on it {'(late) ' if s.late else ''}from {s.start:.2f} s to {s.end:.2f} s, "
+                    f"energy {s.energy:.1f}"
+            for spans in line.spans.values() for s in spans if s.activity == "work" and s.task}
 
 
 def task_types(folder: RunFolder) -> dict[str, str]:
@@ -168,7 +186,7 @@ def _row(canvas: svg.Canvas, line: Timeline, rid: str, row: int, styles, scales)
             continue
         half = (0.1 if activity == "idle" else 0.3)
         top, bottom = y(row - half), y(row + half)
-        paths = "".join(_bar(x(s.start), x(s.end), top, bottom) for s in spans)
+        paths = "".join(_bar(x(s.start), x(s.end), top, bottom, s.hover()) for s in spans)
         gid = "-".join(filter(None, ("gantt", line.method, rid, activity, "late" if late else "", kind)))
         canvas.add("g", paths, id=gid, style=f"fill: {fill}; stroke: white; stroke-width: 0.6")
         if hatch:
@@ -178,9 +196,11 @@ def _row(canvas: svg.Canvas, line: Timeline, rid: str, row: int, styles, scales)
         _mark(canvas, mark, (x(mark.time), y(row), y(row - 0.3)), final=mark is stops[-1])
 
 
-def _bar(left: float, right: float, top: float, bottom: float) -> str:
+def _bar(left: float, right: float, top: float, bottom: float, hover: str = "") -> str:
+    """A bar; ``hover`` is its SVG ``<title>``, the tooltip a browser shows over it."""
     corners = ((left, top), (right, top), (right, bottom), (left, bottom))
-    return f'<path d="M {" L ".join(f"{svg.number(x)} {svg.number(y)}" for x, y in corners)} Z"/>'
+    d = f'M {" L ".join(f"{svg.number(x)} {svg.number(y)}" for x, y in corners)} Z'
+    return f'<path d="{d}"><title>{escape(hover)}</title></path>' if hover else f'<path d="{d}"/>'
 
 
 def _mark(canvas: svg.Canvas, mark: Mark, at: tuple[float, float, float], final: bool) -> None:
