@@ -19,6 +19,7 @@ import hashlib
 import io
 import json
 import math
+import textwrap
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -188,16 +189,21 @@ def format_row(metrics: Mapping, wall: float) -> dict:
     return row
 
 
+READABLE = "settings"  # settings.json's settings as read, for a reader; compared by the digests beside them
+
+
 def check_settings(path: Path, settings: Mapping, fresh: bool = False) -> None:
     """Record ``settings`` in ``path``, or refuse if the folder's rows were made with other ones (a
-    ``fresh`` folder, with no rows yet, takes the new settings)."""
+    ``fresh`` folder, with no rows yet, takes the new settings). The digests decide (the readable copy
+    under :data:`READABLE` holds paths, which may move with the project); the copy is rewritten."""
     if path.exists() and not fresh:
         old = read_settings(path)
-        changed = sorted(k for k in {*old, *settings} if old.get(k) != settings.get(k))
+        changed = sorted(k for k in {*old, *settings} if k != READABLE and old.get(k) != settings.get(k))
         if changed:
             raise AbteError(f"the results here were made with other inputs ({', '.join(changed)} changed)",
                             Position(str(path), 1, 1), "choose another --out folder, or delete this one")
-        return
+        if old.get(READABLE) == settings.get(READABLE):
+            return
     atomic.write_text(path, json.dumps(dict(settings), indent=2, sort_keys=True) + "\n")
 
 
@@ -268,17 +274,37 @@ def x_label(rows: Mapping[Cell, dict], exp: Experiment) -> str:
 
 
 def draw(ax, rows: Mapping[Cell, dict], exp: Experiment, metric: str) -> dict[str, str]:
-    """One panel: a line and a band per method; returns each method's colour."""
-    colours = {}
+    """One panel: a line and a band per method, the band's meaning in the legend; returns each method's
+    colour."""
+    colours, band = {}, band_meaning(rows, exp)
     for method, (xs, means, bands) in series(rows, exp, metric).items():
-        line, = ax.plot(xs, means, marker="o", markersize=3, label=method, color=COLOURS.get(method))
+        line, = ax.plot(xs, means, marker="o", markersize=3, label=f"{method}, mean", color=COLOURS.get(method))
         ax.fill_between(xs, [m - s for m, s in zip(means, bands)], [m + s for m, s in zip(means, bands)],
-                        color=line.get_color(), alpha=0.2)
+                        color=line.get_color(), alpha=0.2, label=f"{method}, {band}" if band else None)
         colours[method] = line.get_color()
     ax.set_xlabel(x_label(rows, exp))
-    ax.set_ylabel(LABELS.get(metric, metric) + (" ± σ over robots" if exp.band else ""))
+    ax.set_ylabel(textwrap.fill(LABELS.get(metric, metric), 34))
     ax.grid(alpha=0.3)
     return colours
+
+
+def band_meaning(rows: Mapping[Cell, dict], exp: Experiment) -> str | None:
+    """What a band spans, and over how many: "± σ over the 12 robots (mean over 3 seeds)", "± σ over 5
+    seeds"; None when there is no band (one seed, no robots' σ)."""
+    plotted = [c for c in rows if c.tasks in exp.tasks and c.groups in exp.groups]
+    seeds = len({c.seed for c in plotted})
+    if exp.band:
+        robots = sorted({ROBOTS_PER_GROUP * c.groups for c in plotted})
+        over = f"the {robots[0]} robots" if len(robots) == 1 else "the robots"
+        return f"± σ over {over}" + (f" (mean over {seeds} seeds)" if seeds > 1 else "")
+    return f"± σ over {seeds} seeds" if seeds > 1 else None
+
+
+def title(exp: Experiment) -> str:
+    """The figure's title in words: "Fig. 7: energy consumed by the number of tasks"."""
+    what = " and ".join(LABELS.get(m, m).split(" (")[0].split(",")[0] for m in exp.metrics)
+    words = f"{what[:1].upper()}{what[1:]} by the number of {'tasks' if exp.x == 'tasks' else 'robots'}"
+    return f"{exp.figure}: {words}" if exp.figure else words
 
 
 def paper_settings(rows: Mapping[Cell, dict], exp: Experiment) -> bool:
@@ -292,14 +318,18 @@ def mark_paper(ax, exp: Experiment, colours: Mapping[str, str]) -> None:
     for method, x, y in exp.paper:
         x = x if exp.x == "tasks" else ROBOTS_PER_GROUP * x
         ax.plot([x], [y], marker="x", color=colours.get(method, COLOURS.get(method, "black")), markersize=9,
-                mew=2, linestyle="none")
-        ax.annotate(f"paper {method}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+                mew=2, linestyle="none", label=f"{method}, the paper's value")
 
 
 def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path, paper: bool = True) -> list[Path]:
     """``<name>.png`` and ``<name>.svg``: one panel per metric, mean with a band per method, the paper's
     points marked when ``paper`` (the run used the paper's scenario and settings) and the plotted cells
     hold the paper's fixed value. The SVG is byte-stable (fixed hash salt, no date)."""
+    return save(figure(rows, exp, paper), out_dir, exp.name)
+
+
+def figure(rows: Mapping[Cell, dict], exp: Experiment, paper: bool = True):
+    """The figure :func:`plot` saves."""
     plt = pyplot()
     fig, axes = plt.subplots(1, len(exp.metrics), figsize=(6.4 * len(exp.metrics), 4.2), squeeze=False)
     for i, (ax, metric) in enumerate(zip(axes[0], exp.metrics)):
@@ -309,9 +339,9 @@ def plot(rows: Mapping[Cell, dict], exp: Experiment, out_dir: Path, paper: bool 
         if exp.ideal is not None:
             ax.axhline(exp.ideal, color="green", linestyle="--", label=f"ideal {exp.ideal:g} %")
         if ax.get_legend_handles_labels()[0]:
-            ax.legend()
-    fig.suptitle(f"{exp.figure}: {exp.name}" if exp.figure else exp.name)
-    return save(fig, out_dir, exp.name)
+            ax.legend(fontsize=8)
+    fig.suptitle(title(exp))
+    return fig
 
 
 def pyplot():
@@ -331,7 +361,8 @@ def save(fig, out_dir: Path, name: str) -> list[Path]:
     paths = [out_dir / f"{name}{suffix}" for suffix in (".png", ".svg")]
     for path in paths:
         buf = io.BytesIO()
-        fig.savefig(buf, format=path.suffix[1:], dpi=120, metadata={"Date": None} if path.suffix == ".svg" else None)
+        fig.savefig(buf, format=path.suffix[1:], dpi=120, bbox_inches="tight",  # no label cut at the edge
+                    metadata={"Date": None} if path.suffix == ".svg" else None)
         atomic.write_bytes(path, buf.getvalue())
     fig.clf()
     pyplot().close(fig)
@@ -408,9 +439,12 @@ class CellJob:
         scenario = self._grammar(read_scenario(self.scenario, plugins=self.plugins))
         files = {"scenario": self.scenario, "grammar": str(scenario.grammar), "command": self.command,
                  "greedy": self.greedy, **{f"palette{i}": p for i, p in enumerate(self.palettes, 1)}}
+        order = self.order or scenario.auction.order
+        readable = {"files": files, "order": order, "energy": self.energy,
+                    **{k: json.loads(json.dumps(asdict(getattr(scenario, k)), default=str)) for k in CONFIGS}}
         return {**{k: digest(Path(p).read_bytes()) if p else None for k, p in files.items()},
                 **{k: digest(repr(getattr(scenario, k)).encode()) for k in CONFIGS},
-                "order": self.order or scenario.auction.order, "energy": self.energy}
+                "order": order, "energy": self.energy, READABLE: readable}
 
 
     def _grammar(self, scenario):

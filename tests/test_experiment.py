@@ -341,7 +341,8 @@ def svg_of(tmp_path, rows, name, paper=True):
 
 def test_plots_label_from_the_data_and_title_with_the_figure(tmp_path):
     svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks")
-    assert "Fig. 8: coverage-vs-tasks" in svg and "tasks (12 robots)" in svg and "paper abte" in svg
+    assert "Fig. 8: High-priority coverage by the number of tasks" in svg and "tasks (12 robots)" in svg
+    assert "abte, the paper's value" in svg
     svg = svg_of(tmp_path, fig8_rows((12, 60), 2), "coverage-vs-tasks")  # 8 robots: not the paper's setting
     assert "tasks (8 robots)" in svg and "paper" not in svg
     svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks", paper=False)  # e.g. --energy 10000
@@ -370,7 +371,7 @@ def test_every_figure_plots_png_and_svg(tmp_path, monkeypatch):
         assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
         svg = ElementTree.parse(tmp_path / f"{name}.svg").getroot()
         assert svg.tag == "{http://www.w3.org/2000/svg}svg"
-        assert name in (tmp_path / f"{name}.svg").read_text()  # the title
+        assert experiment.title(EXPERIMENTS[name]) in (tmp_path / f"{name}.svg").read_text()  # the title
 
 
 # ----------------------------------------------------------------------------------- the doc's commands
@@ -545,3 +546,49 @@ def test_ctrl_c_stops_the_sweep_with_exit_130(tmp_path):
     assert f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes" in stderr
     assert "Traceback" not in stderr and "Aborted!" not in stderr
     parsed(out / "results.csv")
+
+
+# ------------------------------------------------------------------------------------ plots for a reader
+
+def swept(methods=("abte", "greedy"), seeds=(1, 2, 3)) -> dict:
+    """Rows of fake metrics for Fig. 6's cells (12 robots), every method and seed."""
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    return {c: experiment.format_row(fake_metrics(c), 0.1) for c in exp.cells(methods, seeds)}
+
+
+def test_the_plots_labels_stay_inside_the_figure_and_its_title_is_words():
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    fig = experiment.figure(swept(), exp)
+    fig.tight_layout()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        label = ax.yaxis.label.get_window_extent(renderer)
+        assert fig.bbox.y0 <= label.y0 and label.y1 <= fig.bbox.y1, (ax.get_ylabel(), label, fig.bbox)
+    words = fig._suptitle.get_text()
+    assert words.startswith(f"{exp.figure}: ") and exp.name not in words and "-vs-" not in words, words
+    experiment.pyplot().close(fig)
+
+
+def test_the_legend_says_what_the_band_spans_and_marks_the_papers_points():
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    fig = experiment.figure(swept(), exp)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "abte, ± σ over the 12 robots (mean over 3 seeds)" in labels and "abte, mean" in labels
+    assert any(label.endswith("the paper's value") for label in labels) == bool(exp.paper)
+    experiment.pyplot().close(fig)
+    coverage = EXPERIMENTS["coverage-vs-tasks"]
+    fig = experiment.figure(swept(), coverage)
+    assert "greedy, ± σ over 3 seeds" in fig.axes[0].get_legend_handles_labels()[1]
+    experiment.pyplot().close(fig)
+
+
+def test_settings_json_holds_the_settings_beside_their_digests(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    experiment_cli("coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--methods",
+                   "greedy", "--out", str(tmp_path / "out"))
+    recorded = json.loads((tmp_path / "out" / "settings.json").read_text())
+    readable = recorded["settings"]
+    assert readable["evolution"]["population"] == 20 and readable["evolution"]["generations"] == 10
+    assert readable["order"] == "priority" and readable["files"]["scenario"].endswith("scenarios/tiny.xml")
+    assert readable["fitness"]["alpha"] == 0.02
+    assert len(recorded["evolution"]) == 16  # the digest the resumption compares
