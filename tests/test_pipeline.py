@@ -51,7 +51,8 @@ def test_every_output_exists_and_is_valid(serial, palette):
     assert (serial / "trace.csv").read_text().startswith("time,robot,node,status,event,kind,")
     assert (serial / "evolution.csv").read_text().startswith("robot,generation,best,")
     report = (serial / "report.html").read_text()
-    assert "<svg" in report and all(f"<h2>{h}</h2>" in report for h in ("Metrics", "World", "Robots"))  # map: svg
+    assert "<svg" in report and all(h in report for h in ("<h2 id='results'>Results</h2>", "<h2 id='world'>World</h2>",
+                                                          "<h2>Robots</h2>"))  # map: svg
     assert not list(serial.parent.glob(".*partial*"))
 
 
