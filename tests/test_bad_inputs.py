@@ -137,12 +137,26 @@ COMMANDS = [["check"], ["fmt"], ["grammar", "check"], ["run", "--out", "never"],
 def test_special_files_are_refused_without_reading_them(tmp_path, command):
     fifo = tmp_path / "f.xml"
     os.mkfifo(fifo)
-    for path, kind in (("/dev/zero", "a character device"), (str(fifo), "a FIFO"), (str(tmp_path), "a folder")):
+    for path, kind in (("/dev/zero", "a character device"), (str(fifo), "a FIFO"), (str(tmp_path), "a folder"),
+                       ("/proc/self/environ", "a file of the system's /proc")):
         proc = subprocess.run([sys.executable, "-m", "abte_dsl", *command, path], capture_output=True, text=True,
                               timeout=60, cwd=tmp_path)
         assert proc.returncode == 2, proc.stderr
         assert f"{path}: not a regular file ({kind})" in proc.stderr or "is a directory" in proc.stderr, proc.stderr
         assert "Traceback" not in proc.stderr
+
+
+def test_an_error_quotes_a_short_printable_excerpt_of_a_file(tmp_path):
+    """A scenario's grammar may name any file: its error shows the first characters of it, escaped."""
+    secret = "TOKEN=" + "s3cr3t" * 20
+    (tmp_path / "notes.txt").write_text(secret + "\x1b[2J\nMORE=" + "x" * 100 + "\n")
+    scenario = (ROOT / "scenarios" / "tiny.xml").read_text()
+    (tmp_path / "s.xml").write_text(re.sub(r'grammar="[^"]*"', 'grammar="notes.txt"', scenario))
+    for args in (["check", str(tmp_path / "s.xml")], ["grammar", "check", str(tmp_path / "notes.txt")]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2
+        assert "found 'TOKEN=s3cr3ts3cr3ts3cr3ts3cr3ts…' (130 characters)" in result.stderr, result.stderr
+        assert secret not in result.stderr and "MORE" not in result.stderr and "\x1b" not in result.stderr
 
 
 def test_reading_stops_at_the_size_limit(tmp_path):
@@ -235,6 +249,57 @@ def test_a_scenario_shows_its_grammars_warnings(tmp_path):
     assert status == 0 and f"g.bnf:{line}:1: warning: rule <spare> is never used" in err, err
 
 
+@pytest.mark.parametrize("command", [["run", "--out", "o"], ["evolve", "--robot", "R1-1"], ["auction"],
+                                     ["experiment", "coverage-vs-tasks", "--out", "o", "--tasks-range", "4", "--scenario"]],
+                         ids=lambda c: c[0])
+def test_a_scenario_whose_grammar_makes_no_tree_is_refused_before_any_work(tmp_path, command):
+    """A grammar for another problem is a valid grammar, but a scenario cannot evolve trees with it: every
+    command that runs the scenario says so, as ``abte check`` does, before it starts."""
+    (tmp_path / "g.bnf").write_text("<root> ::= x | y <root>\n")
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/abte_template.bnf", "g.bnf")
+    (tmp_path / "s.xml").write_text(text)
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    assert CliRunner().invoke(main, ["grammar", "check", str(tmp_path / "g.bnf")]).exit_code == 0
+    proc = subprocess.run([sys.executable, "-m", "abte_dsl", *command, str(tmp_path / "s.xml")], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert f"{tmp_path / 'g.bnf'}: the grammar derives no behavior tree" in proc.stderr, proc.stderr
+    assert "evolving" not in proc.stderr and "malformed XML" not in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("encoding, declared", [("utf-16", True), ("utf-16-be", False), ("utf-32", True),
+                                               ("utf-8-sig", False)])
+def test_a_scenario_in_another_encoding_is_read_as_a_scenario(tmp_path, encoding, declared):
+    """The parser reads a UTF-16 or UTF-32 file by its byte-order mark (or its first '<'): ``abte check``
+    judges its kind from the same decoded text, not from raw bytes that no longer spell <scenario>."""
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    label = encoding.upper().removesuffix("-SIG").removesuffix("-BE")
+    text = text.replace("UTF-8", label) if declared else text.split("\n", 1)[1]
+    (tmp_path / "s.xml").write_bytes(text.encode(encoding))
+    (tmp_path / "trees").symlink_to(ROOT / "trees")
+    status, err = check(tmp_path / "s.xml")
+    assert status == 0 and "BT.CPP document" not in err, err
+    (tmp_path / "s.xml").write_bytes(text.replace('x="14"', 'x="99"').encode(encoding))
+    status, err = check(tmp_path / "s.xml")
+    line = 27 if declared else 26
+    assert status == 2 and f"s.xml:{line}:5: task 'T1' at (99, 10) lies outside the 20 x 20 map" in err, err
+    doctype = '<?xml version="1.0"?>\n<!DOCTYPE r [<!ENTITY a "aaaa">]>\n<root BTCPP_format="4"/>\n'
+    (tmp_path / "t.xml").write_bytes(doctype.encode(encoding))
+    status, err = check(tmp_path / "t.xml")
+    assert status == 2 and "t.xml:2:1: document type declarations are not allowed" in err, err
+
+
+def test_a_model_holding_an_element_named_beyond_the_bmp_is_kept_as_written(tmp_path):
+    (tmp_path / "t.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Lamp/></BehaviorTree>'
+                                    '<TreeNodesModel><Action ID="Lamp"><🚧>x</🚧></Action></TreeNodesModel></root>',
+                                    encoding="utf-8")
+    status, err = check(tmp_path / "t.xml")
+    assert status == 0 and "<🚧> is not a port in the model of <Lamp>" in err, err
+    result = CliRunner().invoke(main, ["fmt", str(tmp_path / "t.xml")])
+    assert result.exit_code == 0 and "<🚧>x</🚧>" in result.stdout, result.output
+
+
 def test_a_walled_in_task_is_a_warning(tmp_path):
     text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
     walls = "".join(f'<obstacle x_min="{a}" x_max="{b}" y_min="{c}" y_max="{d}"/>'
@@ -265,6 +330,50 @@ def test_options_are_checked_and_blamed_on_the_option(tmp_path, args, message):
     assert result.exit_code == 2 and message in result.stderr, result.stderr
     assert result.exception is None or isinstance(result.exception, SystemExit)
     assert not re.search(r"tiny\.xml:\d", result.stderr) and not (tmp_path / "o").exists()  # no line blamed
+
+
+DIGITS = {"arabic-indic": "١٢", "fullwidth": "１２", "devanagari": "१२"}  # int() and float() read each as 12
+
+
+@pytest.mark.parametrize("script", DIGITS)
+@pytest.mark.parametrize("command, option", [
+    (["run", "SCENARIO", "--out", "o"], "--energy"), (["run", "SCENARIO", "--out", "o"], "--tasks"),
+    (["run", "SCENARIO", "--out", "o"], "--seed"), (["run", "SCENARIO", "--out", "o"], "--workers"),
+    (["evolve", "SCENARIO", "--robot", "R1-1"], "--seed"), (["auction", "SCENARIO"], "--groups"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--seeds"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--tasks-range"),
+    (["experiment", "coverage-vs-tasks", "--scenario", "SCENARIO"], "--time-limit"),
+    (["grammar", "sample", "GRAMMAR"], "-n"), (["bound", "SCENARIO"], "--time-limit"),
+])
+def test_only_ascii_digits_are_numbers_in_options(tmp_path, monkeypatch, script, command, option):
+    monkeypatch.chdir(tmp_path)  # what a command given 12 would write lands here
+    paths = {"SCENARIO": str(ROOT / "scenarios" / "tiny.xml"), "GRAMMAR": str(ROOT / "grammars" / "abte_template.bnf")}
+    args = [paths.get(a, a) for a in command] + [option, DIGITS[script]]
+    result = CliRunner().invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert f"Invalid value for '{option}': '{DIGITS[script]}' is not a" in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("script", DIGITS)
+def test_only_ascii_digits_are_numbers_in_files(tmp_path, script):
+    """In a scenario (the schema's integers), a tree's ports, a --fail time and a results.csv row."""
+    digits = DIGITS[script]
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/", f"{ROOT}/grammars/")
+    (tmp_path / "s.xml").write_text(text.replace('x="14"', f'x="{digits}"'))
+    status, err = check(tmp_path / "s.xml")
+    assert status == 2 and f"<task> x: '{digits}' is not an integer" in err, err
+    (tmp_path / "t.xml").write_text(f'<root BTCPP_format="4"><BehaviorTree ID="M"><Repeat num_cycles="{digits}">'
+                                    '<AlwaysSuccess/></Repeat></BehaviorTree></root>')
+    status, err = check(tmp_path / "t.xml")
+    assert status == 2 and f'num_cycles="{digits}" is not a valid int' in err, err
+    result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--fail", f"R1-1@{digits}"])
+    assert result.exit_code == 2 and f"'{digits}' in 'R1-1@{digits}' is not a time" in result.stderr
+    from abte_dsl.experiment import COLUMNS, read_results
+
+    row = ["abte", digits, "3", "1", *["1.0"] * (len(COLUMNS) - 4)]
+    (tmp_path / "results.csv").write_text(",".join(COLUMNS) + "\n" + ",".join(row) + "\n")
+    with pytest.raises(AbteError, match=f"tasks is '{digits}', not a whole number >= 1"):
+        read_results(tmp_path / "results.csv", ("abte",))
 
 
 def test_the_limits_page_shows_what_abte_says(root, monkeypatch):

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +67,76 @@ def test_console_script_runs():
     proc = subprocess.run([sys.executable, "-m", "abte_dsl", "check", str(SHIPPED_TREES[0])],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip().endswith(": ok")
+
+
+# ------------------------------------------------------------------------------- outside a checkout
+
+def test_the_shipped_trees_are_the_projects():
+    from abte_dsl.cli.project import SHIPPED
+
+    for name in ("nodes.xml", "command.xml", "greedy.xml"):
+        assert (SHIPPED / "trees" / name).read_bytes() == (ROOT / "trees" / name).read_bytes(), name
+
+
+def test_a_scenario_outside_the_checkout_checks_and_runs(tmp_path):
+    """No trees/ above the scenario: the package's palette and command tree are used, from any folder."""
+    shutil.copy(ROOT / "grammars" / "abte_template.bnf", tmp_path / "g.bnf")
+    text = (ROOT / "scenarios" / "tiny.xml").read_text().replace("../grammars/abte_template.bnf", "g.bnf")
+    (tmp_path / "mine.xml").write_text(text)
+    (tmp_path / "t.xml").write_text('<root BTCPP_format="4"><BehaviorTree ID="M"><Sequence><MoveToTask/>'
+                                    '<ExecuteSearch/></Sequence></BehaviorTree></root>')
+    abte = [sys.executable, "-m", "abte_dsl"]
+    for args in (["check", "mine.xml", "t.xml"], ["run", "mine.xml", "--out", "o", "--no-images"],
+                 ["run", "mine.xml", "--out", "g", "--no-images", "--method", "greedy"]):
+        proc = subprocess.run([*abte, *args], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, (args, proc.stderr)
+    assert (tmp_path / "o" / "report.html").is_file() and (tmp_path / "g" / "metrics.json").is_file()
+
+
+def test_experiment_outside_a_checkout_names_the_option(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name, folder in (("coverage-vs-tasks", "scenarios/paper_tasks.xml"), ("dynamic", "scenarios folder")):
+        result = CliRunner().invoke(main, ["experiment", name])
+        assert result.exit_code == 2
+        assert result.stderr.startswith(f"--scenario: no {folder} in this folder or above it (pass --scenario FILE")
+        assert "<string>" not in result.stderr
+
+
+# ----------------------------------------------------------------------------------------------- words
+
+def test_the_readmes_command_table_lists_every_command():
+    from abte_dsl.cli import COMMANDS
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    listed = set(re.findall(r"^\| `abte ([a-z-]+)", readme, re.M))
+    assert listed == set(COMMANDS)
+
+
+def test_a_robot_type_given_for_a_robot_is_named_with_its_robots():
+    result = CliRunner().invoke(main, ["evolve", str(ROOT / "scenarios" / "tiny.xml"), "--robot", "R1"])
+    assert result.exit_code == 2
+    assert result.stderr.endswith("tiny.xml: 'R1' is a robot type, not a robot (its robots: R1-1; name a robot)\n")
+
+
+@pytest.mark.parametrize("command", ["run", "auction", "evolve", "experiment"])
+def test_the_order_choices_never_break_mid_word_at_80_columns(command):
+    result = CliRunner().invoke(main, [command, "--help"], terminal_width=80, env={"COLUMNS": "80"})
+    assert result.exit_code == 0
+    text = re.sub(r"[│\s]+", " ", result.output)
+    assert "Auction order: priority, listed, global, insertion (default: the scenario's)." in text
+    assert "insert ion" not in text and "inserti on" not in text
+
+
+def test_run_evolves_on_every_core_by_default(tmp_path, monkeypatch):
+    """The default --workers is the cores this process may use, at most one a robot (the results are the
+    same with any number: test_pipeline)."""
+    from abte_dsl import pipeline
+
+    seen = []
+    real = pipeline.run
+    monkeypatch.setattr(pipeline, "run", lambda scenario, project, options, progress=None:
+                        seen.append(options.workers) or real(scenario, project, options, progress))
+    result = CliRunner().invoke(main, ["run", str(ROOT / "scenarios" / "tiny.xml"), "--out", str(tmp_path / "o"),
+                                       "--no-images", "--no-btlog"])
+    assert result.exit_code == 0, result.output
+    assert seen == [min(len(os.sched_getaffinity(0)), 2)]

@@ -45,6 +45,21 @@ def failing_at_16(cell: Cell) -> dict:
     return fake_metrics(cell)
 
 
+def killing_once(marks: Path, cell: Cell) -> dict:
+    """Metrics, but the worker running cell 16 SIGKILLs itself the first time (a mark says it did)."""
+    mark = marks / f"{cell.tasks}-{cell.seed}"
+    if cell.tasks == 16 and not mark.exists():
+        mark.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(cell)
+
+
+def killing_always(cell: Cell) -> dict:
+    if cell.tasks == 16:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_metrics(cell)
+
+
 def without_wall(text: str) -> list[list[str]]:
     rows = list(csv.reader(io.StringIO(text)))
     wall = rows[0].index("wall_s")
@@ -131,6 +146,46 @@ def test_a_failing_cell_keeps_the_rows_finished_before_it(tmp_path):
     with pytest.raises(ValueError, match="cell 16 broke"):
         run_sweep(cells, failing_at_16, tmp_path / "results.csv")
     assert list(read_results(tmp_path / "results.csv")) == [cells[0]]
+
+
+def test_a_killed_worker_costs_its_cells_one_more_try(tmp_path):
+    from functools import partial
+
+    cells = [Cell("abte", t, 3, s) for t in (12, 16, 20) for s in (1, 2)]
+    rows = run_sweep(cells, partial(killing_once, tmp_path), tmp_path / "results.csv", workers=2)
+    assert sorted(rows) == cells and sorted(read_results(tmp_path / "results.csv")) == cells
+
+
+def test_a_cell_that_kills_its_worker_twice_is_named_and_the_others_are_kept(tmp_path):
+    cells = [Cell("abte", t, 3, 1) for t in (12, 16, 20)]
+    with pytest.raises(AbteError) as err:
+        run_sweep(cells, killing_always, tmp_path / "results.csv", workers=2)
+    assert str(err.value) == ("--workers: 1 cell not run: the worker process running it died, on every try "
+                              "(abte-16-3-1) (a worker killed by a signal or for lack of memory; the finished "
+                              "cells are in results.csv, and the same command runs the others again)")
+    assert sorted(read_results(tmp_path / "results.csv")) == [cells[0], cells[2]]
+
+
+def test_a_sweep_goes_on_after_a_worker_is_killed(tmp_path):
+    """``abte experiment --workers 2`` as a real process, one of its workers SIGKILLed from outside."""
+    out = tmp_path / "sweep"
+    args = [sys.executable, "-m", "abte_dsl", "experiment", "coverage-vs-tasks", "--tasks-range", "12:28:4",
+            "--methods", "abte", *TEMPLATE, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
+    deadline, killed = time.monotonic() + 60, None
+    while killed is None and proc.poll() is None and time.monotonic() < deadline:
+        workers = children.read_text().split() if children.exists() else []
+        if workers:
+            time.sleep(0.2)  # into a cell
+            killed = int(workers[0])
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.01)
+    _, err = proc.communicate(timeout=300)
+    assert killed is not None, "the sweep ended before a worker was seen"
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err and "BrokenProcessPool" not in err
+    assert [int(r["tasks"]) for r in parsed(out / "results.csv")] == [12, 16, 20, 24, 28]
 
 
 def test_rerun_skips_finished_cells(tmp_path):
@@ -286,7 +341,8 @@ def svg_of(tmp_path, rows, name, paper=True):
 
 def test_plots_label_from_the_data_and_title_with_the_figure(tmp_path):
     svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks")
-    assert "Fig. 8: coverage-vs-tasks" in svg and "tasks (12 robots)" in svg and "paper abte" in svg
+    assert "Fig. 8: High-priority coverage by the number of tasks" in svg and "tasks (12 robots)" in svg
+    assert "abte, the paper's value" in svg
     svg = svg_of(tmp_path, fig8_rows((12, 60), 2), "coverage-vs-tasks")  # 8 robots: not the paper's setting
     assert "tasks (8 robots)" in svg and "paper" not in svg
     svg = svg_of(tmp_path, fig8_rows((12, 60), 3), "coverage-vs-tasks", paper=False)  # e.g. --energy 10000
@@ -315,7 +371,7 @@ def test_every_figure_plots_png_and_svg(tmp_path, monkeypatch):
         assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
         svg = ElementTree.parse(tmp_path / f"{name}.svg").getroot()
         assert svg.tag == "{http://www.w3.org/2000/svg}svg"
-        assert name in (tmp_path / f"{name}.svg").read_text()  # the title
+        assert experiment.title(EXPERIMENTS[name]) in (tmp_path / f"{name}.svg").read_text()  # the title
 
 
 # ----------------------------------------------------------------------------------- the doc's commands
@@ -490,3 +546,49 @@ def test_ctrl_c_stops_the_sweep_with_exit_130(tmp_path):
     assert f"interrupted: finished cells are in {out / 'results.csv'}; the same command resumes" in stderr
     assert "Traceback" not in stderr and "Aborted!" not in stderr
     parsed(out / "results.csv")
+
+
+# ------------------------------------------------------------------------------------ plots for a reader
+
+def swept(methods=("abte", "greedy"), seeds=(1, 2, 3)) -> dict:
+    """Rows of fake metrics for Fig. 6's cells (12 robots), every method and seed."""
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    return {c: experiment.format_row(fake_metrics(c), 0.1) for c in exp.cells(methods, seeds)}
+
+
+def test_the_plots_labels_stay_inside_the_figure_and_its_title_is_words():
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    fig = experiment.figure(swept(), exp)
+    fig.tight_layout()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        label = ax.yaxis.label.get_window_extent(renderer)
+        assert fig.bbox.y0 <= label.y0 and label.y1 <= fig.bbox.y1, (ax.get_ylabel(), label, fig.bbox)
+    words = fig._suptitle.get_text()
+    assert words.startswith(f"{exp.figure}: ") and exp.name not in words and "-vs-" not in words, words
+    experiment.pyplot().close(fig)
+
+
+def test_the_legend_says_what_the_band_spans_and_marks_the_papers_points():
+    exp = EXPERIMENTS["energy-vs-tasks"]
+    fig = experiment.figure(swept(), exp)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert "abte, ± σ over the 12 robots (mean over 3 seeds)" in labels and "abte, mean" in labels
+    assert any(label.endswith("the paper's value") for label in labels) == bool(exp.paper)
+    experiment.pyplot().close(fig)
+    coverage = EXPERIMENTS["coverage-vs-tasks"]
+    fig = experiment.figure(swept(), coverage)
+    assert "greedy, ± σ over 3 seeds" in fig.axes[0].get_legend_handles_labels()[1]
+    experiment.pyplot().close(fig)
+
+
+def test_settings_json_holds_the_settings_beside_their_digests(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    experiment_cli("coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "2", "--methods",
+                   "greedy", "--out", str(tmp_path / "out"))
+    recorded = json.loads((tmp_path / "out" / "settings.json").read_text())
+    readable = recorded["settings"]
+    assert readable["evolution"]["population"] == 20 and readable["evolution"]["generations"] == 10
+    assert readable["order"] == "priority" and readable["files"]["scenario"].endswith("scenarios/tiny.xml")
+    assert readable["fitness"]["alpha"] == 0.02
+    assert len(recorded["evolution"]) == 16  # the digest the resumption compares

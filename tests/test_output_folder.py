@@ -171,6 +171,28 @@ def test_files_get_the_umask_mode(project):
     assert any(name.endswith((".svg", ".dot")) for name in modes)  # the drawings too
 
 
+def test_a_replaced_file_keeps_its_mode(project):
+    """``abte fmt g.xml -o g.xml`` of a private (0600) or group-writable (0664) file keeps it so."""
+    tree = project / "trees" / "command.xml"
+    for mode in (0o600, 0o664, 0o755):
+        tree.chmod(mode)
+        assert abte("fmt", str(tree), "-o", str(tree)).exit_code == 0
+        assert tree.stat().st_mode & 0o777 == mode
+
+
+def test_bound_never_replaces_an_allocation_json_it_was_not_told_to(project, monkeypatch):
+    pytest.importorskip("ortools")
+    monkeypatch.chdir(project)
+    (project / "allocation.json").write_text("mine")
+    result = CliRunner().invoke(main, ["bound", "scenarios/tiny.xml", "--time-limit", "5"])
+    assert result.exit_code == 2
+    assert result.stderr == ("allocation.json: allocation.json exists (pass -o allocation.json to replace it, "
+                             "or -o FILE to write elsewhere)\n")
+    assert (project / "allocation.json").read_text() == "mine"
+    assert abte("bound", "scenarios/tiny.xml", "--time-limit", "5", "-o", "allocation.json").exit_code == 0
+    assert (project / "allocation.json").read_text().startswith("{")
+
+
 # ---------------------------------------------------------------------------------------------- finding 4
 
 def dead_pid() -> int:
@@ -220,6 +242,43 @@ def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
     assert proc.returncode == status, err
     assert "interrupted: nothing was written to out" in err and "Traceback" not in err
     assert not (project / "out").exists() and leftovers(project) == []
+
+
+def test_a_second_run_on_a_folder_in_use_is_refused_and_the_first_is_kept(project):
+    """Two real ``abte run`` on one --out: the second is refused at once (the lock beside the folder), the
+    first finishes and its output is whole; neither shows a traceback, and the lock is gone after."""
+    run = [sys.executable, "-m", "abte_dsl", "run", "--out", "out", "--no-images", "--no-btlog"]
+    first = subprocess.Popen([*run, "scenarios/disaster_rescue.xml"], cwd=project, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (project / f".out.partial-{first.pid}").exists() and first.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    second = subprocess.run([*run, "scenarios/tiny.xml"], cwd=project, capture_output=True, text=True, timeout=60)
+    _, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    assert second.returncode == 2, second.stderr
+    assert (f"out: another run (process {first.pid}) is writing this output folder (wait for it to finish, "
+            "or choose another --out)") in second.stderr
+    assert "Traceback" not in second.stderr + err
+    assert (project / "out" / "report.html").is_file()
+    assert leftovers(project) == [] and not (project / ".out.lock").exists()
+
+
+def test_runs_started_together_on_one_folder_each_finish_or_are_refused(project):
+    """Four runs at once, again and again: each ends with its output swapped in or with the clear refusal,
+    never an OSError of two swaps crossing."""
+    run = [sys.executable, "-m", "abte_dsl", "run", "scenarios/tiny.xml", "--out", "out", "--no-images",
+           "--no-btlog", "--method", "greedy"]
+    for _ in range(2):
+        procs = [subprocess.Popen(run, cwd=project, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                 for _ in range(4)]
+        ends = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
+        for status, err in ends:
+            assert status == 0 or (status == 2 and "is writing this output folder" in err), err
+            assert "Traceback" not in err
+        assert any(status == 0 for status, _ in ends)
+        assert (project / "out" / "metrics.json").is_file() and leftovers(project) == []
+        assert not (project / ".out.lock").exists()
 
 
 def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:

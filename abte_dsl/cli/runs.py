@@ -8,6 +8,7 @@ are imported by the commands that run them, so defining the options imports only
 
 from __future__ import annotations
 
+import os
 import shutil
 import signal
 import sys
@@ -23,6 +24,7 @@ from ..world.options import Runtime, SimulationOptions
 from .project import (
     Finite,
     LazyChoice,
+    Whole,
     choice,
     command_option,
     find_upwards,
@@ -40,7 +42,7 @@ def runtime_options(command):
     """``--runtime/--groot/--tick-delay``: which runtime ticks the trees in the world, and Groot2."""
     command = click.option("--tick-delay", type=Finite(0, 60), default=0.0, metavar="SECONDS",
                            help="Pause after each root tick, so Groot2 can follow the run.")(command)
-    command = click.option("--groot", "groot_port", type=click.IntRange(1, 65534), metavar="PORT",
+    command = click.option("--groot", "groot_port", type=Whole(1, 65534), metavar="PORT",
                            help="Publish each robot's tree to Groot2 while it runs: team robot k on PORT+2k "
                                 "(and the port after it), on 127.0.0.1.")(command)
     return click.option("--runtime", type=choice(Runtime),
@@ -107,8 +109,8 @@ def simulate_command(scenario_path: str, trees_dir: str, tree_id: str | None, al
 
 # ---------------------------------------------------------------------------------------- the pipeline
 
-order_option = click.option("--order", type=choice(Order),
-                            help="Auction order (default: the scenario's).")
+order_option = click.option("--order", type=choice(Order), metavar="ORDER",  # the choices wrap in the help text
+                            help=f"Auction order: {', '.join(map(str, Order))} (default: the scenario's).")
 bids_option = click.option("--bids", is_flag=True,
                            help="Keep every bid of every round, not only its summary (winner, price, runner-up, "
                                 "how many bid): robots x tasks of them.")
@@ -163,7 +165,7 @@ def auction_command(scenario_path, order, as_json, bids, command_path, palettes,
 @click.argument("scenario_path", metavar="SCENARIO", type=click.Path(dir_okay=False))
 @click.option("--robot", "robot_id", required=True, help="The robot whose execution subtree to evolve.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the subtree here instead of stdout.")
-@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
+@click.option("--seed", type=Whole(), help="GE seed (default: the scenario's).")
 @click.option("--stats", type=click.Path(dir_okay=False), help="Per-generation records (.csv or .json).")
 @order_option
 @command_option
@@ -204,9 +206,10 @@ def evolve_command(scenario_path, robot_id, output, seed, stats, order, command_
               methods_option(ctx, param, value)[0],
               help="ABTE, or a baseline: greedy (nearest task, fixed tree), geese (GEESE: per-robot populations "
                    "evolved online), team-ge (one evolved tree for the team) or a plugin's method.")
-@click.option("--seed", type=int, help="GE seed (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True,
-              help="Processes evolving robots in parallel.")
+@click.option("--seed", type=Whole(), help="GE seed (default: the scenario's).")
+@click.option("--workers", type=Whole(1, 256),
+              help="Processes evolving robots in parallel (default: one a core this process may use, at most one "
+                   "a robot); the results are the same with any number.")
 @click.option("--scheduler", metavar="ADDR",
               help="Evolve the robots on the Dask cluster at this address (e.g. tcp://host:8786), or on a local "
                    "cluster of N processes made for the run (local:N); the results are those of a local run.")
@@ -237,6 +240,7 @@ def run_command(scenario_path, out_dir, method, seed, workers, scheduler, runtim
     from ..report import metrics_json, write_files
 
     scenario, project = load_project(scenario_path, command_path, palettes, warn=True, **overrides)
+    workers = workers or min(len(os.sched_getaffinity(0)), max(1, len(scenario.robots)))
     failures = known_failures(fail, scenario)
     inputs = run_inputs(scenario_path, scenario, command_path, palettes)
     if not no_images and shutil.which("dot") is None:
@@ -329,7 +333,9 @@ def failure_option(text: str) -> tuple[str, float]:
     try:
         value = float(time)
     except ValueError:
-        raise click.BadParameter(f"{time!r} in {text!r} is not a time ({hint})", param_hint="'--fail'") from None
+        value = None
+    if value is None or not time.isascii():  # float() reads every script's digits: '١٢' would be 12
+        raise click.BadParameter(f"{time!r} in {text!r} is not a time ({hint})", param_hint="'--fail'")
     if not math.isfinite(value) or value < 0:
         raise click.BadParameter(f"{time!r} in {text!r} must be a finite time >= 0 ({hint})",
                                  param_hint="'--fail'")
@@ -381,7 +387,7 @@ def experiment_names() -> list[str]:
 @click.option("--methods", callback=methods_option,
               help=f"Comma-separated methods (default: the figure's; {Method.ABTE},{Method.GREEDY} for the paper's, "
                    f"{','.join(BOUND_METHODS)} for coverage-bound).")
-@click.option("--seeds", type=click.IntRange(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
+@click.option("--seeds", type=Whole(1, 1000), default=1, show_default=True, help="Seeds 1..K per cell.")
 @click.option("--tasks-range", callback=range_option,
               help="Task counts, START:STOP[:STEP] or a,b,c (default: the figure's); "
                    "the groups sweep runs at the largest.")
@@ -390,7 +396,7 @@ def experiment_names() -> list[str]:
 @click.option("--energy", type=Finite(min=0, max=1e12, min_open=True), help="Every robot's E0 (default: the scenario's).")
 @click.option("--grammar", "grammar_path", type=click.Path(dir_okay=False),
               help="The GE's grammar (default: the scenario's).")
-@click.option("--workers", type=click.IntRange(1, 256), default=1, show_default=True, help="Local worker processes.")
+@click.option("--workers", type=Whole(1, 256), default=1, show_default=True, help="Local worker processes.")
 @click.option("--time-limit", type=Finite(min=0, max=1e6, min_open=True), default=60.0, show_default=True,
               metavar="SECONDS", help="The bound's solver time per cell.")
 @click.option("--scheduler", help="Run the cells on the Dask cluster at this address (e.g. tcp://host:8786).")
@@ -406,14 +412,15 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
 
     from .. import experiment
     from ..comparison import COMPARISONS
-    from ..world.scenario import read_scenario
+    from ..world.scenario import check_grammar_of, read_scenario
 
     if name in COMPARISONS:
         return compare_command(COMPARISONS[name], out_dir, scenario_path, methods, seeds, workers, scheduler, order,
                                command_path, palettes)
     scenario_path = scenario_path or find_upwards(".", "scenarios/paper_tasks.xml")
     if scenario_path is None:
-        raise AbteError("no scenarios/paper_tasks.xml here", hint="pass --scenario FILE")
+        raise AbteError("no scenarios/paper_tasks.xml in this folder or above it", Position("--scenario"),
+                        "pass --scenario FILE, or run in a checkout of the project, which holds the paper's")
     palette_files, command, greedy = project_paths(scenario_path, command_path, palettes)
     absolute = lambda p: str(Path(p).resolve())
     job = experiment.CellJob(absolute(scenario_path), tuple(map(absolute, palette_files)), absolute(command),
@@ -427,12 +434,9 @@ def experiment_command(name, out_dir, scenario_path, methods, seeds, tasks_range
         chosen = [replace(e, groups=groups_range) if e.x == "groups" else e for e in chosen]
     cells = sorted({c for e in chosen for c in e.cells(methods, range(1, seeds + 1))})
     # Bad input shows here, once, as exit 2, rather than as a failure in every worker.
-    read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells), energy=energy,
-                  plugins=plugins())
-    if grammar_path:
-        from ..ge.grammar import read_grammar
-
-        read_grammar(grammar_path)
+    scenario = read_scenario(scenario_path, tasks=max(c.tasks for c in cells), groups=max(c.groups for c in cells),
+                             energy=energy, plugins=plugins())
+    check_grammar_of(scenario, load_palette(palettes, scenario_path) | scenario.plugins.models(), grammar_path)
     out = Path(out_dir)
     try:
         with sweep_progress(console(stderr=True), len(cells)) as progress:
@@ -452,16 +456,19 @@ def compare_command(comparison, out_dir, scenario_path, methods, seeds, workers,
     Its scenarios are the nearest ``scenarios/`` folder's (or ``--scenario``'s folder's)."""
     from .. import comparison as compare
     from ..experiment import CellJob
-    from ..world.scenario import read_scenario
+    from ..world.scenario import check_grammar_of, read_scenario
 
     folder = Path(scenario_path).parent if scenario_path else find_upwards(".", "scenarios")
     if folder is None:
-        raise AbteError("no scenarios folder here", hint="pass --scenario FILE in the folder of the comparison's")
+        raise AbteError("no scenarios folder in this folder or above it", Position("--scenario"),
+                        "pass --scenario FILE in the folder of the comparison's scenarios, or run in a checkout "
+                        "of the project")
     absolute = lambda p: str(Path(p).resolve())
     jobs, cells = {}, {}
     for name, own in comparison.scenarios:
         path = Path(folder) / name
         scenario = read_scenario(path, plugins=plugins())  # bad input shows here, once, as exit 2
+        check_grammar_of(scenario, load_palette(palettes, path) | scenario.plugins.models())
         if scenario.groups is None:
             raise AbteError("a comparison's scenario generates its team", Position(str(path)),
                             'write <team groups="G"/>: each cell reads the scenario with its tasks and groups')

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from ...bt.nodes import check_name
 from ...bt.xmlsafe import Source, read_xml
-from ...errors import AbteError, GrammarError, Position, ScenarioError, did_you_mean, raise_all, raises
+from ...atomic import refusal
+from ...errors import AbteError, GrammarError, Position, ScenarioError, did_you_mean, excerpt, raise_all, raises
 from ...ge.evolution import EvolutionConfig
 from ...plugins import Element, Plugin, PluginError, Plugins
 from .limits import (
@@ -81,7 +82,7 @@ def check_file(path: str | Path, palette=None, plugins: Plugins | None = None) -
     scenario, warnings = _Reader(read_xml(path), plugins or Plugins()).scenario(None, None, None)
     if palette is not None:
         palette = palette | scenario.plugins.models()
-    warnings += _check_grammar(scenario, palette)
+    warnings += check_grammar_of(scenario, palette)
     if palette is not None:
         for t in scenario.task_types:
             missing = [n for n in (f"Is{t.name}", f"Execute{t.name}") if n not in palette]
@@ -91,13 +92,18 @@ def check_file(path: str | Path, palette=None, plugins: Plugins | None = None) -
     return warnings
 
 
-def _check_grammar(scenario: Scenario, palette) -> list[str]:
+def check_grammar_of(scenario: Scenario, palette, path: str | Path | None = None) -> list[str]:
+    """The scenario's grammar (or the one at ``path`` that replaces it) checked as an execution grammar:
+    one that derives behavior trees of ``palette``'s nodes within the evolution's depth bounds. Its
+    warnings; raises :class:`GrammarError`. A grammar for another problem (a string match) passes
+    ``abte grammar check`` but no scenario can evolve with it, so every command that runs a scenario
+    calls this before any work."""
     from ...ge.grammar import check_grammar, read_grammar
 
-    grammar = read_grammar(scenario.grammar)
+    grammar = read_grammar(path or scenario.grammar)
     if not grammar.is_tree:
         raise GrammarError("the grammar derives no behavior tree (none of its terminals holds an XML tag)",
-                           Position(str(scenario.grammar)),
+                           Position(str(path or scenario.grammar)),
                            'an execution grammar writes "<Sequence>" … "</Sequence>"')
     return check_grammar(grammar, palette, scenario.evolution.max_derivation_depth, scenario.evolution.max_tree_depth)
 
@@ -228,7 +234,7 @@ class _Reader:
         name = elem.get(attr)
         bad = [c for c in name if unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp")]
         if bad:
-            raise ScenarioError(f"{what} {name!r} contains the control character {bad[0]!r}", self.src.pos(elem, attr),
+            raise ScenarioError(f"{what} {excerpt(name)} contains the control character {bad[0]!r}", self.src.pos(elem, attr),
                                 "names are printable text")
         check_name(name, what, self.src.pos(elem, attr))
         return name
@@ -423,14 +429,19 @@ class _Reader:
                              self.number(elem, "reply_timeout", d.reply_timeout, rule="positive", what="auction "))
 
     def grammar(self, elem) -> Path:
+        """The grammar file's path: a regular file (never a folder, a device or a file of /proc)."""
+        named, where = excerpt(elem.get("grammar"), 160), self.src.pos(elem, "grammar")
         try:
             grammar = (self.folder / elem.get("grammar")).resolve()
-            found = grammar.is_file()
+            found = grammar.exists()
         except (OSError, ValueError):
             found = False
         if not found:
-            raise ScenarioError(f"grammar file '{elem.get('grammar')}' does not exist", self.src.pos(elem, "grammar"),
+            raise ScenarioError(f"grammar file {named} does not exist", where,
                                 "a relative path is resolved against the scenario file's folder")
+        refused = refusal(grammar)
+        if refused:
+            raise ScenarioError(f"grammar file {named} is {refused}", where, "name a grammar file (.bnf)")
         return grammar
 
     def evolution(self, elem) -> EvolutionConfig:
