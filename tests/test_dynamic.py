@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 import abte_dsl as abte
 from abte_dsl.ge.mapping import sample
+from abte_dsl.ge.search import random_search
 from abte_dsl.world.rescue import world_tasks
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -154,6 +155,61 @@ def test_the_fitness_is_the_mean_over_its_futures(world):
     assert fitness.evaluate_phenotype(xml).fitness == pytest.approx(fitness(xml))
     found = abte.Fitness(scenario, "R4-1", ["T4"], palette=palette, config=replace(scenario.fitness, terms=()))
     assert fitness(xml) == pytest.approx(found(xml) - 5000)  # V1 found in every future: the term's reward
+
+
+class Watched(abte.Fitness):
+    """The real fitness, which notes the futures of each tree it scores."""
+
+    def __call__(self, phenotype: str) -> float:
+        self.calls.append((phenotype, self.futures))
+        return super().__call__(phenotype)
+
+
+def test_each_generation_scores_its_trees_and_its_elite_in_futures_of_its_own(world):
+    scenario, palette = with_charging(world)
+    fitness = Watched(scenario, "R4-1", ["T4"], palette=palette)
+    fitness.calls = []
+    config = replace(scenario.evolution, population=8, generations=3, seed=2)
+    run = abte.evolve(DYNAMIC, fitness, config)
+    by_generation = {}
+    for phenotype, futures in fitness.calls:
+        by_generation.setdefault(futures, []).append(phenotype)
+    assert list(by_generation) == [("1:R4-1:0", "1:R4-1:1", "1:R4-1:2")] + [
+        tuple(f"1:R4-1:{g}:{k}" for k in range(3)) for g in (1, 2, 3)]
+    assert [len(trees) for trees in by_generation.values()] == [8, 8, 8, 8]  # each generation scores 8, its elite too
+    assert [h.evaluations for h in run.history] == [8, 8, 8, 8]
+    generations = list(by_generation.items())
+    for (futures, trees), (_, after) in zip(generations, generations[1:]):
+        values = fitness_of(fitness, trees, futures)
+        assert any(tree in after for value, tree in zip(values, trees) if value == min(values))  # the elite, again
+    assert run.best.fitness == pytest.approx(fitness(run.best.phenotype))  # the last generation's futures
+
+
+def with_charging(world):
+    """The tiny dynamic world with the example's chargers' leaves, which the dynamic grammar has."""
+    scenario, palette = world
+    plugins = scenario.plugins | charging()
+    return replace(scenario, plugins=plugins), palette | plugins.models()
+
+
+def fitness_of(fitness: abte.Fitness, trees: list[str], futures: tuple[str, ...]) -> list[float]:
+    fitness.futures, kept = futures, fitness.futures
+    values = [abte.Fitness.__call__(fitness, tree) for tree in trees]
+    fitness.futures = kept
+    return values
+
+
+def test_a_world_of_one_future_keeps_it_and_random_search_keeps_the_first(world):
+    scenario, palette = with_charging(world)
+    once = replace(scenario, evolution=replace(scenario.evolution, futures=1))
+    fitness = Watched(once, "R4-1", ["T4"], palette=palette)
+    fitness.calls = []
+    abte.evolve(DYNAMIC, fitness, replace(once.evolution, population=6, generations=2))
+    assert not fitness.redraws and {futures for _, futures in fitness.calls} == {("1:R4-1:0",)}
+    fitness = Watched(scenario, "R4-1", ["T4"], palette=palette)
+    fitness.calls = []
+    random_search(DYNAMIC, fitness, replace(scenario.evolution, population=6, generations=2))
+    assert fitness.redraws and {futures for _, futures in fitness.calls} == {("1:R4-1:0", "1:R4-1:1", "1:R4-1:2")}
 
 
 DYNAMIC = abte.read_grammar(ROOT / "grammars" / "dynamic_rescue.bnf")

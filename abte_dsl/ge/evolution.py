@@ -75,7 +75,7 @@ class EvolutionConfig:
     duplicates: str = "replace"
     neighbours: float = 0.0
     seed: int = 1
-    futures: int = 1  # the draws of a stochastic world each tree is scored in (the fitness reads it)
+    futures: int = 1  # the draws of a stochastic world each tree is scored in, drawn anew each generation (the fitness reads it)
 
     def __post_init__(self) -> None:
         for name, allowed in (("init", INITIALISERS), ("crossover", CROSSOVERS),
@@ -197,11 +197,16 @@ class _Engine:
         history = [self.record(0, population, clock)]
         if progress:
             progress(history[-1])
-        step = self.generational if self.config.replacement == "generational" else self.steady_state
+        generational = self.config.replacement == "generational"
+        step = self.generational if generational else self.steady_state
+        redraws = generational and _redraws(self.fitness)
         for generation in range(1, self.config.generations + 1):
             clock = time.perf_counter()
             if self.subtrees:  # keep the population's, drop the rest
                 self.subtrees = {i.genome: self.subtrees[i.genome] for i in population if i.genome in self.subtrees}
+            if redraws:  # a stochastic world: this generation scores its trees, elites too, in futures of its own
+                self.fitness.draw(generation)
+                self.cache.clear()
             population = step(population)
             history.append(self.record(generation, population, clock))
             if progress:
@@ -357,10 +362,12 @@ class _Engine:
         """elites ∪ (pop − elite children from tournament selection, crossover and mutation)"""
         elite = sorted(population, key=_key)[:self.config.elite]
         children = self.breed(population, len(population) - len(elite))
+        if not self.cache:  # the futures were drawn anew (or nothing is scored yet): the elites are scored again
+            elite = self.evaluate([(i.genome, None) for i in elite])
         if self.config.duplicates == "replace":
             children = self.distinct(children, {i.phenotype for i in elite})
         elif self.config.duplicates == "replace-seen":  # a tree of an earlier generation is a repeat too
-            children = self.distinct(children, {*self.cache, *(i.phenotype for i in elite)})
+            children = self.distinct(children, {*self.sizes, *(i.phenotype for i in elite)})
         return elite + self.evaluate(children)
 
     def distinct(self, children, seen: set) -> list[tuple[tuple[int, ...], tuple]]:
@@ -413,6 +420,12 @@ class _Engine:
             _mean([len(i.genome) for i in population]), _mean([i.used for i in population]),
             _mean([sizes[i.phenotype] for i in valid]), time.perf_counter() - clock, best.phenotype or "",
             len({i.phenotype for i in valid}))
+
+
+def _redraws(fitness) -> bool:
+    """Whether ``fitness`` scores in futures that each generation draws anew (:meth:`Fitness.draw
+    <abte_dsl.world.fitness.Fitness.draw>`: a stochastic world scored in K > 1 futures)."""
+    return getattr(fitness, "redraws", False)
 
 
 def _size(phenotype: str, tree: bool) -> int:

@@ -9,8 +9,10 @@ evolved tree's width (most nodes on one level) and depth, and ``unfinished`` the
 robot never executed (a timed task executed late is finished, and already paid for in D and T), less
 the progress on the task in hand: a third of a task for having selected it, two thirds for standing at
 it. In a stochastic world (a plugin's draws: failures, collapses) the fitness is the mean over the K
-futures of ``<evolution futures="K">``, the same futures for every tree of a robot's run (each a draw
-the world's ``future`` names, from the run's seed and the robot). A scenario may add its plugins'
+futures of ``<evolution futures="K">``, the same futures for every tree of a generation, drawn anew for
+each generation (each a draw the world's ``future`` names, from the run's seed, the robot and the
+generation: :meth:`Fitness.draw`), so that a tree that happens to suit five futures does not stay the
+best for the rest of the run. A scenario may add its plugins'
 fitness terms (``<term name=… weight=…/>``), each ``weight * term(robot, world)`` after the run. The
 penalty (``unfinished_penalty``, 10000 by default) dwarfs every other term, so a tree that finishes
 more tasks always wins; among trees that finish the same tasks, D, T and size decide.
@@ -109,8 +111,22 @@ class Fitness(WorldBound):
         self._palette = palette
         self._world: World | None = None
         self._compiled: dict[str, tuple[runtime.Tree | Program, Shape]] = {}
-        evolution = scenario.evolution
-        self.futures = tuple(f"{evolution.seed}:{robot_id}:{k}" for k in range(evolution.futures))
+        self.futures = self._drawn(0)
+
+    @property
+    def redraws(self) -> bool:
+        """True in a world scored in K > 1 futures: the GE draws each generation's own (:meth:`draw`)."""
+        return len(self.futures) > 1
+
+    def draw(self, generation: int) -> None:
+        """Score in the futures of ``generation`` of a GE run from now on (the first generation's when built)."""
+        self.futures = self._drawn(generation)
+
+    def _drawn(self, generation: int) -> tuple[str, ...]:
+        """The K futures of ``generation``: ``seed:robot:k`` for the first, ``seed:robot:generation:k`` after."""
+        evolution, robot = self.scenario.evolution, self.robot.id
+        at = f"{generation}:" if generation else ""
+        return tuple(f"{evolution.seed}:{robot}:{at}{k}" for k in range(evolution.futures))
 
     def _build(self) -> None:
         self._world = world_for(self.scenario, (self.robot,), self.tasks, {self.robot.id: [t.id for t in self.tasks]},

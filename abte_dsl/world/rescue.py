@@ -54,12 +54,15 @@ _HIDDEN = int(TaskState.HIDDEN)
 IDLE, CLAIMED, ACCOMPLISHED, TIMED_OUT, HIDDEN = TaskState  # the members, as a class attribute lookup costs more
 
 
+FIELD_SETS = 256  # sets of collapses whose searches a terrain keeps (beyond, it starts again from its own obstacles')
+
+
 class Terrain:
     """The map's free points and obstacle legs, plus cached shortest-path fields, one per target.
 
     Obstacles may come down during a run (:meth:`block`, a plugin's collapse) and the terrain is put
     back for the next (:meth:`restore`). The fields are kept per set of obstacles added, so a run that
-    meets the same collapses as an earlier one (the GE's fitness runs the same futures again and again)
+    meets the same collapses as an earlier one (the GE scores a generation in the same futures again and again)
     finds their searches already made."""
 
     def __init__(self, world: WorldMap):
@@ -80,6 +83,8 @@ class Terrain:
                 self.free[y * self.columns + x0:y * self.columns + x1 + 1] = bytes(x1 - x0 + 1)
         self.rects += ((x_min, x_max, y_min, y_max),)
         self.added += ((x_min, x_max, y_min, y_max),)
+        if self.added not in self._by_added and len(self._by_added) > FIELD_SETS:  # futures drawn anew each generation
+            self._by_added = {(): self._by_added[()]}
         self._fields = self._by_added.setdefault(self.added, {})
 
     def restore(self) -> None:
