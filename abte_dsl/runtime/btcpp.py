@@ -196,12 +196,27 @@ class FileRecording:
         from pathlib import Path
 
         if self.logger is not None:
+            settled(Path(self.path))
             self.logger.flush()
-            self.logger = None  # BT.CPP's destructor writes what is left and closes the file
+            self.logger = None  # BT.CPP's destructor closes the file
         try:
             return Path(self.path).read_bytes()
         finally:
             os.unlink(self.path)
+
+
+def settled(path, quiet: int = 5, poll: float = 0.01, deadline: float = 5.0) -> None:
+    """Wait until FileLogger2's writer thread has written its queue to ``path``: until the file has kept
+    its size for ``quiet`` polls. The thread takes its queue when told of a transition or every 10 ms,
+    and BT.CPP's destructor stops it without writing what it has not taken yet, so a logger dropped at
+    once loses the last transitions (all of them, on a loaded machine)."""
+    import time
+
+    size, same, end = -1, 0, time.monotonic() + deadline
+    while same < quiet and time.monotonic() < end:
+        time.sleep(poll)
+        now = path.stat().st_size
+        same, size = (same + 1, size) if now == size else (0, now)
 
 
 @contextmanager
