@@ -533,7 +533,8 @@ def test_a_dask_task_is_named_for_its_cell():
 
 def test_ctrl_c_stops_the_sweep_with_exit_130(tmp_path):
     out = tmp_path / "sweep"
-    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4", "--seeds", "20",
+    # 1,600 cells, some 100 s of work: the group's signal lands in it however late a loaded machine sends it
+    args = ["coverage-vs-tasks", "--scenario", "scenarios/tiny.xml", "--tasks-range", "1:4", "--seeds", "200",
             "--out", str(out)]
     proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "experiment", *args], cwd=ROOT,
                             start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

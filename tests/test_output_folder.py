@@ -227,9 +227,10 @@ def test_a_run_killed_during_the_swap_gets_its_previous_output_back(project):
 
 @pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_a_signalled_run_leaves_nothing_behind(project, signum, status):
-    # disaster_rescue.xml, whose evolution takes seconds, so the signal lands in the pipeline's work even
-    # where graphviz is missing and tiny.xml's whole run would end before it
-    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "run", "scenarios/disaster_rescue.xml", "--out", "out"],
+    # disaster_rescue.xml with 40 robots evolved in one process, some 6 s of work, so that the signal lands
+    # in the pipeline's work however late a loaded machine sends it (tiny.xml's whole run would end before)
+    proc = subprocess.Popen([sys.executable, "-m", "abte_dsl", "run", "scenarios/disaster_rescue.xml", "--groups", "10",
+                             "--workers", "1", "--out", "out"],
                             cwd=project, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     staging = project / f".out.partial-{proc.pid}"
     deadline = time.monotonic() + 60
