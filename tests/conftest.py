@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import signal
 import socket
 import struct
 from contextlib import contextmanager
@@ -30,6 +31,10 @@ def pytest_configure(config):
         raise pytest.UsageError(f"{edited[0]} was edited after it was compiled, so the tests would run the "
                                 "plain modules, not the build (rebuild: pip install -e .)")
     config.addinivalue_line("markers", "requires(program): skip unless the program is on PATH (e.g. 'dot')")
+    # A suite started in the background (`cmd &`) has SIGINT ignored, and the commands the tests start would
+    # inherit that and never see the Ctrl-C they are tested with: give them SIGINT as a terminal does.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def pytest_runtest_setup(item):
