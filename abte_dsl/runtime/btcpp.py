@@ -22,7 +22,7 @@ Groot2 does, and waits for the answer before the block starts. That request need
 from __future__ import annotations
 
 import struct
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from functools import partial
@@ -190,13 +190,24 @@ class FileRecording:
         handle, self.path = tempfile.mkstemp(suffix=".btlog")
         os.close(handle)
         self.logger = _bindings().FileLogger(tree.tree, self.path)
+        self.written = False  # whether the writer thread is known to have written all it was given
+
+    @staticmethod
+    def await_all(recordings: Iterable[object]) -> None:
+        """One wait for the writer threads of every :class:`FileRecording` among ``recordings`` (the others
+        are left alone), so that a team's logs cost one wait, not one a robot."""
+        pending = [r for r in recordings if isinstance(r, FileRecording) and not r.written]
+        settled([r.path for r in pending])
+        for recording in pending:
+            recording.written = True
 
     def data(self) -> bytes:
+        """The ``.btlog``'s bytes, once its writer thread has written them."""
         import os
         from pathlib import Path
 
         if self.logger is not None:
-            settled(Path(self.path))
+            FileRecording.await_all([self])
             self.logger.flush()
             self.logger = None  # BT.CPP's destructor closes the file
         try:
@@ -205,18 +216,19 @@ class FileRecording:
             os.unlink(self.path)
 
 
-def settled(path, quiet: int = 5, poll: float = 0.01, deadline: float = 5.0) -> None:
-    """Wait until FileLogger2's writer thread has written its queue to ``path``: until the file has kept
-    its size for ``quiet`` polls. The thread takes its queue when told of a transition or every 10 ms,
-    and BT.CPP's destructor stops it without writing what it has not taken yet, so a logger dropped at
-    once loses the last transitions (all of them, on a loaded machine)."""
+def settled(paths: list[str], quiet: int = 5, poll: float = 0.01, deadline: float = 5.0) -> None:
+    """Wait until FileLogger2's writer threads have written their queues to ``paths``: until the files have
+    kept their sizes for ``quiet`` polls. A thread takes its queue when told of a transition or every
+    10 ms, and BT.CPP's destructor stops it without writing what it has not taken yet, so a logger dropped
+    at once loses the last transitions (all of them, on a loaded machine)."""
+    import os
     import time
 
-    size, same, end = -1, 0, time.monotonic() + deadline
-    while same < quiet and time.monotonic() < end:
+    sizes, same, end = None, 0, time.monotonic() + deadline
+    while paths and same < quiet and time.monotonic() < end:
         time.sleep(poll)
-        now = path.stat().st_size
-        same, size = (same + 1, size) if now == size else (0, now)
+        now = [os.stat(path).st_size for path in paths]
+        same, sizes = (same + 1, sizes) if now == sizes else (0, now)
 
 
 @contextmanager

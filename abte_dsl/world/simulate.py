@@ -131,6 +131,7 @@ def simulate(scenario: Scenario, trees: Mapping[str, Node | Document],
                     adopt and (adopt, reload), discover)
     outcomes = tuple(RobotOutcome(a.robot.id, a.x, a.y, a.energy, a.clock, a.distance, *tally[a.index])
                      for a in world.agents)
+    btcpp.FileRecording.await_all(logs.values())
     return SimulationResult(metrics(world), outcomes,
                             tuple((t.id, s.name.lower()) for t, s in zip(world.tasks, world.state)),
                             tuple(records or ()), tuple((rid, log.data()) for rid, log in logs.items()))
